@@ -1,0 +1,14 @@
+#!/usr/bin/env bash
+# The test command (make test): lint, then every test of the workspace in one pytest run.
+# Extra arguments go to pytest (e.g. scripts/test.sh -k perception).
+set -euo pipefail
+ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+cd "$ROOT"
+VENV="$ROOT/.venv"
+[ -x "$VENV/bin/python" ] || { echo "[test] no .venv: run 'make setup' first" >&2; exit 1; }
+echo "[test] ruff check"
+"$VENV/bin/ruff" check .
+echo "[test] pytest"
+# ROS variables are set per session by the harness (conftest.py); drop any from the caller's shell.
+unset ROS_DOMAIN_ID ROS_LOCALHOST_ONLY
+exec "$VENV/bin/python" -m pytest -q -ra --durations=15 "$@"

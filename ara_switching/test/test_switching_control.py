@@ -1,0 +1,507 @@
+"""Exhaustive tests of the switching state machine: every state x every event, then the flows."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from ara_switching.switching_control import (
+    Abort,
+    Assessment,
+    CancelJump,
+    CancelPath,
+    ConfigError,
+    EventError,
+    Foot,
+    JumpFinished,
+    MagnetCommandFinished,
+    MagnetMode,
+    MagnetUpdate,
+    OdomUpdate,
+    PathFinished,
+    Pause,
+    Resume,
+    SendJump,
+    SendPath,
+    SetMagnets,
+    Start,
+    State,
+    SurfaceMode,
+    SwitchingConfig,
+    SwitchingMachine,
+    Tick,
+)
+
+T0 = 100.0
+POSE = ("pose", 0.3, 0.0)  # opaque to the machine
+
+
+def feed_fresh(m: SwitchingMachine, now: float, magnet_mode=MagnetMode.UNTOUCHED, mode=SurfaceMode.MOBILE,
+               stamp: float | None = None) -> None:
+    for f in Foot:
+        m.handle(MagnetUpdate(now, f, magnet_mode, True))
+    m.handle(OdomUpdate(now))
+    m.handle(Assessment(now, now if stamp is None else stamp, mode, mode == SurfaceMode.INCHWORM, POSE))
+
+
+def machine_in(state: State, **cfg) -> SwitchingMachine:
+    m = SwitchingMachine(SwitchingConfig(**cfg))
+    feed_fresh(m, T0)
+    if state == State.IDLE:
+        return m
+    out = m.handle(Start(T0))
+    assert m.state == State.MOBILE and isinstance(out.commands[0], SendPath)
+    if state == State.MOBILE:
+        return m
+    if state == State.DONE:
+        m.handle(PathFinished(T0, m.active_path_token, True))
+        assert m.state == State.DONE
+        return m
+    if state == State.HOLD:
+        m.handle(Pause(T0))
+        assert m.state == State.HOLD
+        return m
+    m.handle(Assessment(T0, T0, SurfaceMode.INCHWORM, True, POSE))
+    assert m.state == State.ASSESS
+    if state == State.ASSESS:
+        return m
+    for i in range(m.config.debounce):
+        m.handle(Assessment(T0, T0 + 0.01 * (i + 1), SurfaceMode.INCHWORM, True, POSE))
+    assert m.state == State.INCHWORM
+    return m
+
+
+t1 = T0 + 0.1
+
+
+def _path_tok(m):
+    return m.active_path_token if m.active_path_token is not None else 10_000
+
+
+def _jump_tok(m):
+    return m.active_jump_token if m.active_jump_token is not None else 10_000
+
+
+EVENTS = {
+    "start": lambda m: Start(t1),
+    "pause": lambda m: Pause(t1),
+    "resume": lambda m: Resume(t1),
+    "abort": lambda m: Abort(t1),
+    "assess_mobile": lambda m: Assessment(t1, t1, SurfaceMode.MOBILE),
+    "assess_inchworm": lambda m: Assessment(t1, t1, SurfaceMode.INCHWORM, True, POSE),
+    "assess_hold": lambda m: Assessment(t1, t1, SurfaceMode.HOLD),
+    "assess_out_of_order": lambda m: Assessment(t1, T0 - 50.0, SurfaceMode.HOLD),
+    "magnet_ok": lambda m: MagnetUpdate(t1, Foot.FRONT, MagnetMode.UNTOUCHED, True),
+    "magnet_fault": lambda m: MagnetUpdate(t1, Foot.REAR, MagnetMode.FAULT, True, "sensor out of range"),
+    "odom": lambda m: OdomUpdate(t1),
+    "tick_fresh": lambda m: Tick(t1),
+    "tick_stale": lambda m: Tick(T0 + 2.0),
+    "path_ok": lambda m: PathFinished(t1, _path_tok(m), True),
+    "path_fail": lambda m: PathFinished(t1, _path_tok(m), False, "diverged"),
+    "path_old_token": lambda m: PathFinished(t1, 9_999, False, "cancelled"),
+    "jump_ok": lambda m: JumpFinished(t1, _jump_tok(m), True),
+    "jump_fail": lambda m: JumpFinished(t1, _jump_tok(m), False, "no IK"),
+    "jump_old_token": lambda m: JumpFinished(t1, 9_999, False, "cancelled"),
+    "magnet_cmd_ok": lambda m: MagnetCommandFinished(t1, 10_000, True),
+    "magnet_cmd_fail": lambda m: MagnetCommandFinished(t1, 10_000, False, "interlock"),
+}
+
+I, M, A, W, H, D = State.IDLE, State.MOBILE, State.ASSESS, State.INCHWORM, State.HOLD, State.DONE  # noqa: E741
+# expected state after each event, per state (debounce k = 3, stop_debounce = 1, two-step jump)
+EXPECTED = {
+    I: dict(start=M, pause=I, resume=I, abort=I, assess_mobile=I, assess_inchworm=I, assess_hold=I,
+            assess_out_of_order=I, magnet_ok=I, magnet_fault=I, odom=I, tick_fresh=I, tick_stale=I, path_ok=I,
+            path_fail=I, path_old_token=I, jump_ok=I, jump_fail=I, jump_old_token=I, magnet_cmd_ok=I,
+            magnet_cmd_fail=I),
+    M: dict(start=M, pause=H, resume=M, abort=I, assess_mobile=M, assess_inchworm=A, assess_hold=A,
+            assess_out_of_order=M, magnet_ok=M, magnet_fault=H, odom=M, tick_fresh=M, tick_stale=H, path_ok=D,
+            path_fail=H, path_old_token=M, jump_ok=M, jump_fail=M, jump_old_token=M, magnet_cmd_ok=M,
+            magnet_cmd_fail=M),
+    A: dict(start=A, pause=H, resume=A, abort=I, assess_mobile=A, assess_inchworm=A, assess_hold=A,
+            assess_out_of_order=A, magnet_ok=A, magnet_fault=H, odom=A, tick_fresh=A, tick_stale=H, path_ok=A,
+            path_fail=A, path_old_token=A, jump_ok=A, jump_fail=A, jump_old_token=A, magnet_cmd_ok=A,
+            magnet_cmd_fail=A),
+    # A late assessment during a jump changes nothing; step 0 done -> still INCHWORM (rear follows).
+    W: dict(start=W, pause=H, resume=W, abort=I, assess_mobile=W, assess_inchworm=W, assess_hold=W,
+            assess_out_of_order=W, magnet_ok=W, magnet_fault=H, odom=W, tick_fresh=W, tick_stale=H, path_ok=W,
+            path_fail=W, path_old_token=W, jump_ok=W, jump_fail=H, jump_old_token=W, magnet_cmd_ok=W,
+            magnet_cmd_fail=W),
+    H: dict(start=H, pause=H, resume=A, abort=I, assess_mobile=H, assess_inchworm=H, assess_hold=H,
+            assess_out_of_order=H, magnet_ok=H, magnet_fault=H, odom=H, tick_fresh=H, tick_stale=H, path_ok=H,
+            path_fail=H, path_old_token=H, jump_ok=H, jump_fail=H, jump_old_token=H, magnet_cmd_ok=H,
+            magnet_cmd_fail=H),
+    D: dict(start=M, pause=D, resume=D, abort=I, assess_mobile=D, assess_inchworm=D, assess_hold=D,
+            assess_out_of_order=D, magnet_ok=D, magnet_fault=D, odom=D, tick_fresh=D, tick_stale=D, path_ok=D,
+            path_fail=D, path_old_token=D, jump_ok=D, jump_fail=D, jump_old_token=D, magnet_cmd_ok=D,
+            magnet_cmd_fail=D),
+}
+REQUESTS = {"start", "pause", "resume", "abort"}
+
+
+def test_table_is_exhaustive():
+    assert set(EXPECTED) == set(State)
+    for row in EXPECTED.values():
+        assert set(row) == set(EVENTS)
+
+
+@pytest.mark.parametrize("state", list(State), ids=lambda s: s.name)
+@pytest.mark.parametrize("event", sorted(EVENTS))
+def test_every_state_x_every_event(state, event):
+    m = machine_in(state)
+    before = len(m.history)
+    out = m.handle(EVENTS[event](m))
+    want = EXPECTED[state][event]
+    assert m.state == want, f"{state.name} --{event}--> {m.state.name}, expected {want.name}"
+    changed = want != state
+    # A change is reported exactly once, with the right previous state; no change, no report.
+    assert (out.transition is not None) == changed
+    assert len(m.history) == before + (1 if changed else 0)
+    if changed:
+        assert out.transition.previous_state == state and out.transition.state == want
+        assert out.transition.reason
+    if event in REQUESTS:
+        assert out.accepted == changed, out.message
+        if not changed:
+            assert out.message  # a refused request says why
+    # Nothing ever drives or jumps out of HOLD/IDLE/DONE without a start or resume.
+    if want in (H, I, D):
+        assert not any(isinstance(c, (SendPath, SendJump)) for c in out.commands)
+    # Leaving an active state for HOLD/IDLE cancels exactly the goal that was running.
+    # (the goal's own end needs no cancel)
+    if state == M and want in (H, I, A) and not event.startswith("path"):
+        assert any(isinstance(c, CancelPath) for c in out.commands)
+    if state == W and want in (H, I) and not event.startswith("jump"):
+        assert any(isinstance(c, CancelJump) for c in out.commands)
+
+
+# ---------------------------------------------------------------------------------------------
+# debounce
+
+
+def test_assess_needs_k_consistent_assessments():
+    m = machine_in(State.ASSESS, debounce=3)
+    for i, mode in enumerate([SurfaceMode.INCHWORM, SurfaceMode.INCHWORM, SurfaceMode.MOBILE,
+                              SurfaceMode.INCHWORM, SurfaceMode.INCHWORM]):
+        m.handle(Assessment(t1, T0 + 0.01 * (i + 1), mode, mode == SurfaceMode.INCHWORM, POSE))
+        assert m.state == State.ASSESS, f"decided after {i + 1} assessments with a reset"
+    out = m.handle(Assessment(t1, T0 + 0.1, SurfaceMode.INCHWORM, True, POSE))
+    assert m.state == State.INCHWORM
+    jump = [c for c in out.commands if isinstance(c, SendJump)]
+    assert len(jump) == 1 and jump[0].moving_foot == Foot.FRONT and jump[0].foot_pose == POSE
+
+
+def test_assessments_captured_before_the_stop_do_not_count():
+    m = machine_in(State.MOBILE, debounce=2)
+    m.handle(Assessment(T0 + 1.0, T0 + 0.9, SurfaceMode.HOLD))  # stops at t = 101 (captured at 100.9)
+    assert m.state == State.ASSESS
+    # Clouds captured after that one but before the stop (the robot was still moving): no vote.
+    m.handle(Assessment(T0 + 1.1, T0 + 0.95, SurfaceMode.MOBILE))
+    m.handle(Assessment(T0 + 1.2, T0 + 0.97, SurfaceMode.MOBILE))
+    assert m.state == State.ASSESS and m.dropped_out_of_order == 0
+    # An older one than the newest seen: dropped as out of order.
+    m.handle(Assessment(T0 + 1.2, T0 + 0.5, SurfaceMode.MOBILE))
+    assert m.dropped_out_of_order == 1
+    m.handle(Assessment(T0 + 1.3, T0 + 1.25, SurfaceMode.MOBILE))
+    assert m.state == State.ASSESS
+    m.handle(Assessment(T0 + 1.4, T0 + 1.35, SurfaceMode.MOBILE))
+    assert m.state == State.MOBILE
+
+
+def test_stop_debounce_counts_consecutive_bad_assessments():
+    m = machine_in(State.MOBILE, stop_debounce=2)
+    m.handle(Assessment(t1, T0 + 0.01, SurfaceMode.HOLD))
+    m.handle(Assessment(t1, T0 + 0.02, SurfaceMode.MOBILE))  # resets
+    m.handle(Assessment(t1, T0 + 0.03, SurfaceMode.INCHWORM, True, POSE))
+    assert m.state == State.MOBILE
+    m.handle(Assessment(t1, T0 + 0.04, SurfaceMode.HOLD))
+    assert m.state == State.ASSESS
+
+
+def test_hold_assessments_lead_to_hold_with_magnets_touched():
+    m = machine_in(State.ASSESS, debounce=2)
+    m.handle(Assessment(t1, T0 + 0.01, SurfaceMode.HOLD))
+    out = m.handle(Assessment(t1, T0 + 0.02, SurfaceMode.HOLD))
+    assert m.state == State.HOLD and out.transition.event == "assessment"
+    sets = [c for c in out.commands if isinstance(c, SetMagnets)]
+    assert len(sets) == 1 and sets[0].mode == MagnetMode.TOUCHED and set(sets[0].feet) == {Foot.FRONT, Foot.REAR}
+
+
+def test_inchworm_without_foothold_counts_as_hold():
+    m = machine_in(State.ASSESS, debounce=2)
+    m.handle(Assessment(t1, T0 + 0.01, SurfaceMode.INCHWORM, False))
+    m.handle(Assessment(t1, T0 + 0.02, SurfaceMode.INCHWORM, False))
+    assert m.state == State.HOLD
+
+
+def test_assess_timeout_goes_to_hold():
+    m = machine_in(State.ASSESS, assess_timeout_s=1.0, perception_timeout_s=0, magnet_timeout_s=0, odom_timeout_s=0)
+    m.handle(Tick(T0 + 0.9))
+    assert m.state == State.ASSESS
+    out = m.handle(Tick(T0 + 1.1))
+    assert m.state == State.HOLD and out.transition.event == "assess_timeout"
+
+
+# ---------------------------------------------------------------------------------------------
+# staleness
+
+
+@pytest.mark.parametrize("missing", ["perception", "odom", "front", "rear"])
+def test_any_stale_input_while_driving_holds(missing):
+    m = machine_in(State.MOBILE)
+    t = T0 + 0.4
+    if missing != "perception":
+        m.handle(Assessment(t, t, SurfaceMode.MOBILE))
+    if missing != "odom":
+        m.handle(OdomUpdate(t))
+    for f in Foot:
+        if missing != f.name.lower():
+            m.handle(MagnetUpdate(t, f, MagnetMode.UNTOUCHED, True))
+    m.handle(Tick(T0 + 0.55))
+    assert m.state == State.HOLD
+    assert "stale" in m.history[-1].reason and m.history[-1].event == "stale_input"
+
+
+def test_stale_perception_during_a_jump_is_ignored_but_stale_magnets_are_not():
+    m = machine_in(State.INCHWORM)
+    for f in Foot:
+        m.handle(MagnetUpdate(T0 + 0.9, f, MagnetMode.TOUCHED, True))
+    m.handle(Tick(T0 + 1.0))  # perception is 1 s old
+    assert m.state == State.INCHWORM
+    m.handle(Tick(T0 + 1.5))  # magnets 0.6 s old: the link is down mid-jump
+    assert m.state == State.HOLD
+
+
+def test_zero_timeout_disables_a_check():
+    m = machine_in(State.MOBILE, odom_timeout_s=0.0)
+    for f in Foot:
+        m.handle(MagnetUpdate(T0 + 5.0, f, MagnetMode.UNTOUCHED, True))
+    m.handle(Assessment(T0 + 5.0, T0 + 5.0, SurfaceMode.MOBILE))
+    m.handle(Tick(T0 + 5.1))
+    assert m.state == State.MOBILE
+
+
+def test_start_is_refused_without_fresh_inputs_or_with_a_fault():
+    m = SwitchingMachine()
+    out = m.handle(Start(T0))
+    assert not out.accepted and "no surface_assessment" in out.message and m.state == State.IDLE
+    feed_fresh(m, T0)
+    out = m.handle(Start(T0 + 0.6))
+    assert not out.accepted and "stale" in out.message
+    feed_fresh(m, T0 + 1.0)
+    m.handle(MagnetUpdate(T0 + 1.0, Foot.FRONT, MagnetMode.FAULT, True, "stalled motor"))
+    out = m.handle(Start(T0 + 1.0))
+    assert not out.accepted and "stalled motor" in out.message
+
+
+# ---------------------------------------------------------------------------------------------
+# magnets and the release interlock
+
+
+def test_start_releases_touched_magnets_before_driving():
+    m = SwitchingMachine()
+    feed_fresh(m, T0, magnet_mode=MagnetMode.TOUCHED)
+    out = m.handle(Start(T0))
+    assert m.state == State.MOBILE
+    assert [type(c) for c in out.commands] == [SetMagnets]
+    cmd = out.commands[0]
+    assert cmd.mode == MagnetMode.UNTOUCHED and set(cmd.feet) == {Foot.FRONT, Foot.REAR}
+    out = m.handle(MagnetCommandFinished(t1, cmd.token, True))
+    assert [type(c) for c in out.commands] == [SendPath] and out.commands[0].restart
+
+
+def test_release_is_refused_by_the_controller_when_the_other_foot_is_off_the_surface():
+    m = SwitchingMachine()
+    feed_fresh(m, T0, magnet_mode=MagnetMode.TOUCHED)
+    m.handle(MagnetUpdate(T0, Foot.REAR, MagnetMode.TOUCHED, False))  # rear foot over nothing
+    out = m.handle(Start(T0))
+    assert m.state == State.HOLD and m.history[-1].event == "magnet_refused"
+    # nothing released: no UNTOUCHED command at all
+    assert not any(isinstance(c, SetMagnets) and c.mode == MagnetMode.UNTOUCHED for c in out.commands)
+
+
+def test_release_refused_by_firmware_holds_and_touches():
+    m = SwitchingMachine()
+    feed_fresh(m, T0, magnet_mode=MagnetMode.TOUCHED)
+    out = m.handle(Start(T0))
+    tok = out.commands[0].token
+    m.handle(MagnetUpdate(T0 + 0.05, Foot.FRONT, MagnetMode.UNTOUCHED, True))  # front released, rear refused
+    out = m.handle(MagnetCommandFinished(t1, tok, False, "interlock: front not touched"))
+    assert m.state == State.HOLD and "interlock" in m.history[-1].reason
+    sets = [c for c in out.commands if isinstance(c, SetMagnets)]
+    assert sets and sets[0].mode == MagnetMode.TOUCHED and Foot.FRONT in sets[0].feet
+    assert not any(isinstance(c, SendPath) for c in out.commands)
+
+
+def test_hold_touches_only_feet_on_a_surface():
+    m = machine_in(State.INCHWORM)
+    m.handle(MagnetUpdate(t1, Foot.FRONT, MagnetMode.MOVING, False))  # the front foot is in the air
+    out = m.handle(Pause(t1))
+    sets = [c for c in out.commands if isinstance(c, SetMagnets)]
+    assert len(sets) == 1 and sets[0].feet == (Foot.REAR,)
+
+
+def test_magnet_fault_while_driving_holds():
+    m = machine_in(State.MOBILE)
+    out = m.handle(MagnetUpdate(t1, Foot.FRONT, MagnetMode.UNTOUCHED, True, "sensor 1 out of range"))
+    assert m.state == State.HOLD and "sensor 1 out of range" in out.transition.reason
+
+
+# ---------------------------------------------------------------------------------------------
+# the jump and the way back to driving
+
+
+def test_full_jump_cycle_two_steps_then_drive_on_the_new_surface():
+    m = machine_in(State.INCHWORM)
+    tok0 = m.active_jump_token
+    out = m.handle(JumpFinished(T0 + 0.2, tok0, True))
+    assert m.state == State.INCHWORM and out.transition is None
+    follow = [c for c in out.commands if isinstance(c, SendJump)]
+    assert len(follow) == 1 and follow[0].moving_foot == Foot.REAR and follow[0].step == 1
+    # a late assessment and a late (cancelled) result of the first goal arrive: ignored
+    m.handle(Assessment(T0 + 0.25, T0 + 0.25, SurfaceMode.HOLD))
+    m.handle(JumpFinished(T0 + 0.25, tok0, False, "late duplicate"))
+    assert m.state == State.INCHWORM
+    for f in Foot:
+        m.handle(MagnetUpdate(T0 + 0.3, f, MagnetMode.TOUCHED, True))
+    out = m.handle(JumpFinished(T0 + 0.3, follow[0].token, True))
+    assert m.state == State.MOBILE and out.transition.event == "jump_done"
+    cmd = [c for c in out.commands if isinstance(c, SetMagnets)][0]
+    assert cmd.mode == MagnetMode.UNTOUCHED
+    out = m.handle(MagnetCommandFinished(T0 + 0.35, cmd.token, True))
+    assert out.commands == [SendPath(out.commands[0].token, True)]
+
+
+def test_one_step_jump_config():
+    m = machine_in(State.INCHWORM, two_step_jump=False)
+    out = m.handle(JumpFinished(t1, m.active_jump_token, True))
+    assert m.state == State.MOBILE and any(isinstance(c, SendPath) for c in out.commands)
+
+
+def test_resume_goes_through_assess_and_continues_the_path():
+    m = machine_in(State.HOLD, debounce=2)
+    feed_fresh(m, T0 + 1.0)
+    out = m.handle(Resume(T0 + 1.0))
+    assert out.accepted and m.state == State.ASSESS
+    m.handle(Assessment(T0 + 1.1, T0 + 1.1, SurfaceMode.MOBILE))
+    out = m.handle(Assessment(T0 + 1.2, T0 + 1.2, SurfaceMode.MOBILE))
+    assert m.state == State.MOBILE
+    assert out.commands == [SendPath(out.commands[0].token, False)]  # the rest of the same path
+
+
+def test_resume_is_refused_while_stale_or_faulted():
+    m = machine_in(State.HOLD)
+    out = m.handle(Resume(T0 + 2.0))
+    assert not out.accepted and "stale" in out.message and m.state == State.HOLD
+    feed_fresh(m, T0 + 3.0)
+    m.handle(MagnetUpdate(T0 + 3.0, Foot.REAR, MagnetMode.FAULT, True, "link lost"))
+    out = m.handle(Resume(T0 + 3.0))
+    assert not out.accepted and "link lost" in out.message
+
+
+def test_path_result_after_cancel_is_ignored():
+    m = machine_in(State.MOBILE)
+    tok = m.active_path_token
+    m.handle(Pause(t1))
+    feed_fresh(m, T0 + 0.2)
+    m.handle(Resume(T0 + 0.2))
+    m.handle(PathFinished(T0 + 0.3, tok, False, "cancelled"))  # the old goal's result comes late
+    assert m.state == State.ASSESS
+
+
+# ---------------------------------------------------------------------------------------------
+# bad input
+
+
+def test_bad_config_and_events_raise_typed_errors():
+    with pytest.raises(ConfigError, match="debounce"):
+        SwitchingMachine(SwitchingConfig(debounce=0))
+    with pytest.raises(ConfigError, match="perception_timeout_s"):
+        SwitchingMachine(SwitchingConfig(perception_timeout_s=math.nan))
+    m = SwitchingMachine()
+    with pytest.raises(EventError, match="now"):
+        m.handle(Tick(math.nan))
+    with pytest.raises(EventError, match="mode"):
+        m.handle(Assessment(T0, T0, 7))
+    with pytest.raises(EventError, match="foot"):
+        m.handle(MagnetUpdate(T0, 5, MagnetMode.TOUCHED, True))
+    with pytest.raises(EventError, match="stamp"):
+        m.handle(Assessment(T0, math.inf, SurfaceMode.MOBILE))
+    assert m.state == State.IDLE and not m.history  # nothing lost, nothing changed
+
+
+# ---------------------------------------------------------------------------------------------
+# property: random event streams keep the safety invariants
+
+
+_event = st.one_of(
+    st.builds(lambda dt: ("start", dt), st.floats(0, 0.3)),
+    st.builds(lambda dt: ("pause", dt), st.floats(0, 0.3)),
+    st.builds(lambda dt: ("resume", dt), st.floats(0, 0.3)),
+    st.builds(lambda dt: ("abort", dt), st.floats(0, 0.3)),
+    st.builds(lambda dt, mode, valid, late: ("assess", dt, mode, valid, late), st.floats(0, 0.3),
+              st.sampled_from(list(SurfaceMode)), st.booleans(), st.booleans()),
+    st.builds(lambda dt, foot, mode, on: ("magnet", dt, foot, mode, on), st.floats(0, 0.3),
+              st.sampled_from(list(Foot)), st.sampled_from(list(MagnetMode)), st.booleans()),
+    st.builds(lambda dt: ("odom", dt), st.floats(0, 0.3)),
+    st.builds(lambda dt: ("tick", dt), st.floats(0, 0.8)),
+    st.builds(lambda dt, ok: ("path", dt, ok), st.floats(0, 0.3), st.booleans()),
+    st.builds(lambda dt, ok: ("jump", dt, ok), st.floats(0, 0.3), st.booleans()),
+    st.builds(lambda dt, ok: ("magcmd", dt, ok), st.floats(0, 0.3), st.booleans()),
+)
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.lists(_event, min_size=1, max_size=60))
+def test_random_streams_keep_the_invariants(stream):
+    m = SwitchingMachine(SwitchingConfig(debounce=2))
+    now = T0
+    feet = {f: (MagnetMode.UNTOUCHED, True) for f in Foot}
+    last_magnet_cmd = None
+    for ev in stream:
+        now += ev[1]
+        kind = ev[0]
+        before = m.state
+        if kind == "start":
+            e = Start(now)
+        elif kind == "pause":
+            e = Pause(now)
+        elif kind == "resume":
+            e = Resume(now)
+        elif kind == "abort":
+            e = Abort(now)
+        elif kind == "assess":
+            e = Assessment(now, now - (1.0 if ev[4] else 0.0), ev[2], ev[3], POSE)
+        elif kind == "magnet":
+            feet[ev[2]] = (ev[3], ev[4])
+            e = MagnetUpdate(now, ev[2], ev[3], ev[4])
+        elif kind == "odom":
+            e = OdomUpdate(now)
+        elif kind == "tick":
+            e = Tick(now)
+        elif kind == "path":
+            e = PathFinished(now, m.active_path_token or 0, ev[2])
+        elif kind == "jump":
+            e = JumpFinished(now, m.active_jump_token or 0, ev[2])
+        else:
+            e = MagnetCommandFinished(now, last_magnet_cmd or 0, ev[2])
+        out = m.handle(e)
+        for c in out.commands:
+            if isinstance(c, SetMagnets):
+                last_magnet_cmd = c.token
+                if c.mode == MagnetMode.UNTOUCHED:
+                    # never release a foot unless the other one is on a surface and healthy
+                    for f in c.feet:
+                        mode, on = feet[Foot(1 - f)]
+                        assert on and mode not in (MagnetMode.FAULT, MagnetMode.MOVING)
+                    assert m.state == State.MOBILE
+        # HOLD is left only by an explicit resume or abort
+        if before == State.HOLD and m.state != State.HOLD:
+            assert kind in ("resume", "abort")
+        # driving or jumping commands only come in MOBILE / INCHWORM
+        if any(isinstance(c, SendPath) for c in out.commands):
+            assert m.state == State.MOBILE
+        if any(isinstance(c, SendJump) for c in out.commands):
+            assert m.state == State.INCHWORM

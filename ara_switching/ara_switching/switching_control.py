@@ -332,6 +332,10 @@ class SwitchingMachine:
     def active_jump_token(self) -> int | None:
         return self._jump_token
 
+    @property
+    def active_magnet_token(self) -> int | None:
+        return self._magnet_token
+
     def set_config(self, config: SwitchingConfig) -> None:
         """Replace the tuning (validated first); the state is kept."""
         self.config = config.validate()

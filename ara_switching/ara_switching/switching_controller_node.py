@@ -1,0 +1,469 @@
+"""switching_controller: the ROS wrapper of :mod:`ara_switching.switching_control`.
+
+Subscribes ``surface_assessment``, ``magnet_state``, ``odom``; drives through the ``track_path``
+action, jumps through ``inchworm_jump``, holds / releases magnets through ``set_magnet_mode``;
+publishes ``robot_mode`` (latched) on every change; serves ``start_mission``, ``pause_mission``,
+``resume_mission``, ``abort_mission`` (std_srvs/Trigger).
+
+Everything runs in one single-threaded executor and nothing blocks: goals and service calls are
+sent asynchronously and their results come back as events to the state machine, so a slow
+action server can never delay a HOLD.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields, replace
+
+import rclpy
+from action_msgs.msg import GoalStatus
+from ara_msgs.action import InchwormJump, TrackPath
+from ara_msgs.msg import MagnetState, RobotMode, SurfaceAssessment
+from ara_msgs.srv import SetMagnetMode
+from geometry_msgs.msg import Pose, PoseStamped
+from nav_msgs.msg import Odometry, Path
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
+from rclpy.action import ActionClient
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from std_srvs.srv import Trigger
+
+from ara_switching.coverage_path import CoverageSpec, PathError, coverage_path, remaining_path
+from ara_switching.switching_control import (
+    Abort,
+    Assessment,
+    CancelJump,
+    CancelPath,
+    ConfigError,
+    EventError,
+    Foot,
+    JumpFinished,
+    MagnetCommandFinished,
+    MagnetMode,
+    MagnetUpdate,
+    OdomUpdate,
+    Outcome,
+    PathFinished,
+    Pause,
+    Resume,
+    SendJump,
+    SendPath,
+    SetMagnets,
+    Start,
+    State,
+    SwitchingConfig,
+    SwitchingMachine,
+    Tick,
+)
+
+
+@dataclass(frozen=True)
+class SwitchingParams:
+    """Every parameter of the node (ROS names use '.' for the '__' of the coverage fields)."""
+
+    debounce: int = 3
+    stop_debounce: int = 1
+    perception_timeout_s: float = 0.5
+    magnet_timeout_s: float = 0.5
+    odom_timeout_s: float = 0.5
+    assess_timeout_s: float = 5.0
+    hold_touch_magnets: bool = True
+    two_step_jump: bool = True
+    tick_rate_hz: float = 20.0
+    speed: float = 0.05
+    coverage__length: float = 1.0
+    coverage__width: float = 0.5
+    coverage__lane_spacing: float = 0.25
+    coverage__step: float = 0.05
+    rear_follow_offset_m: float = 0.30
+    magnet_timeout_service_s: float = 5.0
+    server_wait_s: float = 2.0
+
+    def machine_config(self) -> SwitchingConfig:
+        return SwitchingConfig(
+            debounce=self.debounce, stop_debounce=self.stop_debounce,
+            perception_timeout_s=self.perception_timeout_s, magnet_timeout_s=self.magnet_timeout_s,
+            odom_timeout_s=self.odom_timeout_s, assess_timeout_s=self.assess_timeout_s,
+            hold_touch_magnets=self.hold_touch_magnets, two_step_jump=self.two_step_jump,
+        ).validate()
+
+    def coverage(self) -> CoverageSpec:
+        return CoverageSpec(length=self.coverage__length, width=self.coverage__width,
+                            lane_spacing=self.coverage__lane_spacing, step=self.coverage__step).validate()
+
+    def validate(self) -> "SwitchingParams":
+        self.machine_config()
+        self.coverage()
+        for name, lo, hi in (("speed", 1e-3, 2.0), ("rear_follow_offset_m", 0.0, 2.0),
+                             ("magnet_timeout_service_s", 0.1, 60.0), ("server_wait_s", 0.0, 60.0),
+                             ("tick_rate_hz", 1.0, 1000.0)):
+            v = getattr(self, name)
+            if not math.isfinite(v) or not lo <= v <= hi:
+                raise ConfigError(f"{name} must be in [{lo}, {hi}], got {v!r}")
+        return self
+
+
+_DESCRIPTIONS = {
+    "debounce": ("k: consistent assessments needed (while stopped) before switching", (1, 100)),
+    "stop_debounce": ("non-drivable assessments in a row, while driving, before stopping to assess", (1, 100)),
+    "perception_timeout_s": ("[s] surface_assessment older than this -> HOLD (0 = off)", (0.0, 60.0)),
+    "magnet_timeout_s": ("[s] magnet_state of a foot older than this -> HOLD (0 = off)", (0.0, 60.0)),
+    "odom_timeout_s": ("[s] odom older than this -> HOLD while driving or assessing (0 = off)", (0.0, 60.0)),
+    "assess_timeout_s": ("[s] no consistent decision within this -> HOLD", (0.05, 600.0)),
+    "hold_touch_magnets": ("HOLD commands TOUCHED on every foot that is on a surface", None),
+    "two_step_jump": ("a transition is two inchworm_jump goals: the front foot, then the rear follows", None),
+    "tick_rate_hz": ("[Hz] staleness check rate (read-only)", (1.0, 1000.0)),
+    "speed": ("[m/s] cruise speed sent with track_path", (0.001, 2.0)),
+    "coverage__length": ("[m] coverage rectangle length along the start heading", (0.001, 1000.0)),
+    "coverage__width": ("[m] coverage rectangle width to the left (0 = one lane)", (0.0, 1000.0)),
+    "coverage__lane_spacing": ("[m] distance between coverage lanes", (0.001, 1000.0)),
+    "coverage__step": ("[m] distance between path points", (0.001, 1000.0)),
+    "rear_follow_offset_m": ("[m] rear foot target behind the front foot (in foot_front) for the follow step",
+                             (0.0, 2.0)),
+    "magnet_timeout_service_s": ("[s] timeout_s sent with each set_magnet_mode request", (0.1, 60.0)),
+    "server_wait_s": ("[s] how long a goal waits for its action server before it fails", (0.0, 60.0)),
+}
+
+
+def _ros_name(field_name: str) -> str:
+    return field_name.replace("__", ".")
+
+
+def _stamp_s(stamp) -> float:
+    return stamp.sec + stamp.nanosec * 1e-9
+
+
+class SwitchingControllerNode(Node):
+    """The switching controller node (see the module docstring)."""
+
+    def __init__(self, **kwargs) -> None:
+        super().__init__("switching_controller", **kwargs)
+        defaults = SwitchingParams()
+        for f in fields(SwitchingParams):
+            text, rng = _DESCRIPTIONS[f.name]
+            desc = ParameterDescriptor(description=text, read_only=(f.name == "tick_rate_hz"))
+            if rng is not None and f.type in ("int", int):
+                desc.integer_range = [IntegerRange(from_value=rng[0], to_value=rng[1], step=1)]
+            elif rng is not None:
+                desc.floating_point_range = [FloatingPointRange(from_value=float(rng[0]), to_value=float(rng[1]))]
+            self.declare_parameter(_ros_name(f.name), getattr(defaults, f.name), desc)
+        values = {f.name: self.get_parameter(_ros_name(f.name)).value for f in fields(SwitchingParams)}
+        self.params = SwitchingParams(**values).validate()
+        self.machine = SwitchingMachine(self.params.machine_config())
+        self.add_on_set_parameters_callback(self._on_set_parameters)
+
+        sensor_qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)
+        latched = QoSProfile(depth=10, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+        self.mode_pub = self.create_publisher(RobotMode, "robot_mode", latched)
+        self.create_subscription(SurfaceAssessment, "surface_assessment", self._on_assessment, sensor_qos)
+        self.create_subscription(MagnetState, "magnet_state", self._on_magnet, sensor_qos)
+        self.create_subscription(Odometry, "odom", self._on_odom, sensor_qos)
+        self.path_client = ActionClient(self, TrackPath, "track_path")
+        self.jump_client = ActionClient(self, InchwormJump, "inchworm_jump")
+        self.magnet_client = self.create_client(SetMagnetMode, "set_magnet_mode")
+        self.create_service(Trigger, "start_mission", self._srv(Start))
+        self.create_service(Trigger, "pause_mission", self._srv(Pause))
+        self.create_service(Trigger, "resume_mission", self._srv(Resume))
+        self.create_service(Trigger, "abort_mission", self._srv(Abort))
+
+        self._odom: Odometry | None = None
+        self._path = None
+        self._path_index = 0
+        self._handles: dict[int, object] = {}  # token -> accepted goal handle
+        self._cancelled: set[int] = set()  # tokens cancelled before their goal was accepted
+        self._pending: list[tuple[float, object]] = []  # (deadline, command) waiting for a server
+        self._magnet_calls: dict[int, float] = {}  # token -> deadline of the call in flight
+        self.create_timer(1.0 / self.params.tick_rate_hz, self._on_tick)
+        self._publish_mode(State.IDLE, State.IDLE, "startup", "node started")
+        self.get_logger().info(f"switching_controller up: k={self.params.debounce}, "
+                               f"perception timeout {self.params.perception_timeout_s} s")
+
+    # -- helpers -------------------------------------------------------------------------------
+    def _now(self) -> float:
+        return self.get_clock().now().nanoseconds * 1e-9
+
+    def _publish_mode(self, state: State, previous: State, event: str, reason: str) -> None:
+        msg = RobotMode()
+        msg.header.stamp = self.get_clock().now().to_msg()
+        msg.state = int(state)
+        msg.previous_state = int(previous)
+        msg.state_name = state.name
+        msg.event = event
+        msg.reason = reason
+        self.mode_pub.publish(msg)
+
+    def _feed(self, event) -> Outcome | None:
+        try:
+            out = self.machine.handle(event)
+        except EventError as exc:
+            self.get_logger().warn(f"dropped an input the state machine refused: {exc} ({event!r})")
+            return None
+        t = out.transition
+        if t is not None:
+            line = f"{t.previous_state.name} -> {t.state.name} [{t.event}]: {t.reason}"
+            # (rclpy refuses one call site logging at two severities: two call sites)
+            if t.state == State.HOLD:
+                self.get_logger().warn(line)
+            else:
+                self.get_logger().info(line)
+            self._publish_mode(t.state, t.previous_state, t.event, t.reason)
+        for cmd in out.commands:
+            self._execute(cmd)
+        return out
+
+    def _srv(self, event_type):
+        def handler(request, response):
+            if event_type is Start and not self.path_client.server_is_ready():
+                response.success = False
+                response.message = "cannot start: the track_path action server is not available"
+                return response
+            out = self._feed(event_type(self._now()))
+            response.success = bool(out and out.accepted)
+            response.message = out.message if out else "refused"
+            return response
+
+        return handler
+
+    # -- parameters ----------------------------------------------------------------------------
+    def _on_set_parameters(self, params) -> SetParametersResult:
+        names = {_ros_name(f.name): f.name for f in fields(SwitchingParams)}
+        changes = {}
+        for p in params:
+            if p.name not in names:
+                continue
+            if p.name == "tick_rate_hz":
+                return SetParametersResult(successful=False, reason="tick_rate_hz is read-only")
+            changes[names[p.name]] = p.value
+        try:
+            new = replace(self.params, **changes).validate()
+        except (ConfigError, PathError, TypeError) as exc:
+            self.get_logger().warn(f"refused parameter update {changes}: {exc}")
+            return SetParametersResult(successful=False, reason=str(exc))
+        self.params = new
+        self.machine.set_config(new.machine_config())
+        return SetParametersResult(successful=True)
+
+    # -- inputs --------------------------------------------------------------------------------
+    def _on_assessment(self, msg: SurfaceAssessment) -> None:
+        now = self._now()
+        stamp = _stamp_s(msg.header.stamp)
+        if stamp == 0.0:
+            stamp = now  # an unstamped assessment is taken as captured on arrival
+        pose = PoseStamped()
+        pose.header = msg.header
+        pose.pose = msg.foot_pose
+        self._feed(Assessment(now, stamp, msg.mode, bool(msg.foot_pose_valid), pose, msg.reason))
+
+    def _on_magnet(self, msg: MagnetState) -> None:
+        self._feed(MagnetUpdate(self._now(), msg.foot, msg.mode, bool(msg.on_surface), msg.fault))
+
+    def _on_odom(self, msg: Odometry) -> None:
+        p = msg.pose.pose.position
+        if not all(math.isfinite(v) for v in (p.x, p.y, p.z)):
+            self.get_logger().warn(f"dropped odom with a non-finite position ({p.x}, {p.y}, {p.z})")
+            return
+        self._odom = msg
+        self._feed(OdomUpdate(self._now()))
+
+    def _on_tick(self) -> None:
+        now = self._now()
+        # Commands still waiting for their server: send, or fail at the deadline.
+        pending, self._pending = self._pending, []
+        for deadline, cmd in pending:
+            self._execute(cmd, deadline)
+        for token, deadline in list(self._magnet_calls.items()):
+            if now > deadline:
+                del self._magnet_calls[token]
+                self._feed(MagnetCommandFinished(now, token, False, "set_magnet_mode did not answer"))
+        self._feed(Tick(now))
+
+    # -- commands ------------------------------------------------------------------------------
+    def _execute(self, cmd, deadline: float | None = None) -> None:
+        now = self._now()
+        if deadline is None:
+            deadline = now + self.params.server_wait_s
+        if isinstance(cmd, SendPath):
+            self._send_path(cmd, now, deadline)
+        elif isinstance(cmd, SendJump):
+            self._send_jump(cmd, now, deadline)
+        elif isinstance(cmd, (CancelPath, CancelJump)):
+            self._cancel(cmd.token)
+        elif isinstance(cmd, SetMagnets):
+            self._set_magnets(cmd, 0, now)
+
+    def _cancel(self, token: int) -> None:
+        self._pending = [(d, c) for d, c in self._pending if c.token != token]
+        handle = self._handles.pop(token, None)
+        if handle is not None:
+            handle.cancel_goal_async()
+        else:
+            self._cancelled.add(token)
+
+    def _build_path(self, restart: bool) -> Path:
+        odom = self._odom
+        x = y = yaw = 0.0
+        frame = "odom"
+        if odom is not None:
+            p, q = odom.pose.pose.position, odom.pose.pose.orientation
+            x, y = p.x, p.y
+            yaw = math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
+            frame = odom.header.frame_id or "odom"
+        if restart or self._path is None:
+            self._path = coverage_path(self.params.coverage(), x, y, yaw)
+            self._path_index = 0
+            pts = self._path
+        else:
+            self._path_index, pts = remaining_path(self._path, x, y, self._path_index)
+        msg = Path()
+        msg.header.frame_id = frame
+        msg.header.stamp = self.get_clock().now().to_msg()
+        for px, py, pyaw in pts:
+            ps = PoseStamped()
+            ps.header = msg.header
+            ps.pose.position.x = float(px)
+            ps.pose.position.y = float(py)
+            ps.pose.orientation.z = math.sin(pyaw / 2.0)
+            ps.pose.orientation.w = math.cos(pyaw / 2.0)
+            msg.poses.append(ps)
+        return msg
+
+    def _send_path(self, cmd: SendPath, now: float, deadline: float) -> None:
+        if not self.path_client.server_is_ready():
+            if now < deadline:
+                self._pending.append((deadline, cmd))
+            else:
+                self._feed(PathFinished(now, cmd.token, False, "track_path action server not available"))
+            return
+        goal = TrackPath.Goal()
+        try:
+            goal.path = self._build_path(cmd.restart)
+        except PathError as exc:
+            self.get_logger().error(f"cannot build the coverage path: {exc}")
+            self._feed(PathFinished(now, cmd.token, False, f"no path: {exc}"))
+            return
+        goal.speed = float(self.params.speed)
+        self.get_logger().info(f"track_path goal {cmd.token}: {len(goal.path.poses)} points "
+                               f"({'new coverage' if cmd.restart else 'rest of the path'})")
+        fut = self.path_client.send_goal_async(goal)
+        fut.add_done_callback(lambda f: self._on_accepted(f, cmd.token, PathFinished, "track_path"))
+
+    def _send_jump(self, cmd: SendJump, now: float, deadline: float) -> None:
+        if not self.jump_client.server_is_ready():
+            if now < deadline:
+                self._pending.append((deadline, cmd))
+            else:
+                self._feed(JumpFinished(now, cmd.token, False, "inchworm_jump action server not available"))
+            return
+        goal = InchwormJump.Goal()
+        goal.moving_foot = int(cmd.moving_foot)
+        goal.plan_only = False
+        if cmd.foot_pose is not None:
+            goal.target_foot_pose = cmd.foot_pose
+        else:
+            # The follow step: the rear foot lands behind the front one, in the front foot's frame.
+            target = PoseStamped()
+            target.header.frame_id = "foot_front" if cmd.moving_foot == Foot.REAR else "foot_rear"
+            target.header.stamp = self.get_clock().now().to_msg()
+            target.pose = Pose()
+            target.pose.position.x = -self.params.rear_follow_offset_m
+            target.pose.orientation.w = 1.0
+            goal.target_foot_pose = target
+        self.get_logger().info(f"inchworm_jump goal {cmd.token}: step {cmd.step}, moving foot "
+                               f"{Foot(cmd.moving_foot).name} to {goal.target_foot_pose.header.frame_id} "
+                               f"({goal.target_foot_pose.pose.position.x:.3f}, "
+                               f"{goal.target_foot_pose.pose.position.y:.3f}, "
+                               f"{goal.target_foot_pose.pose.position.z:.3f})")
+        fut = self.jump_client.send_goal_async(goal, feedback_callback=self._on_jump_feedback)
+        fut.add_done_callback(lambda f: self._on_accepted(f, cmd.token, JumpFinished, "inchworm_jump"))
+
+    def _on_jump_feedback(self, fb) -> None:
+        self.get_logger().debug(f"jump phase {fb.feedback.phase} {fb.feedback.progress:.2f}")
+
+    def _on_accepted(self, future, token: int, event_type, what: str) -> None:
+        now = self._now()
+        handle = future.result() if future.exception() is None else None
+        if handle is None or not handle.accepted:
+            self._cancelled.discard(token)
+            why = f"{what} goal rejected" if handle is not None else f"{what}: {future.exception()}"
+            self._feed(event_type(now, token, False, why))
+            return
+        if token in self._cancelled:
+            self._cancelled.discard(token)
+            handle.cancel_goal_async()
+            return
+        self._handles[token] = handle
+        handle.get_result_async().add_done_callback(lambda f: self._on_result(f, token, event_type, what))
+
+    def _on_result(self, future, token: int, event_type, what: str) -> None:
+        self._handles.pop(token, None)
+        now = self._now()
+        if future.exception() is not None:
+            self._feed(event_type(now, token, False, f"{what}: {future.exception()}"))
+            return
+        res = future.result()
+        status = res.status
+        ok = status == GoalStatus.STATUS_SUCCEEDED and bool(res.result.success)
+        names = {GoalStatus.STATUS_SUCCEEDED: "succeeded", GoalStatus.STATUS_ABORTED: "aborted",
+                 GoalStatus.STATUS_CANCELED: "cancelled"}
+        message = f"{names.get(status, f'status {status}')}: {res.result.message}"
+        self._feed(event_type(now, token, ok, message))
+
+    def _set_magnets(self, cmd: SetMagnets, i: int, now: float) -> None:
+        """Command the feet one after the other; stop at the first refusal."""
+        if i >= len(cmd.feet):
+            self._magnet_calls.pop(cmd.token, None)
+            self._feed(MagnetCommandFinished(now, cmd.token, True, "all feet reached the mode"))
+            return
+        if cmd.mode == MagnetMode.UNTOUCHED and self.machine.active_magnet_token != cmd.token:
+            # The release was superseded (a HOLD came in between): release nothing more.
+            self._magnet_calls.pop(cmd.token, None)
+            self.get_logger().warn(f"release of {[Foot(f).name for f in cmd.feet[i:]]} dropped: superseded")
+            return
+        if not self.magnet_client.service_is_ready():
+            self._magnet_calls.pop(cmd.token, None)
+            self._feed(MagnetCommandFinished(now, cmd.token, False, "set_magnet_mode service not available"))
+            return
+        req = SetMagnetMode.Request()
+        req.foot = int(cmd.feet[i])
+        req.mode = int(cmd.mode)
+        req.setpoint_mm = -1.0
+        req.timeout_s = float(self.params.magnet_timeout_service_s)
+        self._magnet_calls[cmd.token] = now + self.params.magnet_timeout_service_s + 2.0
+        fut = self.magnet_client.call_async(req)
+        fut.add_done_callback(lambda f: self._on_magnet_answer(f, cmd, i))
+
+    def _on_magnet_answer(self, future, cmd: SetMagnets, i: int) -> None:
+        now = self._now()
+        if cmd.token not in self._magnet_calls:
+            return  # timed out already
+        foot = Foot(cmd.feet[i]).name
+        if future.exception() is not None:
+            self._magnet_calls.pop(cmd.token, None)
+            self._feed(MagnetCommandFinished(now, cmd.token, False, f"{foot}: {future.exception()}"))
+            return
+        res = future.result()
+        if not res.success:
+            self._magnet_calls.pop(cmd.token, None)
+            self.get_logger().warn(f"set_magnet_mode {MagnetMode(cmd.mode).name} on {foot} refused: {res.message}")
+            self._feed(MagnetCommandFinished(now, cmd.token, False, f"{foot}: {res.message}"))
+            return
+        self._set_magnets(cmd, i + 1, now)
+
+
+def main(args=None) -> None:
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = SwitchingControllerNode()
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == "__main__":
+    main()

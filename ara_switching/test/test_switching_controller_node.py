@@ -1,0 +1,130 @@
+"""switching_controller over DDS: the node in its own process, fake servers in the test process."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import pytest
+from ara_msgs.msg import MagnetState, SurfaceAssessment
+from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+from rcl_interfaces.srv import SetParameters
+from std_srvs.srv import Trigger
+
+from ara_harness import wait_until
+
+sys.path.insert(0, str(Path(__file__).parent))
+from fake_robot import FakeRobot  # noqa: E402
+
+CONFIG = Path(__file__).resolve().parents[1] / "config" / "switching_controller.yaml"
+FAST = {"debounce": 3, "server_wait_s": 3.0}
+
+
+@pytest.fixture
+def robot(ros):
+    fake = FakeRobot(ros)
+    try:
+        yield fake
+    finally:
+        fake.close()
+
+
+def call(ros, name: str):
+    return ros.call(ros.client(Trigger, name), Trigger.Request(), timeout=10)
+
+
+def start(ros, robot) -> None:
+    # The node must have discovered the fake track_path server: start is refused until then.
+    wait_until(lambda: call(ros, "start_mission").success, 15, interval=0.2, message="start refused")
+    robot.wait_state("MOBILE")
+
+
+def test_mission_cycle_mobile_assess_inchworm_mobile_done(ros, launch_node, robot):
+    launch_node("switching_controller", params_file=CONFIG, params=FAST)
+    robot.wait_state("IDLE")  # latched initial state
+    start(ros, robot)
+    wait_until(lambda: robot.path_goals, 10, message="no track_path goal")
+    goal = robot.path_goals[0]
+    assert len(goal.path.poses) > 10 and goal.path.header.frame_id == "odom"
+    assert goal.speed == pytest.approx(0.05)
+
+    robot.assessment_mode = SurfaceAssessment.INCHWORM  # an edge ahead with a foothold below
+    robot.wait_state("ASSESS")
+    assert robot.path_cancelled.wait(5), "the path goal was not cancelled when the robot stopped"
+    robot.wait_state("INCHWORM")
+    wait_until(lambda: len(robot.jump_goals) >= 2, 10, message="the two jump steps never came")
+    front, rear = robot.jump_goals[:2]
+    assert front.moving_foot == 0 and front.target_foot_pose.header.frame_id == "base_link"
+    assert front.target_foot_pose.pose.position.x == pytest.approx(0.35)
+    assert rear.moving_foot == 1 and rear.target_foot_pose.header.frame_id == "foot_front"
+
+    robot.assessment_mode = SurfaceAssessment.MOBILE
+    robot.wait_state("MOBILE", timeout=10)  # after the jump: magnets released, new coverage path
+    wait_until(lambda: len(robot.path_goals) >= 2, 10, message="no path after the jump")
+    # both feet were TOUCHED by the jump: released one after the other before driving
+    assert robot.magnet_requests[-2:] == [(0, MagnetState.UNTOUCHED), (1, MagnetState.UNTOUCHED)]
+    robot.path_outcome.set()
+    done = robot.wait_state("DONE")
+    assert done.event == "path_done"
+    names = robot.states()
+    assert names[names.index("MOBILE"):] == ["MOBILE", "ASSESS", "INCHWORM", "MOBILE", "DONE"]
+
+
+def test_stale_perception_holds_and_resume_needs_fresh_input(ros, launch_node, robot):
+    launch_node("switching_controller", params_file=CONFIG, params=FAST)
+    start(ros, robot)
+    robot.magnet_requests.clear()
+    robot.assessment_mode = None  # the camera stops
+    hold = robot.wait_state("HOLD", timeout=5)
+    assert hold.event == "stale_input" and "surface_assessment" in hold.reason
+    assert robot.path_cancelled.wait(5)
+    # magnets held: TOUCHED on both feet
+    wait_until(lambda: sorted(robot.magnet_requests) == [(0, 1), (1, 1)], 5, message=str(robot.magnet_requests))
+    res = call(ros, "resume_mission")
+    assert not res.success and "stale" in res.message
+    robot.assessment_mode = SurfaceAssessment.MOBILE
+    wait_until(lambda: call(ros, "resume_mission").success, 5, interval=0.1)
+    robot.wait_state("ASSESS")
+    robot.wait_state("MOBILE", timeout=5)
+    assert call(ros, "abort_mission").success
+    assert robot.wait_state("IDLE").event == "abort"
+
+
+def test_refused_release_holds_with_nothing_released(ros, launch_node, robot):
+    robot.feet[0][0] = robot.feet[1][0] = MagnetState.TOUCHED
+    robot.refuse_release = True
+    launch_node("switching_controller", params_file=CONFIG, params=FAST)
+    wait_until(lambda: call(ros, "start_mission").success, 15, interval=0.2)
+    hold = robot.wait_state("HOLD", timeout=5)
+    assert hold.event == "magnet_refused" and "interlock" in hold.reason
+    # exactly one release was tried (refused) and no second foot was ever asked to release
+    assert [r for r in robot.magnet_requests if r[1] == MagnetState.UNTOUCHED] == [(0, MagnetState.UNTOUCHED)]
+    assert all(f[0] == MagnetState.TOUCHED for f in robot.feet.values())
+    assert not robot.path_goals  # never drove
+
+
+def test_failed_jump_and_magnet_fault_hold(ros, launch_node, robot):
+    launch_node("switching_controller", params_file=CONFIG, params=FAST)
+    robot.jump_success = False
+    start(ros, robot)
+    robot.assessment_mode = SurfaceAssessment.INCHWORM
+    hold = robot.wait_state("HOLD", timeout=10)
+    assert hold.event == "jump_failed" and "no IK solution" in hold.reason
+    # a fault report while held keeps HOLD; resume is refused while it lasts
+    robot.feet[1][2] = "stalled motor"
+    wait_until(lambda: "stalled motor" in call(ros, "resume_mission").message, 5, interval=0.1)
+
+
+def test_bad_parameter_update_is_refused(ros, launch_node, robot):
+    launch_node("switching_controller", params_file=CONFIG, params=FAST)
+    client = ros.client(SetParameters, "/switching_controller/set_parameters")
+
+    def set_param(name, kind, **value):
+        req = SetParameters.Request()
+        req.parameters = [Parameter(name=name, value=ParameterValue(type=kind, **value))]
+        return ros.call(client, req).results[0]
+
+    bad = set_param("coverage.step", ParameterType.PARAMETER_DOUBLE, double_value=5.0)  # > length 1.0
+    assert not bad.successful and "step" in bad.reason
+    assert not set_param("tick_rate_hz", ParameterType.PARAMETER_DOUBLE, double_value=5.0).successful
+    assert set_param("debounce", ParameterType.PARAMETER_INTEGER, integer_value=2).successful

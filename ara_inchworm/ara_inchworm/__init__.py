@@ -1,0 +1,1 @@
+"""ARA inch-worm: robot model, IK, collision checking, OMPL planning and the jump sequence."""

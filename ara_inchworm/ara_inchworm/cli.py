@@ -1,0 +1,188 @@
+"""Command-line tools: ``ara-plan-jump`` (plan one jump from a scene file) and ``ara-worm-bench``.
+
+ara-plan-jump --scene SCENE.json [--seed S] [--json]
+    SCENE = {"standing_surface": BOX, "target_surface": BOX, "obstacles": [BOX, ...],
+             "target_foot_pose": {"position": [x, y, z], "orientation": [qx, qy, qz, qw]},
+             "start_joints": [6]}    BOX = {"center", "orientation", "size": [lx, ly, lz]}, +z face = surface.
+    Prints {"success", "reason", "planning_time_s", "trajectory": {"joint_names", "points": [...]}}.
+    Exit status 0 planned, 1 no plan, 2 bad input.
+
+ara-worm-bench --scenarios N --seed S [--json]
+    Random scenarios; RRTConnect once (the lab's approach) vs the full planner, side by side.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import random
+import sys
+import time
+
+import numpy as np
+
+from .configurations import P_CONV
+from .planner import REASON_BAD_INPUT, JumpPlanner, PlannerConfig, PlanResult
+from .robot_model import default_model
+from .scene import Scene, SceneError
+from .validation import validate_jump
+
+
+def _print_json(obj) -> None:
+    sys.stdout.write(json.dumps(obj) + "\n")
+    sys.stdout.flush()
+
+
+def plan_jump_main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="ara-plan-jump", description="Plan one inch-worm foot motion for a scene.")
+    ap.add_argument("--scene", required=True, help="scene JSON file (standing sole frame, metres)")
+    ap.add_argument("--seed", type=int, default=None, help="seed of the IK restarts (OMPL keeps its own)")
+    ap.add_argument("--json", action="store_true", help="print one JSON object")
+    ap.add_argument("--time-limit", type=float, default=None, help="[s] per RRTConnect attempt")
+    args = ap.parse_args(argv)
+    t0 = time.perf_counter()
+    try:
+        scene = Scene.load(args.scene)
+        if scene.target_foot_pose is None:
+            raise SceneError("scene lacks target_foot_pose")
+    except SceneError as exc:
+        res = PlanResult(False, REASON_BAD_INPUT, str(exc), time.perf_counter() - t0)
+        _emit(res, args.json)
+        return 2
+    start = scene.start_joints if scene.start_joints is not None else np.array(P_CONV)
+    cfg = PlannerConfig()
+    if args.time_limit is not None:
+        cfg.attempt_time = args.time_limit
+    res = JumpPlanner(default_model(), cfg).plan(scene, start, scene.target_foot_pose, seed=args.seed)
+    _emit(res, args.json)
+    if res.reason == REASON_BAD_INPUT:
+        return 2
+    return 0 if res.success else 1
+
+
+def _emit(res: PlanResult, as_json: bool) -> None:
+    if as_json:
+        _print_json(res.to_dict())
+        return
+    print(f"{'OK' if res.success else 'FAILED'} ({res.reason}): {res.message}  [{res.planning_time_s:.3f} s]")
+    if res.trajectory is not None:
+        print(f"{len(res.trajectory.times)} points, {res.trajectory.duration:.2f} s, "
+              f"{res.trajectory.path_length():.2f} rad")
+
+
+# ---- benchmark ------------------------------------------------------------------------------------------
+REFERENCE = dict(goal_count=40, goal_ik_timeout=3.0, attempts=6, attempt_time=2.8)
+
+
+def _stats(rows, key) -> dict:
+    solv = [r for r in rows if r["solvable"]]
+    ok = [r for r in solv if r[key]["success"]]
+    times = [r[key]["time"] for r in solv]
+    lengths = [r[key]["length"] for r in ok]
+    return {
+        "scenarios": len(rows),
+        "solvable": len(solv),
+        "success_rate": (len(ok) / len(solv)) if solv else None,
+        "median_time_s": float(np.median(times)) if times else None,
+        "p95_time_s": float(np.percentile(times, 95)) if times else None,
+        "mean_path_length_rad": float(np.mean(lengths)) if lengths else None,
+        "invalid_trajectories": sum(1 for r in rows if r[key]["invalid"]),
+    }
+
+
+def run_benchmark(n: int, seed: int, progress=None) -> dict:
+    """The ``ara-worm-bench`` result dict for ``n`` random scenarios."""
+    from .scenarios import random_scenario
+
+    model = default_model()
+    rng = random.Random(seed)
+    full = JumpPlanner(model)
+    rows = []
+    for i in range(n):
+        sc = random_scenario(model, rng)
+        scene, target, start = sc.scene, sc.scene.target_foot_pose, sc.scene.start_joints
+        row = {"kind": sc.kind}
+        for key, kwargs in (("full", {}),
+                            ("rrtconnect_once", dict(goal_count=1, attempts=1, try_direct=False, check_approach=False,
+                                                     attempt_time=1.0))):
+            res = full.plan(scene, start, target, seed=rng.randrange(1 << 30), **kwargs)
+            invalid = False
+            length = 0.0
+            if res.success:
+                errs = validate_jump(model, scene, res.trajectory, target, start)
+                invalid = bool(errs)
+                length = res.trajectory.path_length()
+            row[key] = {"success": res.success and not invalid, "time": res.planning_time_s, "length": length,
+                        "invalid": invalid, "reason": res.reason}
+        solvable = row["full"]["success"] or row["rrtconnect_once"]["success"]
+        if not solvable:  # a path found by either is proof; otherwise the long reference run decides
+            ref = full.plan(scene, start, target, seed=rng.randrange(1 << 30), **_ref_kwargs(full))
+            solvable = ref.success and not validate_jump(model, scene, ref.trajectory, target, start)
+        row["solvable"] = solvable
+        row["hard"] = _is_hard(full, scene, start, target, rng)
+        rows.append(row)
+        if progress:
+            progress(i, row)
+    out = {}
+    for key in ("full", "rrtconnect_once"):
+        s = _stats(rows, key)
+        s["hard"] = _stats([r for r in rows if r["hard"]], key)
+        out[key] = s
+    out["kinds"] = {k: sum(1 for r in rows if r["kind"] == k) for k in sorted({r["kind"] for r in rows})}
+    out["seed"] = seed
+    return out
+
+
+def _ref_kwargs(planner: JumpPlanner) -> dict:
+    """The reference: every IK goal it finds in 3 s, then six 2.8 s searches (about 20 s in all)."""
+    return dict(goal_count=REFERENCE["goal_count"], goal_timeout=REFERENCE["goal_ik_timeout"],
+                attempts=REFERENCE["attempts"], attempt_time=REFERENCE["attempt_time"])
+
+
+def _is_hard(planner: JumpPlanner, scene, start, target, rng) -> bool:
+    """Hard: the straight joint-space line from the start to every pre-contact IK goal collides."""
+    plan_c, contact_c, _ = planner.checkers(scene)
+    goals, _ = planner.find_goals(scene, target, start, plan_c, contact_c, rng, count=8, timeout=0.3,
+                                  check_approach=False)
+    return bool(goals) and not any(plan_c.motion_valid(start, g[0], planner.config.check_resolution) for g in goals)
+
+
+def worm_bench_main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="ara-worm-bench", description="RRTConnect once vs the full jump planner.")
+    ap.add_argument("--scenarios", type=int, default=50)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--json", action="store_true")
+    args = ap.parse_args(argv)
+    if args.scenarios < 1:
+        ap.error("--scenarios must be >= 1")
+
+    def progress(i, row):
+        if not args.json:
+            print(f"{i:4d} {row['kind']:10s} full={row['full']['success']!s:5s} {row['full']['time']:.3f}s "
+                  f"once={row['rrtconnect_once']['success']!s:5s} {row['rrtconnect_once']['time']:.3f}s "
+                  f"solvable={row['solvable']} hard={row['hard']}", file=sys.stderr)
+
+    res = run_benchmark(args.scenarios, args.seed, progress)
+    if args.json:
+        _print_json(res)
+    else:
+        for key in ("full", "rrtconnect_once"):
+            s = res[key]
+            h = s["hard"]
+            print(f"{key:16s} success {_pct(s['success_rate'])} of {s['solvable']} solvable, median "
+                  f"{_f(s['median_time_s'])} s, p95 {_f(s['p95_time_s'])} s, path {_f(s['mean_path_length_rad'])} rad"
+                  f" | hard: {_pct(h['success_rate'])} of {h['solvable']}")
+    return 0
+
+
+def _pct(v):
+    return "  n/a" if v is None else f"{100 * v:5.1f} %"
+
+
+def _f(v):
+    return "n/a" if v is None or (isinstance(v, float) and math.isnan(v)) else f"{v:.3f}"
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(plan_jump_main())

@@ -1,0 +1,374 @@
+"""Planning the moving foot's motion: OMPL RRTConnect to a pre-contact pose, then a straight approach.
+
+Why this shape (and not the lab's single RRTConnect call to one KDL goal):
+- the goal is a set: several IK solutions of the pre-contact pose (the target lifted along its normal),
+  each of which already passed the approach check (the straight line down to contact, tracked by IK,
+  collision-free), handed to RRTConnect as ``ob.GoalStates``; one bad IK branch no longer sinks a plan;
+- the search is retried a bounded number of times with fresh trees, and a direct joint-space line is
+  tried first (most jumps need no search at all);
+- planning runs against shapes inflated by ``padding``; the final trajectory is re-checked unpadded at a
+  finer resolution, so the straight lines between its points are collision-free;
+- the result is densified (``output_step``) and time-parameterised within the velocity/acceleration
+  limits. A failure carries its reason: unreachable (no IK), in collision, approach blocked, no path.
+"""
+
+from __future__ import annotations
+
+import math
+import random
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+from ompl import base as ob
+from ompl import geometric as og
+from ompl import util as ou
+
+from .collision import CollisionChecker
+from .ik import IKError, IKSolver
+from .robot_model import ArmModel, JointLimitError, make_transform
+from .scene import Scene
+from .trajectory import Trajectory, densify, time_parameterize
+
+ou.setLogLevel(ou.LOG_WARN)
+
+
+class PlanningError(RuntimeError):
+    """Planning failed; ``reason`` is one of the REASON_* codes, the message says why."""
+
+    def __init__(self, reason: str, message: str):
+        super().__init__(f"{reason}: {message}")
+        self.reason = reason
+
+
+REASON_UNREACHABLE = "unreachable"
+REASON_NO_IK = "no_ik"
+REASON_COLLISION = "in_collision"
+REASON_APPROACH = "approach_blocked"
+REASON_NO_PATH = "no_path"
+REASON_BAD_INPUT = "bad_input"
+
+
+@dataclass
+class PlannerConfig:
+    """Planner knobs (units in the names' comments)."""
+
+    precontact_offset: float = 0.04  # [m] pre-contact pose above the target along its normal
+    approach_step: float = 0.005  # [m] IK-tracked step of the straight approach
+    max_approach_joint_step: float = 0.1  # [rad] larger jumps between approach steps = a branch flip
+    goal_count: int = 6  # IK goals (pre-contact configurations) handed to RRTConnect
+    goal_ik_timeout: float = 0.25  # [s] budget to collect the goals
+    yaw_tolerance: float = 0.05  # [rad] free yaw about the target normal when the exact yaw is out of reach
+    attempt_time: float = 0.4  # [s] one RRTConnect call
+    attempts: int = 5  # RRTConnect calls before giving up
+    range: float = 0.0  # [rad] RRTConnect step (0 = OMPL's default)
+    padding: float = 0.005  # [m] inflation of the robot's shapes while planning
+    check_resolution: float = 0.02  # [rad] motion checks while planning
+    verify_resolution: float = 0.01  # [rad] final unpadded check of every trajectory segment
+    output_step: float = 0.05  # [rad] max joint change between output points
+    simplify_time: float = 0.1  # [s]
+    try_direct: bool = True  # try the straight joint-space line before searching
+    max_acceleration: float = 1.0  # [rad/s^2]
+    velocity_scale: float = 1.0  # fraction of the URDF velocity limits
+    contact_depth: float = 0.002  # [m] slack of a touching foot
+    departure: bool = True  # a start whose foot touches a surface first lifts straight off it
+
+
+@dataclass
+class PlanResult:
+    """Outcome of one plan: success, the reason on failure, the timed trajectory, statistics."""
+
+    success: bool
+    reason: str
+    message: str
+    planning_time_s: float
+    trajectory: Trajectory | None = None
+    goals: list[np.ndarray] = field(default_factory=list)
+    attempts: int = 0
+    direct: bool = False
+    transit_path: list[np.ndarray] = field(default_factory=list)
+
+    def to_dict(self) -> dict:
+        """The ``ara-plan-jump`` JSON form."""
+        traj = self.trajectory.to_dict() if self.trajectory is not None else {"joint_names": [], "points": []}
+        return {"success": self.success, "reason": self.reason if not self.success else "ok",
+                "message": self.message, "planning_time_s": self.planning_time_s, "trajectory": traj}
+
+
+def offset_along_normal(target: np.ndarray, distance: float) -> np.ndarray:
+    """The tip pose moved ``distance`` [m] out of the surface (the tip's z points into it)."""
+    out = target.copy()
+    out[:3, 3] = target[:3, 3] - target[:3, 2] * distance
+    return out
+
+
+class JumpPlanner:
+    """Plans a collision-free, timed motion of the moving foot onto a target pose in a scene."""
+
+    def __init__(self, model: ArmModel, config: PlannerConfig | None = None, ik: IKSolver | None = None):
+        self.model = model
+        self.config = config or PlannerConfig()
+        self.ik = ik or IKSolver(model)
+
+    # ---- pieces -----------------------------------------------------------------------------------
+    def checkers(self, scene: Scene):
+        """(planning checker: padded, no contact; contact checker: unpadded, foot may touch either surface)."""
+        c = self.config
+        plan = CollisionChecker(self.model, scene, padding=c.padding)
+        contact = CollisionChecker(self.model, scene, padding=0.0, allow_contact=("target_surface", "standing_surface"),
+                                   contact_depth=c.contact_depth)
+        exact = CollisionChecker(self.model, scene, padding=0.0)
+        return plan, contact, exact
+
+    def straight_line(self, q_start, pose_start: np.ndarray, pose_end: np.ndarray, validity) -> list[np.ndarray] | None:
+        """IK-tracked straight Cartesian line (fixed orientation) from ``q_start``; None when it breaks.
+
+        Each step is solved from the previous solution (one seed, exact orientation) and must be valid
+        per ``validity`` and move no joint more than ``max_approach_joint_step``.
+        """
+        c = self.config
+        d = float(np.linalg.norm(pose_end[:3, 3] - pose_start[:3, 3]))
+        n = max(1, int(math.ceil(d / c.approach_step)))
+        qs = [np.asarray(q_start, float)]
+        for k in range(1, n + 1):
+            t = pose_start.copy()
+            t[:3, 3] = pose_start[:3, 3] + (pose_end[:3, 3] - pose_start[:3, 3]) * (k / n)
+            try:
+                res = self.ik.solve(t, seed=qs[-1], accept_flip=False, timeout=1e-4)
+            except IKError:
+                return None
+            if res.restarts > 0 or np.max(np.abs(res.q - qs[-1])) > c.max_approach_joint_step:
+                return None  # jumped to another branch: not a straight, continuous motion
+            if not validity(res.q):
+                return None
+            qs.append(res.q)
+        return qs
+
+    def approach_from(self, q_pre, target: np.ndarray, contact_checker: CollisionChecker):
+        """The approach from a pre-contact configuration down to contact, or None."""
+        pre = self.model.fk(np.asarray(q_pre, float))
+        end = pre.copy()
+        # Keep the orientation reached at the pre-contact pose (its yaw may be freed), go to the target point
+        # lifted by nothing along the same normal.
+        end[:3, 3] = target[:3, 3] + (pre[:3, 3] - offset_along_normal(target, self.config.precontact_offset)[:3, 3])
+        return self.straight_line(q_pre, pre, end, contact_checker.is_valid)
+
+    def find_goals(self, scene: Scene, target: np.ndarray, q_start, plan_checker: CollisionChecker,
+                   contact_checker: CollisionChecker, rng: random.Random, count: int | None = None,
+                   timeout: float | None = None, check_approach: bool = True):
+        """Pre-contact configurations (with their approaches) that pass the checks.
+
+        Returns (list of (q_pre, approach list)), diagnostic dict.
+        """
+        c = self.config
+        count = c.goal_count if count is None else count
+        timeout = c.goal_ik_timeout if timeout is None else timeout
+        pre = offset_along_normal(target, c.precontact_offset)
+        diag = {"ik_solutions": 0, "in_collision": 0, "approach_blocked": 0, "collision_pair": None,
+                "free_yaw": False}
+        goals = []
+
+        def accept(q):
+            diag["ik_solutions"] += 1
+            hit = plan_checker.first_collision(q)
+            if hit is not None:
+                diag["in_collision"] += 1
+                diag["collision_pair"] = hit
+                return False
+            if check_approach:
+                app = self.approach_from(q, target, contact_checker)
+                if app is None:
+                    diag["approach_blocked"] += 1
+                    return False
+                goals.append((np.asarray(q, float), app))
+            else:
+                goals.append((np.asarray(q, float), None))  # approach computed after the transit
+            return True
+
+        t0 = time.perf_counter()
+        self.ik.solve_many(pre, count, seed=q_start, yaw_tolerance=0.0, timeout=timeout * 0.5, rng=rng, accept=accept)
+        if not goals and c.yaw_tolerance > 0:
+            diag["free_yaw"] = True
+            left = max(timeout - (time.perf_counter() - t0), 0.02)
+            self.ik.solve_many(pre, count, seed=q_start, yaw_tolerance=c.yaw_tolerance, timeout=left, rng=rng,
+                               accept=accept)
+        return goals, diag
+
+    # ---- the whole plan ---------------------------------------------------------------------------------
+    def plan(self, scene: Scene, start, target: np.ndarray, seed: int | None = None, *, goal_count: int | None = None,
+             attempts: int | None = None, attempt_time: float | None = None, try_direct: bool | None = None,
+             check_approach: bool = True, goal_timeout: float | None = None) -> PlanResult:
+        """Plan from joints ``start`` to the tip pose ``target`` (4x4) in ``scene``; never raises for a
+        failed plan (the result carries the reason), raises PlanningError only for malformed input."""
+        c = self.config
+        t0 = time.perf_counter()
+        rng = random.Random(seed)
+        attempts = c.attempts if attempts is None else attempts
+        attempt_time = c.attempt_time if attempt_time is None else attempt_time
+        try_direct = c.try_direct if try_direct is None else try_direct
+
+        def fail(reason, msg, **kw):
+            return PlanResult(False, reason, msg, time.perf_counter() - t0, **kw)
+
+        try:
+            q0 = self.model.check_joints(start)
+        except JointLimitError as exc:
+            return fail(REASON_BAD_INPUT, f"start joints: {exc}")
+        target = np.asarray(target, float)
+        if target.shape != (4, 4) or not np.all(np.isfinite(target)):
+            return fail(REASON_BAD_INPUT, "target pose is not a finite 4x4 transform")
+        plan_checker, contact_checker, exact_checker = self.checkers(scene)
+
+        # The start: valid as is, or lying on a surface (then lift straight off it first).
+        prefix: list[np.ndarray] = [q0]
+        labels = ["start"]
+        if not plan_checker.is_valid(q0):
+            hit = exact_checker.first_collision(q0)
+            lifted = None
+            if c.departure and contact_checker.is_valid(q0):
+                tip = self.model.fk(q0)
+                lifted = self.straight_line(q0, tip, offset_along_normal(tip, c.precontact_offset),
+                                            contact_checker.is_valid)
+                if lifted is not None and not plan_checker.is_valid(lifted[-1]):
+                    lifted = None
+            if lifted is None:
+                if hit is None:
+                    hit = plan_checker.first_collision(q0)
+                return fail(REASON_COLLISION, f"start configuration in collision: {hit[0]} with {hit[1]}")
+            prefix = lifted
+            labels = ["start"] + ["departure"] * (len(lifted) - 1)
+        q_from = prefix[-1]
+
+        # Quick reachability test: the target must lie within the arm's reach at all.
+        reach = _max_reach(self.model)
+        base = self.model.link_frames(np.zeros(self.model.dof))[1][:3, 3]
+        if np.linalg.norm(target[:3, 3] - base) > reach + 1e-3:
+            return fail(REASON_UNREACHABLE, f"target {np.round(target[:3, 3], 3).tolist()} is "
+                        f"{np.linalg.norm(target[:3, 3] - base):.3f} m from J1, beyond the reach {reach:.3f} m")
+        goals, diag = self.find_goals(scene, target, q_from, plan_checker, contact_checker, rng, count=goal_count,
+                                      timeout=goal_timeout, check_approach=check_approach)
+        if not goals:
+            if diag["ik_solutions"] == 0:
+                return fail(REASON_NO_IK, "no IK solution for the pre-contact pose within the joint limits "
+                            f"(exact yaw and +-{math.degrees(c.yaw_tolerance):.1f} deg free yaw)")
+            if diag["in_collision"] == diag["ik_solutions"]:
+                pair = diag["collision_pair"]
+                return fail(REASON_COLLISION, f"all {diag['ik_solutions']} IK solutions of the pre-contact pose "
+                            f"are in collision (e.g. {pair[0]} with {pair[1]})")
+            return fail(REASON_APPROACH, f"{diag['ik_solutions']} IK solutions, none with a collision-free "
+                        f"straight approach ({diag['approach_blocked']} blocked)")
+
+        # Transit: direct line or RRTConnect to the set of goals.
+        transit = None
+        used_goal = None
+        n_attempts = 0
+        direct = False
+        if try_direct:
+            for q_goal, app in sorted(goals, key=lambda g: float(np.linalg.norm(g[0] - q_from))):
+                if plan_checker.motion_valid(q_from, q_goal, c.check_resolution):
+                    transit, used_goal, direct = [q_from, q_goal], (q_goal, app), True
+                    break
+        if transit is None:
+            for _ in range(max(1, attempts)):
+                n_attempts += 1
+                path = self._rrt_connect(q_from, [g[0] for g in goals], plan_checker, attempt_time)
+                if path is None:
+                    continue
+                end = path[-1]
+                k = int(np.argmin([np.linalg.norm(end - g[0]) for g in goals]))
+                transit, used_goal = path, goals[k]
+                break
+        if transit is None:
+            return fail(REASON_NO_PATH, f"RRTConnect found no collision-free path to {len(goals)} goal(s) in "
+                        f"{n_attempts} attempt(s) of {attempt_time:.2f} s", goals=[g[0] for g in goals],
+                        attempts=n_attempts)
+
+        # Assemble: departure + transit + approach, densify, verify unpadded, time.
+        approach = used_goal[1]
+        if approach is None:
+            approach = self.approach_from(used_goal[0], target, contact_checker)
+            if approach is None:
+                return fail(REASON_APPROACH, "the straight approach from the reached pre-contact pose is blocked",
+                            goals=[g[0] for g in goals], attempts=n_attempts)
+        waypoints = list(prefix) + list(transit[1:]) + list(approach[1:])
+        wl = labels + ["transit"] * (len(transit) - 1) + ["approach"] * (len(approach) - 1)
+        dense, idx = densify(waypoints, c.output_step)
+        dense_labels = []
+        for i in range(len(waypoints)):
+            lo = idx[i - 1] + 1 if i > 0 else 0
+            dense_labels += [wl[i]] * (idx[i] - lo + 1)
+        bad = self.verify(dense, dense_labels, plan_checker=exact_checker, contact_checker=contact_checker)
+        if bad is not None:
+            return fail(REASON_NO_PATH, f"trajectory failed the final unpadded check at point {bad}",
+                        goals=[g[0] for g in goals], attempts=n_attempts)
+        vmax = self.model.velocity * c.velocity_scale
+        traj = time_parameterize(dense, vmax, c.max_acceleration, joint_names=self.model.joint_names,
+                                 labels=dense_labels)
+        return PlanResult(True, "ok", f"planned: {'direct line' if direct else f'RRTConnect ({n_attempts} attempt(s))'}"
+                          f", {len(goals)} goal(s), {len(traj.times)} points, {traj.duration:.1f} s",
+                          time.perf_counter() - t0, traj, [g[0] for g in goals], n_attempts, direct, transit)
+
+    def verify(self, points, labels, plan_checker: CollisionChecker, contact_checker: CollisionChecker):
+        """Index of the first segment that is not collision-free (unpadded, fine resolution), or None.
+
+        Contact of the moving foot with a surface is allowed only on departure/approach segments.
+        """
+        res = self.config.verify_resolution
+        for i in range(len(points) - 1):
+            # Touching is allowed only while lifting off (departure) or going down to contact (approach).
+            touching = labels[i + 1] in ("departure", "approach")
+            checker = contact_checker if touching else plan_checker
+            if not checker.motion_valid(points[i], points[i + 1], res):
+                return i
+        return None
+
+    def _rrt_connect(self, q_from, goal_qs, checker: CollisionChecker, time_limit: float):
+        """One RRTConnect call from ``q_from`` to any of ``goal_qs``; the simplified path or None."""
+        c = self.config
+        dof = self.model.dof
+        space = ob.RealVectorStateSpace(dof)
+        bounds = ob.RealVectorBounds(dof)
+        for i in range(dof):
+            bounds.setLow(i, float(self.model.lower[i]))
+            bounds.setHigh(i, float(self.model.upper[i]))
+        space.setBounds(bounds)
+        ss = og.SimpleSetup(space)
+
+        def valid(state):
+            return checker.is_valid([state[i] for i in range(dof)])
+
+        ss.setStateValidityChecker(valid)
+        si = ss.getSpaceInformation()
+        si.setStateValidityCheckingResolution(c.check_resolution / space.getMaximumExtent())
+        start = space.allocState()
+        for i in range(dof):
+            start[i] = float(q_from[i])
+        ss.setStartState(start)
+        goal = ob.GoalStates(si)
+        for q in goal_qs:
+            g = space.allocState()
+            for i in range(dof):
+                g[i] = float(q[i])
+            goal.addState(g)
+        ss.setGoal(goal)
+        planner = og.RRTConnect(si)
+        if c.range > 0:
+            planner.setRange(c.range)
+        ss.setPlanner(planner)
+        status = ss.solve(time_limit)
+        if not ss.haveExactSolutionPath() or not bool(status):
+            return None
+        if c.simplify_time > 0:
+            ss.simplifySolution(c.simplify_time)
+        path = ss.getSolutionPath()
+        out = [np.array([path.getState(k)[i] for i in range(dof)]) for k in range(path.getStateCount())]
+        out[0] = np.asarray(q_from, float)
+        return out
+
+
+def _max_reach(model: ArmModel) -> float:
+    """Upper bound of the distance J1 -> tip: the sum of the link offsets after J1."""
+    return float(sum(np.linalg.norm(j.origin[:3, 3]) for j in model.joints[1:]))
+
+
+__all__ = ["JumpPlanner", "PlannerConfig", "PlanResult", "PlanningError", "offset_along_normal", "make_transform"]

@@ -1,0 +1,345 @@
+"""The arm chain parsed from the URDF: forward kinematics, Jacobian, base swap.
+
+The model is read from ``urdf/ara.urdf`` (never hard-coded): a serial chain of revolute joints from
+``base_link`` (the standing foot's sole) to ``end_effector`` (the moving foot's sole), each joint
+``origin(xyz, rpy) * Rot(axis, q)``. Joint positions exclude the fixed offsets in the origins, as in the
+lab's xacro, so the lab's joint configurations carry over.
+"""
+
+from __future__ import annotations
+
+import math
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .paths import share_path
+
+DEFAULT_URDF = share_path("urdf", "ara.urdf")
+
+
+class UrdfError(ValueError):
+    """The URDF is missing, malformed or not a single serial chain."""
+
+
+class JointLimitError(ValueError):
+    """A joint vector has the wrong length, is not finite or leaves the joint limits."""
+
+
+def rpy_to_matrix(roll: float, pitch: float, yaw: float) -> np.ndarray:
+    """URDF convention: R = Rz(yaw) Ry(pitch) Rx(roll)."""
+    cr, sr = math.cos(roll), math.sin(roll)
+    cp, sp = math.cos(pitch), math.sin(pitch)
+    cy, sy = math.cos(yaw), math.sin(yaw)
+    return np.array(
+        [
+            [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+            [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+            [-sp, cp * sr, cp * cr],
+        ]
+    )
+
+
+def axis_angle_matrix(axis: np.ndarray, angle: float) -> np.ndarray:
+    """Rodrigues rotation about a unit axis."""
+    x, y, z = axis
+    c, s = math.cos(angle), math.sin(angle)
+    t = 1.0 - c
+    return np.array(
+        [
+            [t * x * x + c, t * x * y - s * z, t * x * z + s * y],
+            [t * x * y + s * z, t * y * y + c, t * y * z - s * x],
+            [t * x * z - s * y, t * y * z + s * x, t * z * z + c],
+        ]
+    )
+
+
+def make_transform(rotation: np.ndarray, translation) -> np.ndarray:
+    """4x4 homogeneous transform from a 3x3 rotation and a translation."""
+    t = np.eye(4)
+    t[:3, :3] = rotation
+    t[:3, 3] = translation
+    return t
+
+
+def quat_to_matrix(q) -> np.ndarray:
+    """Quaternion (x, y, z, w) -> 3x3 rotation; the quaternion is normalised first."""
+    x, y, z, w = (float(v) for v in q)
+    n = math.sqrt(x * x + y * y + z * z + w * w)
+    if not math.isfinite(n) or n < 1e-9:
+        raise ValueError(f"quaternion {list(q)} is not a rotation")
+    x, y, z, w = x / n, y / n, z / n, w / n
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+        ]
+    )
+
+
+def matrix_to_quat(r: np.ndarray) -> np.ndarray:
+    """3x3 rotation -> quaternion (x, y, z, w) with w >= 0."""
+    m = r
+    tr = m[0, 0] + m[1, 1] + m[2, 2]
+    if tr > 0:
+        s = math.sqrt(tr + 1.0) * 2
+        q = [(m[2, 1] - m[1, 2]) / s, (m[0, 2] - m[2, 0]) / s, (m[1, 0] - m[0, 1]) / s, 0.25 * s]
+    elif m[0, 0] > m[1, 1] and m[0, 0] > m[2, 2]:
+        s = math.sqrt(1.0 + m[0, 0] - m[1, 1] - m[2, 2]) * 2
+        q = [0.25 * s, (m[0, 1] + m[1, 0]) / s, (m[0, 2] + m[2, 0]) / s, (m[2, 1] - m[1, 2]) / s]
+    elif m[1, 1] > m[2, 2]:
+        s = math.sqrt(1.0 + m[1, 1] - m[0, 0] - m[2, 2]) * 2
+        q = [(m[0, 1] + m[1, 0]) / s, 0.25 * s, (m[1, 2] + m[2, 1]) / s, (m[0, 2] - m[2, 0]) / s]
+    else:
+        s = math.sqrt(1.0 + m[2, 2] - m[0, 0] - m[1, 1]) * 2
+        q = [(m[0, 2] + m[2, 0]) / s, (m[1, 2] + m[2, 1]) / s, 0.25 * s, (m[1, 0] - m[0, 1]) / s]
+    q = np.array(q)
+    q /= np.linalg.norm(q)
+    return -q if q[3] < 0 else q
+
+
+def pose_to_matrix(position, orientation) -> np.ndarray:
+    """(position [3], quaternion xyzw [4]) -> 4x4 transform, validating finiteness."""
+    p = np.asarray(position, dtype=float)
+    if p.shape != (3,) or not np.all(np.isfinite(p)):
+        raise ValueError(f"position {position!r} is not 3 finite numbers")
+    return make_transform(quat_to_matrix(orientation), p)
+
+
+def rotation_angle(r: np.ndarray) -> float:
+    """Angle [rad] of a rotation matrix."""
+    return math.acos(max(-1.0, min(1.0, (np.trace(r) - 1.0) / 2.0)))
+
+
+@dataclass
+class Geometry:
+    """One collision shape of a link: ``kind`` 'box' (size = lx, ly, lz) or 'cylinder' (radius, length)."""
+
+    kind: str
+    dims: tuple
+    origin: np.ndarray  # 4x4 pose in the link frame
+
+    @property
+    def bounding_radius(self) -> float:
+        if self.kind == "box":
+            return 0.5 * math.sqrt(sum(d * d for d in self.dims))
+        r, length = self.dims
+        return math.sqrt(r * r + 0.25 * length * length)
+
+
+@dataclass
+class Joint:
+    name: str
+    parent: str
+    child: str
+    origin: np.ndarray  # 4x4 parent -> joint frame at q = 0
+    axis: np.ndarray
+    lower: float
+    upper: float
+    velocity: float
+    revolute: bool
+
+
+@dataclass
+class ArmModel:
+    """A serial chain base_link -> end_effector read from a URDF."""
+
+    joints: list[Joint]  # every joint along the chain, fixed ones included
+    link_names: list[str]  # base link first, then each joint's child
+    geometry: dict[str, list[Geometry]] = field(default_factory=dict)
+
+    def __post_init__(self):
+        self.active = [j for j in self.joints if j.revolute]
+        self.joint_names = [j.name for j in self.active]
+        self.dof = len(self.active)
+        self.lower = np.array([j.lower for j in self.active])
+        self.upper = np.array([j.upper for j in self.active])
+        self.velocity = np.array([j.velocity for j in self.active])
+        # Precomputed per joint: origin rotation/translation and the axis cross-product matrix.
+        self._o_rot = [j.origin[:3, :3].copy() for j in self.joints]
+        self._o_pos = [j.origin[:3, 3].copy() for j in self.joints]
+        self._axes = [j.axis for j in self.joints]
+
+    # ---- construction -------------------------------------------------------------------------
+    @classmethod
+    def from_urdf(cls, path: str | Path = DEFAULT_URDF, base: str = "base_link", tip: str = "end_effector"):
+        """Parse ``path`` and keep the chain ``base`` -> ``tip``. Raises UrdfError."""
+        try:
+            root = ET.parse(str(path)).getroot()
+        except (OSError, ET.ParseError) as exc:
+            raise UrdfError(f"cannot read URDF {path}: {exc}") from exc
+        by_child: dict[str, Joint] = {}
+        for el in root.findall("joint"):
+            jtype = el.get("type")
+            if jtype not in ("revolute", "fixed", "continuous"):
+                raise UrdfError(f"joint {el.get('name')}: type {jtype} not supported")
+            origin = _parse_origin(el.find("origin"))
+            axis_el = el.find("axis")
+            axis = np.array([float(v) for v in (axis_el.get("xyz") if axis_el is not None else "1 0 0").split()])
+            if np.linalg.norm(axis) < 1e-9:
+                raise UrdfError(f"joint {el.get('name')}: zero axis")
+            axis = axis / np.linalg.norm(axis)
+            lim = el.find("limit")
+            lower, upper, vel = -math.pi, math.pi, 1.0
+            if lim is not None:
+                lower = float(lim.get("lower", lower))
+                upper = float(lim.get("upper", upper))
+                vel = float(lim.get("velocity", vel))
+            parent = el.find("parent").get("link")
+            child = el.find("child").get("link")
+            by_child[child] = Joint(el.get("name"), parent, child, origin, axis, lower, upper, vel, jtype != "fixed")
+        chain: list[Joint] = []
+        link = tip
+        while link != base:
+            if link not in by_child:
+                raise UrdfError(f"no joint chain from {base} to {tip} (stuck at {link})")
+            j = by_child[link]
+            chain.append(j)
+            link = j.parent
+        chain.reverse()
+        links = [base] + [j.child for j in chain]
+        geometry: dict[str, list[Geometry]] = {name: [] for name in links}
+        for el in root.findall("link"):
+            name = el.get("name")
+            if name not in geometry:
+                continue
+            for col in el.findall("collision"):
+                g = col.find("geometry")
+                org = _parse_origin(col.find("origin"))
+                box, cyl = g.find("box"), g.find("cylinder")
+                if box is not None:
+                    dims = tuple(float(v) for v in box.get("size").split())
+                    geometry[name].append(Geometry("box", dims, org))
+                elif cyl is not None:
+                    dims = (float(cyl.get("radius")), float(cyl.get("length")))
+                    geometry[name].append(Geometry("cylinder", dims, org))
+                else:
+                    raise UrdfError(f"link {name}: only box/cylinder collision shapes are supported")
+        return cls(chain, links, geometry)
+
+    # ---- kinematics -----------------------------------------------------------------------------
+    def check_joints(self, q) -> np.ndarray:
+        """Validate a joint vector (length, finite, within limits); returns it as an array."""
+        q = np.asarray(q, dtype=float)
+        if q.shape != (self.dof,):
+            raise JointLimitError(f"expected {self.dof} joint positions, got shape {q.shape}")
+        if not np.all(np.isfinite(q)):
+            raise JointLimitError(f"joint positions not finite: {q.tolist()}")
+        bad = np.nonzero((q < self.lower - 1e-6) | (q > self.upper + 1e-6))[0]
+        if bad.size:
+            i = int(bad[0])
+            raise JointLimitError(
+                f"{self.joint_names[i]} = {q[i]:.4f} rad outside [{self.lower[i]:.4f}, {self.upper[i]:.4f}]"
+            )
+        return q
+
+    def within_limits(self, q, tol: float = 1e-6) -> bool:
+        q = np.asarray(q, dtype=float)
+        return bool(np.all(q >= self.lower - tol) and np.all(q <= self.upper + tol))
+
+    def link_frames(self, q) -> list[np.ndarray]:
+        """4x4 pose of every link frame (base first, tip last) in the base frame."""
+        rot = np.eye(3)
+        pos = np.zeros(3)
+        frames = [make_transform(rot, pos)]
+        k = 0
+        for i, j in enumerate(self.joints):
+            pos = pos + rot @ self._o_pos[i]
+            rot = rot @ self._o_rot[i]
+            if j.revolute:
+                rot = rot @ axis_angle_matrix(self._axes[i], q[k])
+                k += 1
+            frames.append(make_transform(rot, pos))
+        return frames
+
+    def fk(self, q) -> np.ndarray:
+        """4x4 pose of the tip (moving foot's sole) in the base frame."""
+        rot, pos, _, _ = self._fk_full(q)
+        return make_transform(rot, pos)
+
+    def _fk_full(self, q):
+        """Tip rotation, tip position, and the world axis / position of every active joint."""
+        rot = np.eye(3)
+        pos = np.zeros(3)
+        axes = np.empty((self.dof, 3))
+        origins = np.empty((self.dof, 3))
+        k = 0
+        for i, j in enumerate(self.joints):
+            pos = pos + rot @ self._o_pos[i]
+            rot = rot @ self._o_rot[i]
+            if j.revolute:
+                axes[k] = rot @ self._axes[i]
+                origins[k] = pos
+                rot = rot @ axis_angle_matrix(self._axes[i], q[k])
+                k += 1
+        return rot, pos, axes, origins
+
+    def fk_jacobian(self, q):
+        """(tip 4x4, 6 x dof geometric Jacobian [linear; angular] in the base frame)."""
+        rot, pos, axes, origins = self._fk_full(q)
+        jac = np.empty((6, self.dof))
+        jac[:3] = np.cross(axes, pos - origins).T
+        jac[3:] = axes.T
+        return make_transform(rot, pos), jac
+
+    def random_joints(self, rng: np.random.Generator, n: int | None = None) -> np.ndarray:
+        """Uniform joint samples within the limits."""
+        size = (self.dof,) if n is None else (n, self.dof)
+        return rng.uniform(self.lower, self.upper, size=size)
+
+    def clamp(self, q) -> np.ndarray:
+        return np.minimum(np.maximum(q, self.lower), self.upper)
+
+
+# The flip between the two sole conventions: the standing sole's z points into the robot, the moving
+# sole's z out of its sole; a half turn about x maps one onto the other.
+SOLE_FLIP = make_transform(rpy_to_matrix(math.pi, 0.0, 0.0), np.zeros(3))
+
+
+def swap_base(model: ArmModel, q) -> np.ndarray:
+    """Joint vector of the same physical pose with the other foot as the base.
+
+    The chain is symmetric: conjugating the inverse chain with the sole flip (a half turn about x, which
+    maps Tz(d) -> Tz(-d), Ry(a) -> Ry(-a), Rz(a) -> Rz(-a)) gives the same chain with the joint order
+    reversed. The fixed pitch offsets of the origins move with it: reading the total pitch of each y-joint
+    (offset + q) off the reversed chain gives the mapping below. It is computed from the model's own
+    offsets, and its correctness is checked in the tests against forward kinematics.
+    """
+    q = np.asarray(q, dtype=float)
+    pitch = _origin_pitches(model)  # fixed pitch offset in front of every active joint
+    total = q + pitch
+    rev = total[::-1]
+    return rev - pitch
+
+
+def _origin_pitches(model: ArmModel) -> np.ndarray:
+    out = []
+    for j in model.active:
+        r = j.origin[:3, :3]
+        if abs(j.axis[1]) > 0.99:  # y axis: the origin's pitch is an offset on the joint
+            out.append(math.atan2(r[0, 2], r[0, 0]))
+        else:
+            out.append(0.0)
+    return np.array(out)
+
+
+def _parse_origin(el) -> np.ndarray:
+    if el is None:
+        return np.eye(4)
+    xyz = [float(v) for v in el.get("xyz", "0 0 0").split()]
+    rpy = [float(v) for v in el.get("rpy", "0 0 0").split()]
+    return make_transform(rpy_to_matrix(*rpy), xyz)
+
+
+_DEFAULT: ArmModel | None = None
+
+
+def default_model() -> ArmModel:
+    """The package's URDF model (parsed once)."""
+    global _DEFAULT
+    if _DEFAULT is None:
+        _DEFAULT = ArmModel.from_urdf(DEFAULT_URDF)
+    return _DEFAULT

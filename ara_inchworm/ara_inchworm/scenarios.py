@@ -1,0 +1,115 @@
+"""Random jump scenarios for the benchmark, with targets the arm can actually take.
+
+Kinds (the terrain of the paper's bridge and its 7 cm step):
+same_plane (steps 0.2-0.45 m), step_down (5-11 cm), step_up (up to 6 cm), wall (a perpendicular
+surface facing the robot), tilted (10-45 deg). A fraction get a bar-shaped obstacle over the direct way.
+
+A target foot pose is chosen as a surface point plus the yaw the arm can reach there: for a foot flat on
+a surface, the sideways offset and the yaw are coupled on this chain, so a random yaw would simply be
+unreachable. The yaw comes from a free-yaw IK solution of the contact pose (collision-free in touch).
+"""
+
+from __future__ import annotations
+
+import math
+import random
+from dataclasses import dataclass
+
+import numpy as np
+
+from .collision import CollisionChecker
+from .configurations import P_CONV
+from .ik import IKSolver
+from .planner import JumpPlanner
+from .robot_model import ArmModel, make_transform, rpy_to_matrix
+from .scene import Box, Scene, foot_on_surface_pose
+
+KINDS = ("same_plane", "step_down", "step_up", "wall", "tilted")
+FOOT_HALF = 0.095  # [m] half the foot's length along x
+
+
+@dataclass
+class Scenario:
+    kind: str
+    scene: Scene  # target_foot_pose and start_joints filled in
+
+
+def _block(x0, x1, y0, y1, top, depth=0.3, name=""):
+    """An axis-aligned block with its top face at z = top, spanning x0..x1, y0..y1."""
+    c = [(x0 + x1) / 2, (y0 + y1) / 2, top - depth / 2]
+    return Box(make_transform(np.eye(3), c), np.array([abs(x1 - x0), abs(y1 - y0), depth]), name)
+
+
+def random_scenario(model: ArmModel, rng: random.Random, kind: str | None = None, ik: IKSolver | None = None,
+                    obstacle_probability: float = 0.3, tries: int = 40) -> Scenario:
+    """One scenario with a reachable target (raises RuntimeError after ``tries`` unlucky draws)."""
+    ik = ik or IKSolver(model)
+    kind = kind or rng.choice(KINDS)
+    for _ in range(tries):
+        y = rng.uniform(-0.04, 0.04)
+        gap = rng.uniform(0.01, 0.04)
+        edge = -FOOT_HALF - gap  # where the standing surface ends (-x side)
+        if kind == "same_plane":
+            d = rng.uniform(0.2, 0.45)
+            standing = _block(-1.0, 0.3, -0.5, 0.5, 0.0, name="standing_surface")
+            target_s = _block(-d - 0.25, -d + 0.15, y - 0.3, y + 0.3, 0.0, depth=0.02, name="target_surface")
+            pos, normal = [-d, y, 0.0], [0, 0, 1.0]
+        elif kind == "step_down":
+            h = rng.uniform(0.05, 0.11)
+            d = rng.uniform(FOOT_HALF - edge + 0.01, 0.45)
+            standing = _block(edge, 0.3, -0.5, 0.5, 0.0, name="standing_surface")
+            target_s = _block(-1.0, edge + 0.2, -0.5, 0.5, -h, name="target_surface")
+            pos, normal = [-d, y, -h], [0, 0, 1.0]
+        elif kind == "step_up":
+            h = rng.uniform(0.01, 0.06)
+            d = rng.uniform(0.25, 0.45)
+            riser = -d + FOOT_HALF + rng.uniform(0.01, 0.05)
+            standing = _block(-1.0, 0.3, -0.5, 0.5, 0.0, name="standing_surface")
+            target_s = _block(-1.0, riser, -0.5, 0.5, h, depth=h + 0.05, name="target_surface")
+            pos, normal = [-d, y, h], [0, 0, 1.0]
+        elif kind == "wall":
+            w = rng.uniform(0.3, 0.55)
+            zc = rng.uniform(0.12, 0.4)
+            standing = _block(-w, 0.3, -0.5, 0.5, 0.0, name="standing_surface")
+            r = rpy_to_matrix(0.0, -math.pi / 2, 0.0)  # box z -> +x: the wall's face looks at the robot
+            c = [-w - 0.05, y, 0.3]
+            target_s = Box(make_transform(r, c), np.array([0.6, 0.6, 0.1]), "target_surface")
+            pos, normal = [-w, y, zc], [1.0, 0, 0]
+        else:  # tilted
+            tilt = math.radians(rng.uniform(10, 45)) * rng.choice([-1, 1])
+            d = rng.uniform(0.28, 0.45)
+            zc = rng.uniform(-0.05, 0.08)
+            standing = _block(edge, 0.3, -0.5, 0.5, 0.0, name="standing_surface")
+            r = rpy_to_matrix(0.0, tilt, 0.0)
+            n = r[:, 2]
+            center_top = np.array([-d, y, zc])
+            target_s = Box(make_transform(r, center_top - n * 0.01), np.array([0.35, 0.5, 0.02]), "target_surface")
+            pos, normal = center_top.tolist(), n.tolist()
+        obstacles = []
+        if rng.random() < obstacle_probability and kind != "wall":
+            # A bar across the way, high enough to pass under or over.
+            zb = rng.uniform(0.3, 0.5)
+            xb = pos[0] * rng.uniform(0.35, 0.65)
+            obstacles.append(Box(make_transform(np.eye(3), [xb, 0.0, zb]), np.array([0.04, 0.8, 0.04]), "bar"))
+        scene = Scene(standing, target_s, obstacles)
+        nominal = foot_on_surface_pose(pos, normal)
+        touch = CollisionChecker(model, scene, allow_contact=("target_surface",))
+        sols = ik.solve_many(nominal, 1, seed=P_CONV, yaw_tolerance=math.pi, timeout=0.15, rng=rng,
+                             accept=touch.is_valid)
+        if not sols:
+            continue
+        target = model.fk(sols[0].q)
+        start = np.array(P_CONV)
+        # A jump needs a free start and at least one pre-contact pose with a free straight approach;
+        # whether a path connects them is what the planners are measured on.
+        planner = JumpPlanner(model, ik=ik)
+        plan_c, contact_c, _ = planner.checkers(scene)
+        if not plan_c.is_valid(start):
+            continue
+        goals, _ = planner.find_goals(scene, target, start, plan_c, contact_c, rng, count=1, timeout=0.3)
+        if not goals:
+            continue
+        scene.target_foot_pose = target
+        scene.start_joints = start
+        return Scenario(kind, scene)
+    raise RuntimeError(f"no reachable {kind} target in {tries} draws")

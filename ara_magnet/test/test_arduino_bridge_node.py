@@ -1,0 +1,139 @@
+"""arduino_bridge as a separate process over DDS, against the fake Arduino on a pty."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+from ara_harness import wait_until
+from ara_msgs.msg import MagnetState
+from ara_msgs.srv import SetMagnetMode
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from geometry_msgs.msg import Twist
+from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+from rcl_interfaces.srv import SetParameters
+from sensor_msgs.msg import Imu, JointState
+
+from ara_magnet.fake_arduino import FakeArduino
+
+CONFIG = Path(__file__).resolve().parents[1] / 'config' / 'arduino_bridge.yaml'
+
+
+@pytest.fixture(scope='module')
+def fake(tmp_path_factory):
+    link = tmp_path_factory.mktemp('bridge') / 'arduino'
+    dev = FakeArduino(link, seed=5).start()
+    yield dev
+    dev.stop()
+
+
+@pytest.fixture
+def bridge(fake, launch_node):
+    return launch_node('arduino_bridge', params_file=str(CONFIG),
+                       params={'port': fake.link_path, 'reconnect_backoff_max': 0.4})
+
+
+def call_mode(ros, foot, mode, setpoint=-1.0, timeout_s=0.0):
+    cli = ros.client(SetMagnetMode, 'set_magnet_mode')
+    req = SetMagnetMode.Request(foot=foot, mode=mode, setpoint_mm=setpoint, timeout_s=timeout_s)
+    return ros.call(cli, req, timeout=15)
+
+
+def link_status(diag: DiagnosticArray):
+    return next(s for s in diag.status if s.name == 'arduino_bridge: link')
+
+
+def test_topics_services_and_interlock(ros, fake, bridge):
+    mags = ros.collector(MagnetState, 'magnet_state')
+    imu = ros.collector(Imu, 'imu')
+    js = ros.collector(JointState, 'wheel_joint_states')
+    mags.wait_for(count=4, timeout=10)
+    assert {m.foot for m in mags.messages} == {0, 1}
+    first = mags.messages[-1]
+    assert first.mode == MagnetState.TOUCHED and first.on_surface and first.fault == ''
+    imu.wait_for(count=1, timeout=5)
+    assert imu.messages[-1].linear_acceleration.z == pytest.approx(9.81, abs=0.05)
+    assert imu.messages[-1].orientation_covariance[0] == -1.0
+
+    # Untouched: answered only once reached, with the state reached.
+    res = call_mode(ros, MagnetState.FRONT, MagnetState.UNTOUCHED)
+    assert res.success, res.message
+    assert res.state.mode == MagnetState.UNTOUCHED and res.state.foot == MagnetState.FRONT
+    assert abs(sum(res.state.distance_mm) / 2 - 1.0) <= 0.05
+    assert abs(fake.gap_mm(0) - 1.0) <= 0.06
+
+    # Interlock: the rear foot leaves the steel -> releasing the front (custom setpoint) refused.
+    res = call_mode(ros, MagnetState.FRONT, MagnetState.TOUCHED)
+    assert res.success and res.state.mode == MagnetState.TOUCHED
+    fake.set_surface(1, False)
+    mags.wait_for(predicate=lambda m: m.foot == 1 and not m.on_surface, timeout=5)
+    res = call_mode(ros, MagnetState.FRONT, MagnetState.UNTOUCHED, setpoint=1.5)
+    assert not res.success and 'interlock' in res.message
+    assert fake.gap_mm(0) < 0.05
+    fake.set_surface(1, True)
+    mags.wait_for(predicate=lambda m: m.foot == 1 and m.on_surface, timeout=5)
+
+    # Firmware refusal and a timeout are reported with their reason.
+    fake.set_refuse(1, True)
+    res = call_mode(ros, MagnetState.REAR, MagnetState.UNTOUCHED)
+    assert not res.success and 'fault' in res.message
+    fake.set_refuse(1, False)
+    fake.set_stall(1, True)
+    res = call_mode(ros, MagnetState.REAR, MagnetState.UNTOUCHED, timeout_s=3.0)
+    assert not res.success and 'stall' in res.message
+    fake.set_stall(1, False)
+    res = call_mode(ros, MagnetState.REAR, MagnetState.UNTOUCHED, timeout_s=0.2)
+    assert not res.success and 'timeout' in res.message
+    res = call_mode(ros, MagnetState.REAR, MagnetState.TOUCHED)
+    assert res.success
+    res = call_mode(ros, 7, MagnetState.TOUCHED)
+    assert not res.success and 'foot' in res.message
+
+    # cmd_vel -> wheel speeds: forward drive turns all four wheels forward.
+    pub = ros.publisher(Twist, 'cmd_vel')
+    ros.wait_for_subscribers(pub)
+    tw = Twist()
+    tw.linear.x = 0.1  # 2 rad/s at r = 0.05 m
+    js.clear()
+
+    def moving():
+        pub.publish(tw)
+        return js.messages and all(v > 1.5 for v in js.messages[-1].velocity)
+
+    wait_until(moving, 5.0, interval=0.05, message='wheels never reached speed')
+    assert js.messages[-1].name == ['front_left_wheel', 'front_right_wheel', 'rear_left_wheel',
+                                    'rear_right_wheel']
+    # stale cmd_vel -> the bridge stops the wheels
+    wait_until(lambda: js.messages and all(abs(v) < 0.3 for v in js.messages[-1].velocity), 5.0,
+               message='wheels did not stop after cmd_vel went stale')
+
+
+def test_reconnect_and_parameter_refusal(ros, fake, bridge):
+    diag = ros.collector(DiagnosticArray, 'diagnostics')
+    diag.wait_for(predicate=lambda d: link_status(d).message == 'connected', timeout=10)
+    opened = fake.links_opened
+    fake.drop_link(1.0)
+    d = diag.wait_for(predicate=lambda d: link_status(d).level == DiagnosticStatus.ERROR, timeout=10)[-1]
+    assert 'disconnected' in link_status(d).message
+    mags = ros.collector(MagnetState, 'magnet_state')
+    diag.clear()
+    d = diag.wait_for(predicate=lambda d: link_status(d).message == 'connected', timeout=10)[-1]
+    assert fake.links_opened == opened + 1
+    vals = {kv.key: kv.value for kv in link_status(d).values}
+    assert int(vals['disconnects']) >= 1
+    mags.wait_for(predicate=lambda m: m.fault == '', timeout=5)
+
+    cli = ros.client(SetParameters, 'arduino_bridge/set_parameters')
+
+    def set_param(name, value: float):
+        prm = Parameter(name=name, value=ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=value))
+        return ros.call(cli, SetParameters.Request(parameters=[prm])).results[0]
+
+    r = set_param('wheel_radius', -1.0)
+    assert not r.successful
+    r = set_param('wheel_refresh_period', 0.5)  # would starve the firmware watchdog
+    assert not r.successful and r.reason
+    r = set_param('track_width', 0.35)
+    assert r.successful
+    assert bridge.alive()
+

@@ -1,0 +1,311 @@
+"""A virtual RGB-D camera (ASUS Xtion Pro Live-like) ray-casting the world's surfaces in numpy.
+
+Every pixel's ray is intersected with every visible surface plane at once (the rays' directions
+are separable in the pixel row and column, so a plane costs a few broadcast multiply-adds per
+pixel), the hit is looked up in the surface's painted raster, and a z-buffer keeps the nearest.
+Depth then gets the Xtion's axial noise (sigma = k z^2), random dropouts, grazing-angle and
+range dropouts, and shadow dropouts at depth discontinuities.
+
+The output is what the driver of a registered RGB-D camera publishes: an organized xyz cloud in
+the optical frame (z forward, x right, y down; NaN where there is no return) and the rgb8
+image of the same pixels.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ara_sim.geometry import invert_transform, points_in_rings
+from ara_sim.texture import BAND, MARKER, RUST, STEEL, SurfaceTexture, paint_world
+from ara_sim.world import World
+
+NEAR = 0.01  # [m] rays closer than this do not hit (the lens)
+
+
+class CameraError(ValueError):
+    """Bad camera intrinsics, noise parameters or pose."""
+
+
+@dataclass(frozen=True)
+class CameraIntrinsics:
+    """Pinhole intrinsics [px] of the depth-registered image (Xtion Pro Live defaults)."""
+
+    width: int = 640
+    height: int = 480
+    fx: float = 570.3
+    fy: float = 570.3
+    cx: float = 319.5
+    cy: float = 239.5
+
+    def validate(self) -> None:
+        """Raise :class:`CameraError` unless the intrinsics describe a usable camera."""
+        if not (8 <= self.width <= 8192 and 8 <= self.height <= 8192):
+            raise CameraError(f"image size {self.width}x{self.height} out of range [8, 8192]")
+        for name in ("fx", "fy", "cx", "cy"):
+            if not math.isfinite(getattr(self, name)):
+                raise CameraError(f"{name} = {getattr(self, name)} is not finite")
+        if self.fx <= 0 or self.fy <= 0:
+            raise CameraError(f"focal lengths must be positive, got fx={self.fx} fy={self.fy}")
+
+    @property
+    def K(self) -> np.ndarray:
+        return np.array([[self.fx, 0.0, self.cx], [0.0, self.fy, self.cy], [0.0, 0.0, 1.0]])
+
+
+@dataclass(frozen=True)
+class DepthNoise:
+    """The depth sensor's error model.
+
+    ``axial_coefficient`` k gives sigma_z = k z^2 [m] (z in m): the structured-light disparity
+    error of the Kinect/Xtion family. The others remove returns the sensor cannot give.
+    """
+
+    axial_coefficient: float = 1.425e-3  # [1/m]
+    dropout_probability: float = 0.005  # random missing pixels
+    min_range: float = 0.35  # [m] closer: no return (the Xtion's near limit)
+    max_range: float = 3.5  # [m]
+    max_incidence_deg: float = 80.0  # [deg] steeper grazing: the pattern is not seen
+    shadow_jump: float = 0.04  # [m] depth jump between neighbours that shadows the far pixel; 0 = off
+    rgb_noise: float = 2.0  # sigma of the colour noise [0-255 levels]; 0 = off
+
+    def validate(self) -> None:
+        """Raise :class:`CameraError` for values the model cannot use."""
+        checks = [
+            ("axial_coefficient", 0.0 <= self.axial_coefficient <= 0.1),
+            ("dropout_probability", 0.0 <= self.dropout_probability <= 1.0),
+            ("min_range", 0.0 <= self.min_range),
+            ("max_range", self.max_range > self.min_range),
+            ("max_incidence_deg", 0.0 < self.max_incidence_deg <= 90.0),
+            ("shadow_jump", self.shadow_jump >= 0.0),
+            ("rgb_noise", 0.0 <= self.rgb_noise <= 50.0),
+        ]
+        for name, ok in checks:
+            value = getattr(self, name)
+            if not (ok and math.isfinite(value)):
+                raise CameraError(f"depth noise {name} = {value} is out of range")
+
+
+NO_NOISE = DepthNoise(axial_coefficient=0.0, dropout_probability=0.0, min_range=0.0, max_range=1e6,
+                      max_incidence_deg=90.0, shadow_jump=0.0, rgb_noise=0.0)
+
+
+@dataclass
+class RgbdFrame:
+    """One rendered frame. ``xyz``: (H, W, 3) float32 in the optical frame, NaN = no return;
+    ``rgb``: (H, W, 3) uint8; ``true_depth``: noiseless z [m] of the visible surface (NaN = none);
+    ``surface_id``: index of the visible surface (-1 = none); ``rust``/``marker``: what is seen."""
+
+    xyz: np.ndarray
+    rgb: np.ndarray
+    true_depth: np.ndarray
+    surface_id: np.ndarray
+    rust: np.ndarray
+    marker: np.ndarray
+
+    @property
+    def depth(self) -> np.ndarray:
+        return self.xyz[..., 2]
+
+
+class VirtualRgbdCamera:
+    """Renders :class:`RgbdFrame` s of a :class:`World` from camera poses (T_world_cam, optical frame)."""
+
+    def __init__(self, world: World, intrinsics: CameraIntrinsics | None = None,
+                 noise: DepthNoise | None = None, textures: list[SurfaceTexture] | None = None,
+                 two_sided: bool = True, ambient: float = 0.35) -> None:
+        self.world = world
+        self.intrinsics = intrinsics or CameraIntrinsics()
+        self.intrinsics.validate()
+        self.noise = noise or DepthNoise()
+        self.noise.validate()
+        self.textures = textures if textures is not None else paint_world(world)
+        if len(self.textures) != len(world.surfaces):
+            raise CameraError("one texture per surface is needed")
+        self.two_sided = two_sided
+        self.ambient = float(ambient)
+        k = self.intrinsics
+        self._xn = ((np.arange(k.width, dtype=np.float64) - k.cx) / k.fx).astype(np.float32)
+        self._yn = ((np.arange(k.height, dtype=np.float64) - k.cy) / k.fy).astype(np.float32)
+        self._ray_x = np.broadcast_to(self._xn[None, :], (k.height, k.width))
+        self._ray_y = np.broadcast_to(self._yn[:, None], (k.height, k.width))
+        self._inv_norm = (1.0 / np.sqrt(self._ray_x ** 2 + self._ray_y ** 2 + 1.0)).astype(np.float32)
+        self._rgb_noise = None
+        self._rings32 = [[r.astype(np.float64) for r in s.rings] for s in world.surfaces]
+
+    # ------------------------------------------------------------------------------------------
+    def _pixel_box(self, pts_cam: np.ndarray) -> tuple[int, int, int, int] | None:
+        """Image rows/cols [r0, r1) x [c0, c1) that can see a polygon with camera-frame vertices."""
+        k = self.intrinsics
+        z = pts_cam[:, 2]
+        if np.all(z <= NEAR):
+            return None  # wholly behind the camera
+        if np.any(z <= NEAR):
+            return 0, k.height, 0, k.width  # straddles the camera plane: no finite projection
+        u = k.fx * pts_cam[:, 0] / z + k.cx
+        v = k.fy * pts_cam[:, 1] / z + k.cy
+        c0, c1 = max(int(math.floor(u.min())) - 1, 0), min(int(math.ceil(u.max())) + 2, k.width)
+        r0, r1 = max(int(math.floor(v.min())) - 1, 0), min(int(math.ceil(v.max())) + 2, k.height)
+        if c0 >= c1 or r0 >= r1:
+            return None
+        return r0, r1, c0, c1
+
+    def render(self, T_world_cam: np.ndarray, rng: np.random.Generator | None = None,
+               noise: bool = True) -> RgbdFrame:
+        """Render the frame seen from ``T_world_cam`` (4x4, camera optical frame -> world).
+
+        ``rng`` drives the noise (a fresh unseeded one when None); ``noise=False`` gives the exact
+        geometry (no depth noise, no dropouts, no colour noise).
+        """
+        T_world_cam = np.asarray(T_world_cam, dtype=float)
+        if T_world_cam.shape != (4, 4) or not np.all(np.isfinite(T_world_cam)):
+            raise CameraError("camera pose must be a finite 4x4 transform")
+        k = self.intrinsics
+        H, W = k.height, k.width
+        T_cam_world = invert_transform(T_world_cam)
+        Rcw, tcw = T_cam_world[:3, :3], T_cam_world[:3, 3]
+
+        depth = np.full((H, W), np.inf, dtype=np.float32)
+        sid = np.full((H, W), -1, dtype=np.int16)
+        shade = np.zeros((H, W), dtype=np.float32)
+        rgb = np.empty((H, W, 3), dtype=np.uint8)
+        rgb[:] = self.world.background
+        flags = np.zeros((H, W), dtype=np.uint8)
+
+        for s, tex, rings in zip(self.world.surfaces, self.textures, self._rings32):
+            box = self._pixel_box((s.to_world(s.outer) @ Rcw.T) + tcw)
+            if box is None:
+                continue
+            r0, r1, c0, c1 = box
+            n = Rcw @ s.normal
+            o = Rcw @ s.origin + tcw
+            num = float(n @ o)  # n.(o - camera): negative when the camera is on the normal's side
+            if not self.two_sided and num >= 0:
+                continue
+            if abs(num) < 1e-9:
+                continue  # the camera lies in the plane: the surface is seen edge-on
+            xn, yn = self._xn[c0:c1][None, :], self._yn[r0:r1][:, None]
+            denom = xn * np.float32(n[0]) + yn * np.float32(n[1]) + np.float32(n[2])
+            with np.errstate(divide="ignore", invalid="ignore"):
+                t = np.float32(num) / denom
+            au, av = Rcw @ s.R[:, 0], Rcw @ s.R[:, 1]
+            u = t * (xn * np.float32(au[0]) + yn * np.float32(au[1]) + np.float32(au[2])) - np.float32(o @ au)
+            v = t * (xn * np.float32(av[0]) + yn * np.float32(av[1]) + np.float32(av[2])) - np.float32(o @ av)
+            d_region = depth[r0:r1, c0:c1]
+            cand = (t > NEAR) & (t < d_region)
+            if not cand.any():
+                continue
+            rr, cc = np.nonzero(cand)
+            uu, vv = u[rr, cc], v[rr, cc]
+            idx, in_raster = tex.index(uu, vv)
+            f = tex.flags.ravel()[idx]
+            on = in_raster & ((f & STEEL) != 0)
+            band = in_raster & ((f & BAND) != 0)
+            if band.any():
+                # The boundary crosses these texels: decide them by the exact polygon test.
+                on[band] = points_in_rings(np.stack([uu[band], vv[band]], axis=1).astype(np.float64), rings)
+            if not on.any():
+                continue
+            rr, cc, idx = rr[on] + r0, cc[on] + c0, idx[on]
+            depth[rr, cc] = t[rr - r0, cc - c0]
+            sid[rr, cc] = s.index
+            shade[rr, cc] = np.abs(denom[rr - r0, cc - c0]) * self._inv_norm[rr, cc]
+            rgb[rr, cc] = tex.rgb.reshape(-1, 3)[idx]
+            flags[rr, cc] = tex.flags.ravel()[idx]
+
+        hit = sid >= 0
+        true_depth = np.where(hit, depth, np.float32(np.nan))
+        cos_inc = shade.copy()  # |cos| of the incidence angle (0 where nothing is hit)
+        lit = np.float32(self.ambient) + np.float32(1.0 - self.ambient) * shade
+        rgb_f = rgb.astype(np.float32)
+        rgb_f[hit] *= lit[hit][:, None]
+
+        z = true_depth.copy()
+        if noise:
+            rng = rng if rng is not None else np.random.default_rng()
+            nz = self.noise
+            if nz.axial_coefficient > 0:
+                z = z + np.float32(nz.axial_coefficient) * z * z * rng.standard_normal((H, W), dtype=np.float32)
+            drop = ~hit
+            if nz.dropout_probability > 0:
+                drop |= rng.random((H, W), dtype=np.float32) < np.float32(nz.dropout_probability)
+            drop |= cos_inc < np.float32(math.cos(math.radians(nz.max_incidence_deg)))
+            with np.errstate(invalid="ignore"):
+                drop |= (true_depth < nz.min_range) | (true_depth > nz.max_range)
+            if nz.shadow_jump > 0:
+                drop |= self._shadows(true_depth, nz.shadow_jump)
+            z[drop] = np.nan
+            if nz.rgb_noise > 0:
+                rgb_f += self._colour_noise(rng, nz.rgb_noise)
+        np.clip(rgb_f, 0, 255, out=rgb_f)
+
+        xyz = np.empty((H, W, 3), dtype=np.float32)
+        np.multiply(z, self._ray_x, out=xyz[..., 0])
+        np.multiply(z, self._ray_y, out=xyz[..., 1])
+        xyz[..., 2] = z
+        return RgbdFrame(xyz=xyz, rgb=rgb_f.astype(np.uint8), true_depth=true_depth, surface_id=sid,
+                         rust=(flags & RUST) != 0, marker=(flags & MARKER) != 0)
+
+    @staticmethod
+    def _shadows(true_depth: np.ndarray, jump: float) -> np.ndarray:
+        """Pixels on the far side of a depth discontinuity (the projector's shadow in the Xtion)."""
+        z = np.where(np.isnan(true_depth), np.float32(np.inf), true_depth)
+        out = np.zeros(z.shape, dtype=bool)
+        with np.errstate(invalid="ignore"):
+            for a, b in (((slice(None), slice(1, None)), (slice(None), slice(None, -1))),
+                         ((slice(1, None), slice(None)), (slice(None, -1), slice(None)))):
+                d = z[a] - z[b]
+                far_a = d > jump  # z[a] is the far one
+                far_b = d < -jump
+                out[a] |= far_a & np.isfinite(z[a])
+                out[b] |= far_b & np.isfinite(z[b])
+        return out
+
+    def _colour_noise(self, rng: np.random.Generator, sigma: float) -> np.ndarray:
+        # Drawing 921k normals per frame costs more than the ray casting: draw a larger field
+        # once and take a random window of it each frame.
+        # The field has its own fixed seed so that a frame depends on ``rng`` alone.
+        k = self.intrinsics
+        if self._rgb_noise is None or self._rgb_noise[0] != sigma:
+            field_rng = np.random.default_rng(0x5EED)
+            field = field_rng.standard_normal((k.height + 64, k.width + 64, 3)).astype(np.float32) * np.float32(sigma)
+            self._rgb_noise = (sigma, field)
+        dr, dc = rng.integers(0, 64, size=2)
+        return self._rgb_noise[1][dr:dr + k.height, dc:dc + k.width]
+
+    # ------------------------------------------------------------------------------------------
+    def render_reference(self, T_world_cam: np.ndarray, chunk: int = 16384) -> tuple[np.ndarray, np.ndarray]:
+        """The plain, exact ray caster (float64, unit rays, exact polygon test for every pixel and
+        surface, no raster, no culling): (true depth z, surface id). The oracle of the tests and
+        the baseline of the benchmark."""
+        k = self.intrinsics
+        T_cam_world = invert_transform(np.asarray(T_world_cam, dtype=float))
+        Rcw, tcw = T_cam_world[:3, :3], T_cam_world[:3, 3]
+        xs, ys = np.meshgrid((np.arange(k.width) - k.cx) / k.fx, (np.arange(k.height) - k.cy) / k.fy)
+        d = np.stack([xs, ys, np.ones_like(xs)], axis=-1).reshape(-1, 3)
+        d /= np.linalg.norm(d, axis=1, keepdims=True)
+        best = np.full(len(d), np.inf)
+        sid = np.full(len(d), -1, dtype=np.int16)
+        for s in self.world.surfaces:
+            n = Rcw @ s.normal
+            o = Rcw @ s.origin + tcw
+            num = n @ o
+            if not self.two_sided and num >= 0:
+                continue
+            for a in range(0, len(d), chunk):
+                dd = d[a:a + chunk]
+                with np.errstate(divide="ignore", invalid="ignore"):
+                    lam = num / (dd @ n)  # distance along the unit ray
+                p = lam[:, None] * dd
+                uv = (p - o) @ np.stack([Rcw @ s.R[:, 0], Rcw @ s.R[:, 1]], axis=1)
+                z = p[:, 2]
+                ok = np.isfinite(lam) & (z > NEAR) & (z < best[a:a + chunk])
+                if ok.any():
+                    inside = np.zeros(len(dd), dtype=bool)
+                    inside[ok] = points_in_rings(uv[ok], s.rings)
+                    best[a:a + chunk][inside] = z[inside]
+                    sid[a:a + chunk][inside] = s.index
+        best[sid < 0] = np.nan
+        return best.reshape(k.height, k.width), sid.reshape(k.height, k.width)

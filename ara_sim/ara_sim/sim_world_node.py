@@ -1,0 +1,491 @@
+"""sim_world: the simulated steel structure, robot base and RGB-D camera as a ROS 2 node.
+
+Publishes ``points`` (sensor_msgs/PointCloud2, organized, x/y/z float32, camera optical frame),
+``image`` (rgb8), ``camera_info``, ``ground_truth_pose`` (PoseStamped in the world frame) and
+``diagnostics``. The base moves on wheels (``cmd_vel`` or an external wheel plant, see
+``drive.source``) and by ``set_base_pose`` (PoseStamped, world frame: a jump's outcome);
+``reset_base`` (std_srvs/Trigger) puts it back at the world's start. ``joint_states`` locks the
+wheels while the arm is away from its folded pose (when ``arm.home_positions`` is given).
+"""
+
+from __future__ import annotations
+
+import math
+import signal
+import threading
+import time
+from dataclasses import dataclass, field, fields, replace
+from typing import Callable
+
+import numpy as np
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from geometry_msgs.msg import PoseStamped, Twist
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
+from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
+from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+from rclpy.node import Node
+from rclpy.signals import SignalHandlerOptions
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import CameraInfo, Image, JointState, PointCloud2, PointField
+from std_srvs.srv import Trigger
+
+from ara_sim.camera import CameraError, CameraIntrinsics, DepthNoise, VirtualRgbdCamera
+from ara_sim.diff_drive import DiffDriveBase, DiffDriveParams, DriveError
+from ara_sim.geometry import GeometryError, extrinsic_transform, make_transform, matrix_to_quat, quat_to_matrix
+from ara_sim.robot import OffSurfaceError, SimRobot
+from ara_sim.world import WorldError, load_world, resolve_world
+
+DRIVE_SOURCES = ("cmd_vel", "external", "none")
+
+
+@dataclass
+class SimWorldParams:
+    """Every parameter of the node (names as declared, '.' -> '__' in the field names)."""
+
+    world_file: str = "two_slabs"
+    world_frame: str = "world"
+    camera_frame: str = "camera_depth_optical_frame"
+    camera__rate_hz: float = 5.0
+    camera__width: int = 640
+    camera__height: int = 480
+    camera__fx: float = 570.3
+    camera__fy: float = 570.3
+    camera__cx: float = 319.5
+    camera__cy: float = 239.5
+    camera__seed: int = -1
+    camera__noise__axial_coefficient: float = 1.425e-3
+    camera__noise__dropout_probability: float = 0.005
+    camera__noise__min_range: float = 0.35
+    camera__noise__max_range: float = 3.5
+    camera__noise__max_incidence_deg: float = 80.0
+    camera__noise__shadow_jump: float = 0.04
+    camera__noise__rgb_noise: float = 2.0
+    camera_to_base__translation: list[float] = field(default_factory=lambda: [0.25, 0.0, 0.40])
+    camera_to_base__rotation: list[float] = field(
+        default_factory=lambda: [-0.6532815, 0.6532815, -0.2705981, 0.2705981])  # looking ahead, 45 deg down
+    base__rate_hz: float = 50.0
+    base__track_width: float = 0.20
+    base__wheel_radius: float = 0.025
+    base__max_wheel_speed: float = 0.30
+    base__motor_time_constant: float = 0.05
+    base__teleport_tolerance: float = 0.03
+    base__teleport_max_tilt_deg: float = 15.0
+    drive__source: str = "cmd_vel"
+    drive__cmd_timeout: float = 0.5
+    arm__home_positions: list[float] = field(default_factory=list)
+    arm__home_tolerance: float = 0.05
+    ground_truth_rate_hz: float = 20.0
+
+    def intrinsics(self) -> CameraIntrinsics:
+        return CameraIntrinsics(self.camera__width, self.camera__height, self.camera__fx, self.camera__fy,
+                                self.camera__cx, self.camera__cy)
+
+    def noise(self) -> DepthNoise:
+        return DepthNoise(self.camera__noise__axial_coefficient, self.camera__noise__dropout_probability,
+                          self.camera__noise__min_range, self.camera__noise__max_range,
+                          self.camera__noise__max_incidence_deg, self.camera__noise__shadow_jump,
+                          self.camera__noise__rgb_noise)
+
+    def drive(self) -> DiffDriveParams:
+        return DiffDriveParams(self.base__track_width, self.base__wheel_radius, self.base__max_wheel_speed,
+                               self.base__motor_time_constant)
+
+    def T_base_cam(self) -> np.ndarray:
+        return extrinsic_transform(self.camera_to_base__translation, self.camera_to_base__rotation)
+
+    def validate(self) -> None:
+        """Raise a core error (CameraError, DriveError, GeometryError) or ValueError for bad values."""
+        self.intrinsics().validate()
+        self.noise().validate()
+        self.drive().validate()
+        self.T_base_cam()
+        if self.drive__source not in DRIVE_SOURCES:
+            raise ValueError(f"drive.source must be one of {DRIVE_SOURCES}, got {self.drive__source!r}")
+        if not all(math.isfinite(v) for v in self.arm__home_positions):
+            raise ValueError(f"arm.home_positions must be finite, got {self.arm__home_positions}")
+
+
+# (name, description, range (lo, hi) or None, read_only)
+_DESCRIPTIONS: dict[str, tuple[str, tuple[float, float] | None, bool]] = {
+    "world_file": ("world YAML: a path or a shipped world's name (two_slabs, step_down, ibeam)", None, True),
+    "world_frame": ("frame of ground_truth_pose and set_base_pose", None, True),
+    "camera_frame": ("frame_id of points, image, camera_info (z forward, x right, y down)", None, True),
+    "camera.rate_hz": ("[Hz] camera frame rate", (0.2, 30.0), False),
+    "camera.width": ("[px] image width", (8, 8192), True),
+    "camera.height": ("[px] image height", (8, 8192), True),
+    "camera.fx": ("[px] focal length x", (1.0, 10000.0), True),
+    "camera.fy": ("[px] focal length y", (1.0, 10000.0), True),
+    "camera.cx": ("[px] principal point x", (-10000.0, 10000.0), True),
+    "camera.cy": ("[px] principal point y", (-10000.0, 10000.0), True),
+    "camera.seed": ("noise seed; -1 = random each start", (-1, 2**31 - 1), True),
+    "camera.noise.axial_coefficient": ("[1/m] depth sigma = k z^2 (Xtion: 1.425e-3)", (0.0, 0.1), False),
+    "camera.noise.dropout_probability": ("fraction of pixels randomly without a return", (0.0, 1.0), False),
+    "camera.noise.min_range": ("[m] nearest return", (0.0, 10.0), False),
+    "camera.noise.max_range": ("[m] farthest return", (0.01, 100.0), False),
+    "camera.noise.max_incidence_deg": ("[deg] steeper incidence gives no return", (1.0, 90.0), False),
+    "camera.noise.shadow_jump": ("[m] depth jump that shadows the far pixel; 0 = off", (0.0, 10.0), False),
+    "camera.noise.rgb_noise": ("colour noise sigma [levels]", (0.0, 50.0), False),
+    "camera_to_base.translation": ("[m] camera -> base_link: p_base = R p_cam + t", None, False),
+    "camera_to_base.rotation": ("[qx, qy, qz, qw] camera optical frame -> base_link", None, False),
+    "base.rate_hz": ("[Hz] wheel plant integration rate", (1.0, 1000.0), True),
+    "base.track_width": ("[m] distance between left and right wheels", (0.01, 5.0), True),
+    "base.wheel_radius": ("[m] wheel radius", (0.001, 1.0), True),
+    "base.max_wheel_speed": ("[m/s] motor saturation", (0.001, 10.0), True),
+    "base.motor_time_constant": ("[s] first-order motor lag; 0 = ideal", (0.0, 10.0), True),
+    "base.teleport_tolerance": ("[m] how far set_base_pose may be off a surface plane", (0.0, 1.0), False),
+    "base.teleport_max_tilt_deg": ("[deg] allowed angle between pose z and surface normal", (0.0, 90.0), False),
+    "drive.source": ("wheel speeds from: cmd_vel | external (a plant hooked in-process) | none", None, True),
+    "drive.cmd_timeout": ("[s] a cmd_vel older than this stops the wheels", (0.01, 10.0), False),
+    "arm.home_positions": ("[rad] folded arm (joint_states order); empty = never lock the wheels", None, False),
+    "arm.home_tolerance": ("[rad] joint deviation from home that locks the wheels", (0.0, 10.0), False),
+    "ground_truth_rate_hz": ("[Hz] ground_truth_pose rate", (0.1, 1000.0), True),
+}
+
+
+def _attr(name: str) -> str:
+    return name.replace(".", "__")
+
+
+def pack_pointcloud2(xyz: np.ndarray, header) -> PointCloud2:
+    """An organized PointCloud2 (fields x, y, z float32, point_step 12) of an (H, W, 3) float32 array.
+
+    Kept here until ara_perception.cloud_io lands; both should use one packer.
+    """
+    h, w, _ = xyz.shape
+    msg = PointCloud2()
+    msg.header = header
+    msg.height, msg.width = h, w
+    msg.fields = [PointField(name=n, offset=4 * i, datatype=PointField.FLOAT32, count=1)
+                  for i, n in enumerate("xyz")]
+    msg.is_bigendian = False
+    msg.point_step = 12
+    msg.row_step = 12 * w
+    msg.is_dense = bool(np.isfinite(xyz).all())
+    msg.data = np.ascontiguousarray(xyz, dtype="<f4").tobytes()
+    return msg
+
+
+def unpack_pointcloud2(msg: PointCloud2) -> np.ndarray:
+    """(H, W, 3) float32 xyz of an organized PointCloud2 with float32 x, y, z fields (any offsets)."""
+    offs = {f.name: f.offset for f in msg.fields if f.datatype == PointField.FLOAT32}
+    if not {"x", "y", "z"} <= offs.keys():
+        raise ValueError(f"cloud has no float32 x, y, z fields (fields: {[f.name for f in msg.fields]})")
+    dtype = np.dtype({"names": ["x", "y", "z"], "formats": ["<f4"] * 3,
+                      "offsets": [offs["x"], offs["y"], offs["z"]], "itemsize": msg.point_step})
+    arr = np.frombuffer(bytes(msg.data), dtype=dtype, count=msg.width * msg.height)
+    return np.stack([arr["x"], arr["y"], arr["z"]], axis=-1).reshape(msg.height, msg.width, 3)
+
+
+class SimWorldNode(Node):
+    """The simulation node; see the module docstring."""
+
+    def __init__(self, **kwargs) -> None:
+        super().__init__("sim_world", **kwargs)
+        self._declare()
+        self.params = self._read_params()
+        try:
+            self.params.validate()
+        except (CameraError, DriveError, GeometryError, ValueError) as exc:
+            raise SystemExit(f"sim_world: bad parameters: {exc}") from exc
+        path = resolve_world(self.params.world_file)
+        self.world = load_world(path)
+        self.robot = SimRobot(self.world, self.params.drive())
+        self.camera = VirtualRgbdCamera(self.world, self.params.intrinsics(), self.params.noise())
+        self.T_base_cam = self.params.T_base_cam()
+        seed = self.params.camera__seed
+        self.rng = np.random.default_rng(None if seed < 0 else seed)
+        self.lock = threading.Lock()
+        self._wheel_source: Callable[[], tuple[float, float]] | None = None
+        self._cmd = (0.0, 0.0)
+        self._cmd_time = -math.inf
+        self._blocked = ""
+        self._last_warn = ""
+        self._frames = 0
+        self._render_ms = 0.0
+        self._last_step = time.monotonic()
+
+        self._cam_group = MutuallyExclusiveCallbackGroup()
+        self._base_group = MutuallyExclusiveCallbackGroup()
+        sensor_qos = QoSProfile(depth=2, reliability=ReliabilityPolicy.RELIABLE)
+        self.pub_points = self.create_publisher(PointCloud2, "points", sensor_qos)
+        self.pub_image = self.create_publisher(Image, "image", sensor_qos)
+        self.pub_info = self.create_publisher(CameraInfo, "camera_info", 10)
+        self.pub_pose = self.create_publisher(PoseStamped, "ground_truth_pose", 10)
+        self.pub_diag = self.create_publisher(DiagnosticArray, "diagnostics", 10)
+        self.create_subscription(Twist, "cmd_vel", self._on_cmd_vel, 10, callback_group=self._base_group)
+        self.create_subscription(PoseStamped, "set_base_pose", self._on_set_base_pose, 10,
+                                 callback_group=self._base_group)
+        self.create_subscription(JointState, "joint_states", self._on_joint_states, 10,
+                                 callback_group=self._base_group)
+        self.create_service(Trigger, "reset_base", self._on_reset, callback_group=self._base_group)
+        self._cam_timer = self.create_timer(1.0 / self.params.camera__rate_hz, self._on_camera,
+                                            callback_group=self._cam_group)
+        self.create_timer(1.0 / self.params.base__rate_hz, self._on_base_step, callback_group=self._base_group)
+        self.create_timer(1.0 / self.params.ground_truth_rate_hz, self._publish_pose,
+                          callback_group=self._base_group)
+        self.create_timer(1.0, self._publish_diagnostics, callback_group=self._base_group)
+        self.add_on_set_parameters_callback(self._on_set_parameters)
+        self.get_logger().info(
+            f"world '{self.world.name}' ({path}): {len(self.world.surfaces)} surfaces, "
+            f"{len(self.world.markers)} markers; camera {self.params.camera__width}x{self.params.camera__height} "
+            f"at {self.params.camera__rate_hz} Hz; wheels from {self.params.drive__source}")
+
+    # ------------------------------------------------------------------------------------------
+    # Parameters
+    def _declare(self) -> None:
+        defaults = SimWorldParams()
+        for name, (desc, rng, ro) in _DESCRIPTIONS.items():
+            value = getattr(defaults, _attr(name))
+            d = ParameterDescriptor(description=desc, read_only=ro)
+            if rng is not None and isinstance(value, float):
+                d.floating_point_range = [FloatingPointRange(from_value=float(rng[0]), to_value=float(rng[1]))]
+            elif rng is not None and isinstance(value, int):
+                d.integer_range = [IntegerRange(from_value=int(rng[0]), to_value=int(rng[1]), step=1)]
+            if isinstance(value, list) and not value:
+                from rclpy.parameter import Parameter
+
+                self.declare_parameter(name, Parameter.Type.DOUBLE_ARRAY, d)
+            else:
+                self.declare_parameter(name, value, d)
+
+    def _read_params(self) -> SimWorldParams:
+        p = SimWorldParams()
+        for f in fields(SimWorldParams):
+            name = f.name.replace("__", ".")
+            if not self.has_parameter(name):
+                continue
+            value = self.get_parameter_or(name).value  # an unset typed array reads as None
+            if value is None:
+                continue
+            setattr(p, f.name, list(value) if isinstance(getattr(p, f.name), list) else value)
+        return p
+
+    def _on_set_parameters(self, params) -> SetParametersResult:
+        candidate = replace(self.params)
+        for prm in params:
+            attr = _attr(prm.name)
+            if not hasattr(candidate, attr):
+                continue
+            value = prm.value
+            if isinstance(getattr(candidate, attr), list):
+                value = [float(v) for v in (value or [])]
+            setattr(candidate, attr, value)
+        try:
+            candidate.validate()
+        except (CameraError, DriveError, GeometryError, ValueError) as exc:
+            names = ", ".join(f"{p.name}={p.value!r}" for p in params)
+            self.get_logger().warning(f"refused parameter update {names}: {exc}")
+            return SetParametersResult(successful=False, reason=str(exc))
+        with self.lock:
+            rate_changed = candidate.camera__rate_hz != self.params.camera__rate_hz
+            self.params = candidate
+            self.camera.noise = candidate.noise()
+            self.T_base_cam = candidate.T_base_cam()
+            if not candidate.arm__home_positions:
+                self.robot.unlock("arm")
+        if rate_changed:
+            self._cam_timer.cancel()
+            self.destroy_timer(self._cam_timer)
+            self._cam_timer = self.create_timer(1.0 / candidate.camera__rate_hz, self._on_camera,
+                                                callback_group=self._cam_group)
+        return SetParametersResult(successful=True)
+
+    # ------------------------------------------------------------------------------------------
+    # Wheels and base
+    def set_wheel_source(self, source: Callable[[], tuple[float, float]] | None) -> None:
+        """Hook an in-process wheel plant (e.g. ara_magnet's fake Arduino): ``source()`` returns the
+        commanded rim speeds (v_left, v_right) [m/s]; used when ``drive.source`` is 'external'."""
+        self._wheel_source = source
+
+    def _on_cmd_vel(self, msg: Twist) -> None:
+        v, w = float(msg.linear.x), float(msg.angular.z)
+        if not (math.isfinite(v) and math.isfinite(w)):
+            self.get_logger().error(f"cmd_vel refused: non-finite linear.x={v} angular.z={w}; wheels stopped")
+            v = w = 0.0
+        self._cmd = DiffDriveBase.wheel_speeds(v, w, self.params.base__track_width)
+        self._cmd_time = time.monotonic()
+
+    def _wheel_command(self, now: float) -> tuple[float, float]:
+        src = self.params.drive__source
+        if src == "cmd_vel":
+            return self._cmd if now - self._cmd_time <= self.params.drive__cmd_timeout else (0.0, 0.0)
+        if src == "external" and self._wheel_source is not None:
+            return self._wheel_source()
+        return 0.0, 0.0
+
+    def _on_base_step(self) -> None:
+        now = time.monotonic()
+        dt = min(now - self._last_step, 0.2)  # a stalled executor must not teleport the base
+        self._last_step = now
+        if dt <= 0:
+            return
+        vl, vr = self._wheel_command(now)
+        try:
+            with self.lock:
+                result = self.robot.drive(vl, vr, dt)
+        except DriveError as exc:
+            self.get_logger().error(f"wheel command refused: {exc}")
+            return
+        self._blocked = result.blocked
+        if result.blocked and result.blocked != self._last_warn and (vl or vr):
+            self.get_logger().warning(f"base not moving: {result.blocked}")
+            self._last_warn = result.blocked
+        elif not result.blocked:
+            self._last_warn = ""
+
+    def _on_set_base_pose(self, msg: PoseStamped) -> None:
+        frame = msg.header.frame_id or self.params.world_frame
+        if frame != self.params.world_frame:
+            self.get_logger().error(f"set_base_pose refused: frame '{frame}' is not '{self.params.world_frame}'")
+            return
+        p, q = msg.pose.position, msg.pose.orientation
+        try:
+            T = make_transform(quat_to_matrix([q.x, q.y, q.z, q.w]), [p.x, p.y, p.z])
+            with self.lock:
+                s = self.robot.teleport(T, self.params.base__teleport_tolerance,
+                                        self.params.base__teleport_max_tilt_deg)
+        except (GeometryError, OffSurfaceError) as exc:
+            self.get_logger().error(f"set_base_pose refused ({p.x:.3f}, {p.y:.3f}, {p.z:.3f}): {exc}")
+            return
+        self.get_logger().info(f"base placed on '{s.name}' at {np.round(self.robot.T_world_base[:3, 3], 3).tolist()}")
+        self._publish_pose()
+
+    def _on_reset(self, request, response):
+        with self.lock:
+            self.robot.teleport(self.world.T_world_start)
+        response.success = True
+        response.message = f"base back at the start of '{self.world.name}' on '{self.robot.surface.name}'"
+        self._publish_pose()
+        return response
+
+    def _on_joint_states(self, msg: JointState) -> None:
+        home = self.params.arm__home_positions
+        if not home:
+            return
+        pos = list(msg.position)
+        if len(pos) != len(home):
+            self.get_logger().error(f"joint_states has {len(pos)} positions, arm.home_positions {len(home)}: ignored")
+            return
+        dev = max(abs(a - b) for a, b in zip(pos, home)) if all(math.isfinite(a) for a in pos) else math.inf
+        with self.lock:
+            if dev > self.params.arm__home_tolerance:
+                self.robot.lock("arm", f"arm {dev:.3f} rad from its folded pose")
+            else:
+                self.robot.unlock("arm")
+
+    # ------------------------------------------------------------------------------------------
+    # Publishing
+    def _pose_msg(self, stamp) -> PoseStamped:
+        with self.lock:
+            T = self.robot.T_world_base.copy()
+        msg = PoseStamped()
+        msg.header.stamp = stamp
+        msg.header.frame_id = self.params.world_frame
+        msg.pose.position.x, msg.pose.position.y, msg.pose.position.z = (float(v) for v in T[:3, 3])
+        q = matrix_to_quat(T[:3, :3])
+        msg.pose.orientation.x, msg.pose.orientation.y, msg.pose.orientation.z, msg.pose.orientation.w = (
+            float(v) for v in q)
+        return msg
+
+    def _publish_pose(self) -> None:
+        self.pub_pose.publish(self._pose_msg(self.get_clock().now().to_msg()))
+
+    def camera_info(self, header) -> CameraInfo:
+        k = self.camera.intrinsics
+        info = CameraInfo()
+        info.header = header
+        info.width, info.height = k.width, k.height
+        info.distortion_model = "plumb_bob"
+        info.d = [0.0] * 5
+        info.k = [k.fx, 0.0, k.cx, 0.0, k.fy, k.cy, 0.0, 0.0, 1.0]
+        info.r = [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0]
+        info.p = [k.fx, 0.0, k.cx, 0.0, 0.0, k.fy, k.cy, 0.0, 0.0, 0.0, 1.0, 0.0]
+        return info
+
+    def _on_camera(self) -> None:
+        stamp = self.get_clock().now().to_msg()
+        with self.lock:
+            T_world_cam = self.robot.camera_pose(self.T_base_cam)
+        t0 = time.perf_counter()
+        frame = self.camera.render(T_world_cam, self.rng)
+        ms = (time.perf_counter() - t0) * 1e3
+        self._render_ms = ms if self._frames == 0 else 0.9 * self._render_ms + 0.1 * ms
+        self._frames += 1
+        cloud = pack_pointcloud2(frame.xyz, self._header(stamp))
+        img = Image()
+        img.header = self._header(stamp)
+        img.height, img.width = frame.rgb.shape[:2]
+        img.encoding = "rgb8"
+        img.is_bigendian = 0
+        img.step = 3 * img.width
+        img.data = frame.rgb.tobytes()
+        self.pub_points.publish(cloud)
+        self.pub_image.publish(img)
+        self.pub_info.publish(self.camera_info(self._header(stamp)))
+
+    def _header(self, stamp):
+        from std_msgs.msg import Header
+
+        return Header(stamp=stamp, frame_id=self.params.camera_frame)
+
+    def _publish_diagnostics(self) -> None:
+        with self.lock:
+            T = self.robot.T_world_base.copy()
+            surface = self.robot.surface.name
+            locks = dict(self.robot.locks)
+            odo = self.robot.odometer
+        st = DiagnosticStatus()
+        st.name = f"{self.get_name()}: base"
+        st.hardware_id = f"sim:{self.world.name}"
+        problem = "; ".join(locks.values()) or self._blocked
+        st.level = DiagnosticStatus.WARN if problem else DiagnosticStatus.OK
+        st.message = problem or "driving freely"
+        values = {"surface": surface, "x": f"{T[0, 3]:.4f}", "y": f"{T[1, 3]:.4f}", "z": f"{T[2, 3]:.4f}",
+                  "odometer_m": f"{odo:.4f}", "frames": str(self._frames), "render_ms": f"{self._render_ms:.1f}",
+                  "blocked": self._blocked}
+        st.values = [KeyValue(key=k, value=v) for k, v in values.items()]
+        arr = DiagnosticArray()
+        arr.header.stamp = self.get_clock().now().to_msg()
+        arr.status = [st]
+        self.pub_diag.publish(arr)
+
+
+def _raise_interrupt(signum, frame) -> None:
+    raise KeyboardInterrupt
+
+
+def main(args=None) -> None:
+    # Our own SIGINT/SIGTERM handler: rclpy's shuts the context down from C and then also raises
+    # KeyboardInterrupt, which can land a second time inside destroy_node (an unclean exit).
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    signal.signal(signal.SIGINT, _raise_interrupt)
+    signal.signal(signal.SIGTERM, _raise_interrupt)
+    node = None
+    executor = None
+    code = 0
+    try:
+        node = SimWorldNode()
+        executor = MultiThreadedExecutor(num_threads=3)
+        executor.add_node(node)
+        executor.spin()
+    except (WorldError, OffSurfaceError) as exc:
+        # A bad world file is a user error: say which entry, exit non-zero, no traceback.
+        print(f"sim_world: {exc}", flush=True)
+        code = 2
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)  # a second Ctrl-C must not break the cleanup
+        signal.signal(signal.SIGTERM, signal.SIG_IGN)
+        if executor is not None:
+            executor.shutdown(timeout_sec=2.0)
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    if code:
+        raise SystemExit(code)
+
+
+if __name__ == "__main__":
+    main()

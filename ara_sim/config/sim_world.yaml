@@ -1,0 +1,51 @@
+sim_world:
+  ros__parameters:
+    # --- world -----------------------------------------------------------------------------------
+    world_file: two_slabs            # a path, or a shipped world: two_slabs | step_down | ibeam
+    world_frame: world               # frame of ground_truth_pose / set_base_pose
+    camera_frame: camera_depth_optical_frame
+
+    # --- camera (ASUS Xtion Pro Live-like) ------------------------------------------------------
+    camera:
+      rate_hz: 5.0                   # [Hz]
+      width: 640                     # [px]
+      height: 480                    # [px]
+      fx: 570.3                      # [px]
+      fy: 570.3                      # [px]
+      cx: 319.5                      # [px]
+      cy: 239.5                      # [px]
+      seed: -1                       # noise seed, -1 = random
+      noise:
+        axial_coefficient: 1.425e-3  # [1/m] depth sigma = k * z^2
+        dropout_probability: 0.005   # fraction of random missing pixels
+        min_range: 0.35              # [m]
+        max_range: 3.5               # [m]
+        max_incidence_deg: 80.0      # [deg] grazing limit
+        shadow_jump: 0.04            # [m] depth step that shadows the far pixel, 0 = off
+        rgb_noise: 2.0               # colour noise sigma [levels 0-255]
+
+    # --- extrinsic: camera optical frame -> base_link, p_base = R p_cam + t (same names as perception)
+    camera_to_base:
+      translation: [0.25, 0.0, 0.40]                          # [m]
+      rotation: [-0.6532815, 0.6532815, -0.2705981, 0.2705981]  # [qx, qy, qz, qw]: ahead, 45 deg down
+
+    # --- base: wheel plant --------------------------------------------------------------------
+    base:
+      rate_hz: 50.0                  # [Hz] integration rate
+      track_width: 0.20              # [m]
+      wheel_radius: 0.025            # [m]
+      max_wheel_speed: 0.30          # [m/s]
+      motor_time_constant: 0.05      # [s]
+      teleport_tolerance: 0.03       # [m] set_base_pose distance to a surface plane
+      teleport_max_tilt_deg: 15.0    # [deg]
+    drive:
+      source: cmd_vel                # cmd_vel | external (in-process plant, e.g. the fake Arduino) | none
+      cmd_timeout: 0.5               # [s] stale cmd_vel stops the wheels
+
+    # --- arm ------------------------------------------------------------------------------------
+    arm:
+      # home_positions: [...]        # [rad] the folded arm, joint_states order: wheels lock away from it.
+      #                              # Not set = never lock (an empty list cannot be typed in a params file).
+      home_tolerance: 0.05           # [rad]
+
+    ground_truth_rate_hz: 20.0       # [Hz]

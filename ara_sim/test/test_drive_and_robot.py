@@ -1,0 +1,119 @@
+"""The wheel plant (DiffDriveBase), the base on the world (SimRobot) and the camera extrinsic."""
+
+import math
+
+import numpy as np
+import pytest
+
+from ara_sim.diff_drive import DiffDriveBase, DiffDriveParams, DriveError
+from ara_sim.geometry import GeometryError, extrinsic_transform, make_transform, quat_to_matrix
+from ara_sim.robot import OffSurfaceError, SimRobot
+from ara_sim.world import load_world, resolve_world
+
+IDEAL = DiffDriveParams(motor_time_constant=0.0, max_wheel_speed=1.0)
+
+
+def run(base, vl, vr, seconds, dt):
+    T = np.eye(4)
+    for _ in range(int(round(seconds / dt))):
+        T = T @ base.step(vl, vr, dt).as_transform()
+    return T
+
+
+def test_straight_turn_and_arc_are_exact():
+    T = run(DiffDriveBase(IDEAL), 0.1, 0.1, 1.0, 0.01)
+    np.testing.assert_allclose(T[:3, 3], [0.1, 0, 0], atol=1e-12)
+    T = run(DiffDriveBase(IDEAL), -0.05, 0.05, 1.0, 0.01)  # omega = 0.1 / 0.2 = 0.5 rad/s
+    assert math.atan2(T[1, 0], T[0, 0]) == pytest.approx(0.5)
+    np.testing.assert_allclose(T[:2, 3], 0, atol=1e-12)
+    # Arc: v = 0.1, omega = 0.25 -> R = 0.4; the closed form regardless of the step size.
+    vl, vr = DiffDriveBase.wheel_speeds(0.1, 0.25, 0.2)
+    for dt in (0.2, 0.013):
+        T = run(DiffDriveBase(IDEAL), vl, vr, 2.6, dt)
+        th = 0.25 * 2.6
+        np.testing.assert_allclose(T[:2, 3], [0.4 * math.sin(th), 0.4 * (1 - math.cos(th))], atol=1e-9)
+
+
+def test_motor_lag_saturation_and_encoders():
+    base = DiffDriveBase(DiffDriveParams(motor_time_constant=0.05, max_wheel_speed=0.3))
+    for _ in range(50):  # 0.05 s at 1 kHz
+        base.step(0.2, 0.2, 0.001)
+    assert base.v_left == pytest.approx(0.2 * (1 - math.exp(-1)), rel=1e-6)
+    for _ in range(2000):
+        base.step(5.0, -5.0, 0.001)
+    assert base.v_left == pytest.approx(0.3) and base.v_right == pytest.approx(-0.3)
+    base = DiffDriveBase(IDEAL)
+    run(base, 0.1, 0.05, 1.0, 0.01)
+    assert base.angle_left == pytest.approx(0.1 / 0.025) and base.angle_right == pytest.approx(0.05 / 0.025)
+
+
+@pytest.mark.parametrize("vl,vr,dt", [(float("nan"), 0.0, 0.01), (0.0, float("inf"), 0.01), (0.1, 0.1, 0.0),
+                                      (0.1, 0.1, -0.01), (0.1, 0.1, float("nan"))])
+def test_bad_commands_refused_without_changing_state(vl, vr, dt):
+    base = DiffDriveBase(IDEAL)
+    base.step(0.1, 0.1, 0.1)
+    before = (base.v_left, base.v_right, base.angle_left)
+    with pytest.raises(DriveError):
+        base.step(vl, vr, dt)
+    assert (base.v_left, base.v_right, base.angle_left) == before
+    with pytest.raises(DriveError, match="track_width"):
+        DiffDriveBase(DiffDriveParams(track_width=0.0))
+
+
+def test_robot_drives_and_stalls_at_the_edge():
+    world = load_world(resolve_world("step_down"))
+    robot = SimRobot(world, IDEAL)
+    results = [robot.drive(0.2, 0.2, 0.02) for _ in range(300)]  # 1.2 m asked, the edge is 0.43 m away
+    x = robot.T_world_base[0, 3]
+    assert 0.40 < x <= 0.43  # front wheels (0.17 m ahead) stop on the steel
+    assert results[-1].blocked.startswith("edge") and not results[-1].moved
+    assert robot.base.v_left == 0.0 and robot.wheels_on_steel().all()
+    assert robot.T_world_base[2, 3] == pytest.approx(0.0)
+    assert robot.odometer == pytest.approx(x, abs=1e-9)
+    # Backing away still works.
+    assert robot.drive(-0.1, -0.1, 0.1).moved
+
+
+def test_locks_block_the_wheels():
+    robot = SimRobot(load_world(resolve_world("two_slabs")), IDEAL)
+    robot.lock("arm", "arm unfolded")
+    r = robot.drive(0.1, 0.1, 0.5)
+    assert not r.moved and "arm unfolded" in r.blocked
+    np.testing.assert_allclose(robot.T_world_base, robot.world.T_world_start)
+    robot.unlock("arm")
+    assert robot.drive(0.1, 0.1, 0.5).moved
+
+
+def test_teleport_onto_the_wall_snaps_and_refuses_the_air():
+    world = load_world(resolve_world("two_slabs"))
+    robot = SimRobot(world, IDEAL)
+    # Foot on the wall: base z = wall normal (-x), x up the wall; 1 cm off the plane, slightly tilted.
+    R = np.stack([[0, 0, 1], [0, -1, 0], [-1, 0, 0]], axis=1).astype(float)
+    tilt = quat_to_matrix([0, 0, math.sin(math.radians(4) / 2), math.cos(math.radians(4) / 2)])
+    s = robot.teleport(make_transform(tilt @ R, [1.09, 0.0, 0.35]))
+    assert s.name == "wall" and robot.surface.name == "wall"
+    np.testing.assert_allclose(robot.T_world_base[:3, 2], [-1, 0, 0], atol=1e-12)
+    assert robot.T_world_base[0, 3] == pytest.approx(1.10)
+    before = robot.T_world_base.copy()
+    for bad, msg in ((make_transform(R, [0.8, 0.0, 0.5]), "no surface plane"),  # in the air
+                     (make_transform(R, [1.10, 0.0, 0.65]), "not over its steel"),  # the cut-out
+                     (make_transform(np.eye(3), [1.10, 0.0, 0.35]), "deg off its normal"),
+                     (np.full((4, 4), np.nan), "finite")):
+        with pytest.raises(OffSurfaceError, match=msg):
+            robot.teleport(bad)
+        np.testing.assert_array_equal(robot.T_world_base, before)
+    # Driving on the wall now integrates in the wall's plane: "forward" is up.
+    robot.drive(0.1, 0.1, 1.0)
+    assert robot.T_world_base[2, 3] == pytest.approx(0.45) and robot.T_world_base[0, 3] == pytest.approx(1.10)
+
+
+def test_extrinsic_maps_camera_points_to_base():
+    q = [0.683013, 0.683013, -0.183013, 0.183013]  # the lab's published extrinsic (norm 1.0000005)
+    T = extrinsic_transform([0.0, 0.551812, 0.161767], q)
+    p_cam = np.array([0.1, -0.2, 0.6])
+    np.testing.assert_allclose(T[:3, :3] @ p_cam + T[:3, 3], (T @ np.r_[p_cam, 1])[:3])
+    np.testing.assert_allclose(T[:3, 3] + T[:3, :3] @ [0, 0, 1.0], T[:3, 3] + T[:3, 2])
+    with pytest.raises(GeometryError, match="norm"):
+        extrinsic_transform([0, 0, 0], [0.7, 0.7, 0.2, 0.2])
+    with pytest.raises(GeometryError, match="finite"):
+        extrinsic_transform([0, float("nan"), 0], [0, 0, 0, 1])

@@ -1,0 +1,145 @@
+"""sim_world over DDS, as its own process: the organized cloud, image, camera_info, ground truth,
+driving on cmd_vel, teleporting with set_base_pose, refused parameters and bad worlds."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import PoseStamped, Twist
+from rcl_interfaces.srv import SetParameters
+from rclpy.parameter import Parameter
+from sensor_msgs.msg import CameraInfo, Image, PointCloud2, PointField
+from std_srvs.srv import Trigger
+
+from ara_harness import wait_until
+from ara_sim.geometry import extrinsic_transform, make_transform, quat_to_matrix
+from ara_sim.sim_world_node import SimWorldParams, unpack_pointcloud2
+
+CONFIG = Path(__file__).resolve().parents[1] / "config" / "sim_world.yaml"
+
+
+def pose_T(msg: PoseStamped) -> np.ndarray:
+    p, q = msg.pose.position, msg.pose.orientation
+    return make_transform(quat_to_matrix([q.x, q.y, q.z, q.w]), [p.x, p.y, p.z])
+
+
+def test_publishes_an_organized_cloud_consistent_with_the_world(ros, launch_node):
+    clouds = ros.collector(PointCloud2, "points", 2)
+    images = ros.collector(Image, "image", 2)
+    infos = ros.collector(CameraInfo, "camera_info")
+    poses = ros.collector(PoseStamped, "ground_truth_pose")
+    launch_node("sim_world", params_file=CONFIG, params={"camera.seed": 1})
+    cloud = clouds.wait_for(1, timeout=20)[0]
+    assert (cloud.height, cloud.width) == (480, 640)
+    assert cloud.header.frame_id == "camera_depth_optical_frame"
+    assert [(f.name, f.offset, f.datatype) for f in cloud.fields] == [
+        ("x", 0, PointField.FLOAT32), ("y", 4, PointField.FLOAT32), ("z", 8, PointField.FLOAT32)]
+    assert cloud.point_step == 12 and cloud.row_step == 12 * 640 and not cloud.is_dense
+    xyz = unpack_pointcloud2(cloud)
+    finite = np.isfinite(xyz).all(axis=2)
+    assert 0.5 < finite.mean() < 0.999  # mostly steel, some dropouts / sky
+    img = images.wait_for(1, predicate=lambda m: m.header.stamp == cloud.header.stamp, timeout=10)[0]
+    assert (img.height, img.width, img.encoding, img.step) == (480, 640, "rgb8", 1920)
+    rgb = np.frombuffer(bytes(img.data), np.uint8).reshape(480, 640, 3)
+    assert rgb[finite].mean(axis=0)[0] > rgb[finite].mean(axis=0)[2]  # yellow / rusty steel, not grey
+    info = infos.wait_for(1)[0]
+    assert info.k[0] == pytest.approx(570.3) and info.k[2] == pytest.approx(319.5) and info.width == 640
+    # Into the world through the ground truth and the extrinsic: every point lies on the floor
+    # (z = 0) or the wall (x = 1.10) within the depth noise.
+    T_world_base = pose_T(poses.wait_for(1)[0])
+    assert poses.messages[0].header.frame_id == "world"
+    p = SimWorldParams()
+    T = T_world_base @ extrinsic_transform(p.camera_to_base__translation, p.camera_to_base__rotation)
+    pts = xyz[finite].astype(float)
+    world = pts @ T[:3, :3].T + T[:3, 3]
+    off = np.minimum(np.abs(world[:, 2]), np.abs(world[:, 0] - 1.10))
+    sigma = 1.425e-3 * pts[:, 2] ** 2
+    assert np.mean(off < 5 * sigma + 1e-4) > 0.999
+    assert np.sum(np.abs(world[:, 0] - 1.10) < 5 * sigma) > 1000  # the wall is in view
+
+
+def test_drives_on_cmd_vel_teleports_and_refuses_bad_updates(ros, launch_node):
+    poses = ros.collector(PoseStamped, "ground_truth_pose")
+    diags = ros.collector(DiagnosticArray, "diagnostics")
+    node = launch_node("sim_world", params_file=CONFIG,
+                       params={"world_file": "step_down", "camera.rate_hz": 1.0, "base.motor_time_constant": 0.0})
+    poses.wait_for(1, timeout=10)
+    cmd = ros.publisher(Twist, "cmd_vel")
+    ros.wait_for_subscribers(cmd)
+    twist = Twist()
+    twist.linear.x = 0.2
+
+    def x_now():
+        return poses.messages[-1].pose.position.x
+
+    # Drive forward: the base moves along +x, then stalls at the step's edge (front wheels at 0.60 m).
+    def drive_until(pred, timeout):
+        def step():
+            cmd.publish(twist)
+            return pred()
+        wait_until(step, timeout, interval=0.05)
+
+    drive_until(lambda: x_now() > 0.15, 10)
+    drive_until(lambda: any(s.values and "edge" in dict((v.key, v.value) for v in s.values)["blocked"]
+                            for d in diags.messages for s in d.status), 15)
+    assert 0.40 < x_now() <= 0.431 and abs(poses.messages[-1].pose.position.z) < 1e-9
+    # A stale command stops the wheels (cmd_timeout 0.5 s): the pose settles.
+    x_stop = x_now()
+    twist.linear.x = -0.2
+    cmd.publish(twist)
+    wait_until(lambda: x_now() < x_stop - 0.01, 5)
+    poses.clear()
+    wait_until(lambda: len(poses.messages) >= 20, 5)  # 1 s: well past the 0.5 s timeout
+    settled = poses.messages[-1].pose.position.x
+    wait_until(lambda: len(poses.messages) >= 30, 5)
+    assert poses.messages[-1].pose.position.x == pytest.approx(settled, abs=1e-9)
+    assert x_stop - settled == pytest.approx(0.2 * 0.5, abs=0.03)  # one command drives for cmd_timeout
+
+    # Jump outcome: put the base on the lower slab (7 cm down), 2 cm off the plane: snapped.
+    setp = ros.publisher(PoseStamped, "set_base_pose")
+    ros.wait_for_subscribers(setp)
+    target = PoseStamped()
+    target.header.frame_id = "world"
+    target.pose.position.x, target.pose.position.z = 1.0, -0.05
+    target.pose.orientation.w = 1.0
+    setp.publish(target)
+    wait_until(lambda: abs(poses.messages[-1].pose.position.z + 0.07) < 1e-9, 5)
+    assert poses.messages[-1].pose.position.x == pytest.approx(1.0)
+    # In the air: refused, the pose stays.
+    target.pose.position.z = 0.5
+    setp.publish(target)
+    wait_until(lambda: "set_base_pose refused" in node.output(), 5)
+    assert poses.messages[-1].pose.position.z == pytest.approx(-0.07)
+    reset = ros.call(ros.client(Trigger, "reset_base"),
+                     Trigger.Request())
+    assert reset.success and "upper" in reset.message
+    wait_until(lambda: abs(poses.messages[-1].pose.position.x) < 1e-9 and poses.messages[-1].pose.position.z == 0.0, 5)
+
+    # Parameters: a bad extrinsic and a bad rate are refused with a reason, a good one taken.
+    setter = ros.client(SetParameters, "/sim_world/set_parameters")
+
+    def set_param(name, value):
+        req = SetParameters.Request()
+        req.parameters = [Parameter(name, value=value).to_parameter_msg()]
+        return ros.call(setter, req).results[0]
+
+    r = set_param("camera_to_base.rotation", [0.0, 0.0, 0.0, 2.0])
+    assert not r.successful and "norm" in r.reason
+    r = set_param("drive.cmd_timeout", -1.0)
+    assert not r.successful
+    r = set_param("world_file", "ibeam")
+    assert not r.successful  # read-only: a world change needs a restart
+    r = set_param("camera.noise.dropout_probability", 0.1)
+    assert r.successful
+    assert node.alive()
+
+
+def test_bad_world_exits_with_a_clear_message(ros, launch_node, tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("surfaces: [{name: s, vertices: [[0, 0, 0], [1, 0, 0]]}]\n"
+                   "robot: {surface: s, position: [0, 0, 0]}\n")
+    node = launch_node("sim_world", params={"world_file": str(bad)}, wait=False)
+    wait_until(lambda: not node.alive(), 20)
+    assert node.proc.returncode == 2
+    assert "at least 3 vertices" in node.output() and "Traceback" not in node.output()

@@ -118,8 +118,12 @@ class JumpSequence:
         return k is not None and k.mode in (TOUCHED, UNTOUCHED) and k.on_surface
 
     def holding_feet(self) -> list[int]:
-        """Feet confirmed TOUCHED: what holds the robot now."""
+        """Feet confirmed TOUCHED: full holding force."""
         return [f for f in (FRONT, REAR) if self.confirmed_touched(f)]
+
+    def attached_feet(self) -> list[int]:
+        """Feet confirmed on steel (TOUCHED, or UNTOUCHED at 1 mm, which still adheres: the paper's mobile mode)."""
+        return [f for f in (FRONT, REAR) if self.confirmed_on_steel(f)]
 
     # ---- driving -------------------------------------------------------------------------------------
     def next_action(self):

@@ -1,0 +1,109 @@
+"""The jump planner on real scenes: direct jumps, searched ones, lift-off starts, and clear failures."""
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from ara_inchworm.configurations import MOBILE, P_CONV
+from ara_inchworm.planner import (
+    REASON_APPROACH, REASON_BAD_INPUT, REASON_COLLISION, REASON_NO_IK, REASON_UNREACHABLE, JumpPlanner)
+from ara_inchworm.robot_model import default_model, make_transform
+from ara_inchworm.scene import Box, Scene, default_standing_surface, foot_on_surface_pose
+from ara_inchworm.validation import validate_jump
+
+M = default_model()
+DATA = Path(__file__).parent / "data"
+
+
+def step_down_scene(h=0.07):
+    stand = Box(make_transform(np.eye(3), [0.1, 0, -0.15]), np.array([0.44, 0.8, 0.3]), "standing_surface")
+    low = Box(make_transform(np.eye(3), [-0.5, 0, -h - 0.15]), np.array([0.6, 0.8, 0.3]), "target_surface")
+    return Scene(stand, low)
+
+
+@pytest.fixture(scope="module")
+def planner():
+    return JumpPlanner(M)
+
+
+def test_step_down_like_the_papers_7cm(planner):
+    sc = step_down_scene()
+    target = foot_on_surface_pose([-0.35, 0, -0.07], [0, 0, 1])
+    res = planner.plan(sc, P_CONV, target, seed=1)
+    assert res.success, res.message
+    assert validate_jump(M, sc, res.trajectory, target, P_CONV) == []
+    assert res.trajectory.labels[-1] == "approach"
+    # The approach ends on the surface, coming straight down its normal.
+    tips = [M.fk(q)[:3, 3] for q, lab in zip(res.trajectory.positions, res.trajectory.labels) if lab == "approach"]
+    assert np.ptp(np.array(tips)[:, :2], axis=0).max() < 2e-3
+    assert res.planning_time_s < 5
+
+
+def test_start_lying_on_the_floor_lifts_off_first(planner):
+    sc = Scene(default_standing_surface((2, 2)), Box.surface([-0.4, 0, 0], [0, 0, 1], name="target_surface"))
+    target = foot_on_surface_pose([-0.4, 0, 0], [0, 0, 1])
+    res = planner.plan(sc, MOBILE, target, seed=2)
+    assert res.success, res.message
+    assert "departure" in res.trajectory.labels
+    assert validate_jump(M, sc, res.trajectory, target, MOBILE) == []
+    first_tips = [M.fk(q)[:3, 3] for q, lab in zip(res.trajectory.positions, res.trajectory.labels)
+                  if lab == "departure"]
+    assert first_tips[-1][2] > 0.03  # lifted along the normal before moving on
+
+
+@pytest.mark.parametrize("name", ["hard_step_down.json", "hard_step_up.json"])
+def test_hard_scene_needs_and_gets_a_search(planner, name):
+    sc = Scene.from_dict(json.loads((DATA / name).read_text()))
+    res = planner.plan(sc, sc.start_joints, sc.target_foot_pose, seed=3)
+    assert res.success, res.message
+    assert not res.direct  # the straight joint-space line collides in these scenes
+    assert validate_jump(M, sc, res.trajectory, sc.target_foot_pose, sc.start_joints) == []
+
+
+def test_unreachable_target(planner):
+    sc = step_down_scene()
+    res = planner.plan(sc, P_CONV, foot_on_surface_pose([-1.5, 0, -0.07], [0, 0, 1]))
+    assert not res.success and res.reason == REASON_UNREACHABLE and "reach" in res.message
+
+
+def test_target_without_ik_solution(planner):
+    # Within reach, but facing away: the sole would have to point up from under the floor.
+    sc = step_down_scene()
+    bad = foot_on_surface_pose([-0.1, 0.0, 0.1], [0, 0, -1])
+    res = planner.plan(sc, P_CONV, bad)
+    assert not res.success and res.reason in (REASON_NO_IK, REASON_COLLISION, REASON_APPROACH), res.message
+
+
+def test_target_covered_by_an_obstacle(planner):
+    sc = step_down_scene()
+    sc.obstacles.append(Box(make_transform(np.eye(3), [-0.35, 0, 0.0]), np.array([0.3, 0.4, 0.1]), "crate"))
+    res = planner.plan(sc, P_CONV, foot_on_surface_pose([-0.35, 0, -0.07], [0, 0, 1]))
+    assert not res.success and res.reason in (REASON_COLLISION, REASON_APPROACH)
+    assert res.message
+
+
+def test_start_in_collision_and_bad_start(planner):
+    sc = step_down_scene()
+    p = M.link_frames(np.array(P_CONV))[4][:3, 3]
+    sc.obstacles.append(Box(make_transform(np.eye(3), p), np.array([0.06, 0.06, 0.06]), "pillar"))
+    res = planner.plan(sc, P_CONV, foot_on_surface_pose([-0.35, 0, -0.07], [0, 0, 1]))
+    assert not res.success and res.reason == REASON_COLLISION and "pillar" in res.message
+    res = planner.plan(sc, [0, 0, math.nan, 0, 0, 0], foot_on_surface_pose([-0.35, 0, -0.07], [0, 0, 1]))
+    assert res.reason == REASON_BAD_INPUT
+    res = planner.plan(sc, P_CONV, np.full((4, 4), np.nan))
+    assert res.reason == REASON_BAD_INPUT
+
+
+def test_result_json_shape(planner):
+    sc = step_down_scene()
+    target = foot_on_surface_pose([-0.3, 0, -0.07], [0, 0, 1])
+    d = planner.plan(sc, P_CONV, target, seed=4).to_dict()
+    assert set(d) >= {"success", "reason", "planning_time_s", "trajectory"}
+    pts = d["trajectory"]["points"]
+    assert d["trajectory"]["joint_names"] == M.joint_names
+    assert pts[0]["positions"] == pytest.approx(list(P_CONV))
+    times = [p["time_from_start"] for p in pts]
+    assert all(b > a for a, b in zip(times, times[1:]))

@@ -1,0 +1,1 @@
+"""ARA perception: the switching control's surface assessment (plane, area, height)."""

@@ -1,0 +1,113 @@
+"""``ara-assess``: assess one point cloud file like the ``surface_assessor`` node does.
+
+    ara-assess CLOUD [--params YAML] [--set key=value ...] [--json] [--plot OUT.png]
+
+CLOUD (.pcd / .ply / .npy, camera frame, metres).  ``--params`` takes the node's YAML;
+``--set`` overrides single parameters (``--set foot.length=0.3 --set passthrough.max=[1,1,2]``).
+``--json`` prints exactly one JSON object.  Exit status: 0 assessed (any mode), 1 the cloud could
+not be read (a ``hold`` is still printed), 2 bad parameters (a ``hold`` is still printed).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from typing import Any
+
+from .assessment import Assessment, assess
+from .cloud_io import CloudFormatError, load_cloud
+from .params import AssessorParams, ParameterError, from_dict, load_yaml, parse_assignment
+
+
+def _hold(reason: str) -> Assessment:
+    a = Assessment()
+    a.reason = reason
+    a.timing_ms = {'total': 0.0}
+    return a
+
+
+def _print(a: Assessment, as_json: bool) -> None:
+    if as_json:
+        print(json.dumps(a.as_json()))
+        return
+    j = a.as_json()
+    print(f"mode: {j['mode']}  (S = {j['switch_value']}: S_pa={j['plane_available']} "
+          f"S_am={j['area_available']} S_hc={j['height_available']})")
+    print(f"reason: {j['reason']}")
+    if j['plane']:
+        pl = j['plane']
+        print('plane: normal [{}] centroid [{}] inliers {}'.format(
+            ', '.join(f'{v:.3f}' for v in pl['normal']),
+            ', '.join(f'{v:.3f}' for v in pl['centroid']), pl['inliers']))
+        print(f"height difference: {j['height_difference']:.4f} m")
+    if j['foot_pose']:
+        fp = j['foot_pose']
+        print('foot pose: position [{}] orientation [{}] clearance {:.3f} m'.format(
+            ', '.join(f'{v:.3f}' for v in fp['position']),
+            ', '.join(f'{v:.3f}' for v in fp['orientation']), a.foot_clearance))
+    print('timing [ms]: ' + ', '.join(f'{k} {v:.1f}' for k, v in j['timing_ms'].items()))
+
+
+def plot(a: Assessment, path: str) -> None:
+    """Top view (base_link x-y) of the target plane, boundary, rectangles and foot."""
+    import matplotlib
+
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(7, 6))
+    if a.inlier_points is not None:
+        p = a.inlier_points
+        ax.scatter(p[:, 0], p[:, 1], s=0.3, c='0.6', label='plane inliers')
+    if a.boundary_points is not None and len(a.boundary_points):
+        b = a.boundary_points
+        ax.scatter(b[:, 0], b[:, 1], s=6, c='tab:blue', label='boundary (Alg. 1)')
+    for r in a.candidate_rects:
+        c = r[:4]
+        ax.plot(*zip(*[*c[:, :2], c[0, :2]]), lw=0.8, c='tab:orange')
+    if a.foot_corners is not None:
+        c = a.foot_corners
+        ax.plot(*zip(*[*c[:, :2], c[0, :2]]), lw=2.0, c='tab:red', label='foot')
+        ax.plot(*a.foot_position[:2], 'r+', ms=12)
+    ax.set_aspect('equal')
+    ax.set_xlabel('base x [m]')
+    ax.set_ylabel('base y [m]')
+    ax.set_title(f'{a.mode}: {a.reason}'[:90], fontsize=8)
+    ax.legend(loc='best', fontsize=7)
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog='ara-assess', description=__doc__.split('\n')[1])
+    ap.add_argument('cloud', help='point cloud file (.pcd, .ply, .npy), camera frame')
+    ap.add_argument('--params', help="node params YAML (surface_assessor: ros__parameters:)")
+    ap.add_argument('--set', dest='overrides', action='append', default=[],
+                    metavar='KEY=VALUE', help='override one parameter (repeatable)')
+    ap.add_argument('--json', action='store_true', help='print exactly one JSON object')
+    ap.add_argument('--plot', metavar='OUT.png', help='write a top-view plot')
+    args = ap.parse_args(argv)
+    try:
+        params = AssessorParams()
+        if args.params:
+            params = load_yaml(args.params)
+        over: dict[str, Any] = dict(parse_assignment(s) for s in args.overrides)
+        params = from_dict(over, params)
+    except ParameterError as exc:
+        _print(_hold(f'parameter error: {exc}'), args.json)
+        return 2
+    try:
+        cloud = load_cloud(args.cloud)
+    except (CloudFormatError, OSError) as exc:
+        _print(_hold(f'cannot read cloud: {exc}'), args.json)
+        return 1
+    a = assess(cloud.points, params, compute_boundary=bool(args.plot))
+    _print(a, args.json)
+    if args.plot:
+        plot(a, args.plot)
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,262 @@
+"""Foothold search (``area.method: footprint``): a foot rectangle wholly on measured surface.
+
+The paper's check (Algorithm 2) compares distances to the centroid, which only works for
+star-shaped outlines; holes, notches and L/T shapes fool it (the lab measured feet hanging
+over gaps).  This search works on what was measured:
+
+1. The plane's inlier points, in plane coordinates, are rasterised into an occupancy grid
+   (cell ``cell_size``); a small closing (``fill_cells``) fills single-cell sensor dropouts.
+2. A Euclidean distance transform gives, for every occupied cell, the distance to the nearest
+   unmeasured cell.  The clearance of a rectangle (its distance to the edge) is the minimum of
+   that field over the rectangle.
+3. For every yaw in ``[0, 180)`` deg (a rectangle is symmetric under 180 deg) the field is
+   resampled in the rotated frame and a separable minimum filter of the foot's size gives the
+   clearance at every position: the best (largest clearance) position per yaw is a candidate.
+4. Candidates are verified, best first, by sampling the rectangle densely and measuring the
+   exact distance of every sample to the unmeasured cells; only a rectangle whose
+   *conservative* clearance (minus the raster's discretisation) is ``>= min_clearance`` is
+   returned.  A rectangle over a gap, a hole or past an edge is therefore never returned.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy import ndimage
+from scipy.spatial import cKDTree
+
+
+class FootholdError(ValueError):
+    """Bad input to the foothold search."""
+
+
+@dataclass
+class Raster:
+    """Occupancy of a plane in plane coordinates; cell (row, col) centre =
+    ``origin + (col, row) * cell``."""
+
+    occupied: np.ndarray     # (H, W) bool
+    origin: np.ndarray       # (2,) uv of cell (0, 0) centre
+    cell: float
+    edt: np.ndarray = field(repr=False, default=None)  # [m] distance to nearest empty centre
+    _tree: cKDTree | None = field(repr=False, default=None)
+
+    def empty_tree(self) -> cKDTree:
+        """KD-tree of the empty cells that touch an occupied one (the measured edge)."""
+        if self._tree is None:
+            ring = ~self.occupied & ndimage.binary_dilation(self.occupied,
+                                                            structure=np.ones((3, 3), bool))
+            rc = np.argwhere(ring)
+            if rc.size == 0:
+                rc = np.zeros((1, 2))
+            self._tree = cKDTree(self.origin + rc[:, ::-1] * self.cell)
+        return self._tree
+
+    def is_occupied(self, uv: np.ndarray) -> np.ndarray:
+        """Whether each uv point falls in an occupied cell (False outside the raster)."""
+        cr = np.rint((np.asarray(uv) - self.origin) / self.cell).astype(np.int64)
+        h, w = self.occupied.shape
+        inside = (cr[:, 0] >= 0) & (cr[:, 0] < w) & (cr[:, 1] >= 0) & (cr[:, 1] < h)
+        out = np.zeros(len(cr), dtype=bool)
+        out[inside] = self.occupied[cr[inside, 1], cr[inside, 0]]
+        return out
+
+
+@dataclass
+class Foothold:
+    """Best foot placement, in plane coordinates."""
+
+    center_uv: np.ndarray    # (2,)
+    yaw: float               # [rad] foot x axis (length) angle from the plane's u axis
+    clearance: float         # [m] conservative distance from the rectangle to the edge
+    candidates: list[tuple[np.ndarray, float, float]] = field(default_factory=list)
+
+
+def rasterize(uv: np.ndarray, cell: float, fill_cells: int = 1) -> Raster:
+    """Occupancy raster of plane points (k, 2) with a border of empty cells."""
+    uv = np.asarray(uv, dtype=np.float64)
+    if uv.ndim != 2 or uv.shape[1] != 2 or uv.shape[0] == 0:
+        raise FootholdError(f'need (k, 2) plane coordinates, got shape {uv.shape}')
+    if not np.isfinite(uv).all():
+        raise FootholdError('plane coordinates contain NaN/inf')
+    pad = fill_cells + 2
+    lo = uv.min(axis=0) - pad * cell
+    cr = np.rint((uv - lo) / cell).astype(np.int64)
+    w, h = cr.max(axis=0) + pad + 1
+    if w * h > 4e7:
+        raise FootholdError(f'raster of {h} x {w} cells too large (cell {cell} m)')
+    occ = np.zeros((h, w), dtype=bool)
+    occ[cr[:, 1], cr[:, 0]] = True
+    if fill_cells > 0:
+        r = fill_cells
+        yy, xx = np.mgrid[-r:r + 1, -r:r + 1]
+        disk = xx * xx + yy * yy <= r * r
+        occ = ndimage.binary_closing(occ, structure=disk)
+        # closing must not grow the surface past where points were seen on the outline
+        occ[:pad - fill_cells, :] = occ[-(pad - fill_cells):, :] = False
+        occ[:, :pad - fill_cells] = occ[:, -(pad - fill_cells):] = False
+    edt = ndimage.distance_transform_edt(occ) * cell
+    return Raster(occ, lo, cell, edt)
+
+
+def _rotated(edt: np.ndarray, theta: float) -> tuple[np.ndarray, dict]:
+    """Resample ``edt`` in a frame rotated by ``theta`` (output x = foot length axis)."""
+    h, w = edt.shape
+    d = int(math.ceil(math.hypot(h, w))) + 2
+    c, s = math.cos(theta), math.sin(theta)
+    rc0 = cc0 = (d - 1) / 2
+    ri0, ci0 = (h - 1) / 2, (w - 1) / 2
+    mat = np.array([[c, s], [-s, c]])
+    off = np.array([ri0 - c * rc0 - s * cc0, ci0 + s * rc0 - c * cc0])
+    out = ndimage.affine_transform(edt, mat, offset=off, output_shape=(d, d), order=1,
+                                   mode='constant', cval=0.0)
+    return out, {'c': c, 's': s, 'rc0': rc0, 'cc0': cc0, 'ri0': ri0, 'ci0': ci0}
+
+
+def rect_samples(center_uv, yaw: float, length: float, width: float,
+                 spacing: float) -> np.ndarray:
+    """Points covering a rectangle (edges included) at ``spacing`` or finer."""
+    nl = max(2, int(math.ceil(length / spacing)) + 1)
+    nw = max(2, int(math.ceil(width / spacing)) + 1)
+    x, y = np.meshgrid(np.linspace(-length / 2, length / 2, nl),
+                       np.linspace(-width / 2, width / 2, nw))
+    c, s = math.cos(yaw), math.sin(yaw)
+    pts = np.stack([x.ravel(), y.ravel()], axis=1)
+    return np.asarray(center_uv) + pts @ np.array([[c, s], [-s, c]])
+
+
+def rect_clearance(raster: Raster, center_uv, yaw: float, length: float,
+                   width: float) -> float:
+    """Conservative clearance [m] of a rectangle; negative when it leaves measured cells.
+
+    Samples at half a cell cover the rectangle and must all fall in occupied cells.  Then the
+    nearest unmeasured cell lies outside the (convex) rectangle, so its distance to the
+    rectangle is attained on the rectangle's outline: only outline samples are measured
+    (exact KD-tree distance to the unmeasured cells next to measured ones).  The result is
+    reduced by half a cell diagonal (cell extent), half a cell (an occupied edge cell may be
+    only partly covered) and the outline sampling gap.
+    """
+    spacing = raster.cell / 2
+    pts = rect_samples(center_uv, yaw, length, width, spacing)
+    if not raster.is_occupied(pts).all():
+        return -1.0
+    outline = rect_outline(center_uv, yaw, length, width, spacing)
+    d, _ = raster.empty_tree().query(outline, k=1)
+    margin = raster.cell * (math.sqrt(0.5) + 0.5) + spacing / 2
+    return float(d.min() - margin)
+
+
+def rect_outline(center_uv, yaw: float, length: float, width: float,
+                 spacing: float) -> np.ndarray:
+    """Points along a rectangle's outline, at most ``spacing`` apart."""
+    nl = max(2, int(math.ceil(length / spacing)) + 1)
+    nw = max(2, int(math.ceil(width / spacing)) + 1)
+    xl = np.linspace(-length / 2, length / 2, nl)
+    yw = np.linspace(-width / 2, width / 2, nw)
+    pts = np.concatenate([
+        np.stack([xl, np.full(nl, -width / 2)], 1), np.stack([xl, np.full(nl, width / 2)], 1),
+        np.stack([np.full(nw, -length / 2), yw], 1), np.stack([np.full(nw, length / 2), yw], 1),
+    ])
+    c, s = math.cos(yaw), math.sin(yaw)
+    return np.asarray(center_uv) + pts @ np.array([[c, s], [-s, c]])
+
+
+def _pooled_edt(r: Raster, target: int = 110) -> tuple[np.ndarray, float, np.ndarray]:
+    """Block-minimum of the EDT so the search image is at most ~``target`` cells a side.
+
+    The minimum keeps the search conservative (never more clearance than the fine field);
+    each verified candidate is re-measured on the fine raster anyway.
+    """
+    h, w = r.edt.shape
+    f = max(1, int(math.ceil(max(h, w) / target)))
+    if f == 1:
+        return r.edt, r.cell, r.origin
+    hp, wp = -(-h // f) * f, -(-w // f) * f
+    e = np.zeros((hp, wp))
+    e[:h, :w] = r.edt
+    pooled = e.reshape(hp // f, f, wp // f, f).min(axis=(1, 3))
+    # pooled cell (i, j) covers fine cells i*f .. i*f+f-1: its centre in fine index units
+    origin = r.origin + (f - 1) / 2 * r.cell
+    return pooled, r.cell * f, origin
+
+
+def _best_at_yaw(edt: np.ndarray, cell: float, origin: np.ndarray, theta: float,
+                 length: float, width: float) -> tuple[float, np.ndarray]:
+    """Best (largest min-EDT) rectangle centre at one yaw: ``(score [m], centre uv)``."""
+    img, g = _rotated(edt, theta)
+    nl = int(math.ceil(length / cell)) + 1
+    nw = int(math.ceil(width / cell)) + 1
+    mf = ndimage.minimum_filter(img, size=(nw, nl), mode='constant', cval=0.0)
+    k = int(np.argmax(mf))
+    ro, co = divmod(k, mf.shape[1])
+    xo, yo = co - g['cc0'], ro - g['rc0']
+    col = g['ci0'] + g['c'] * xo - g['s'] * yo
+    row = g['ri0'] + g['s'] * xo + g['c'] * yo
+    return float(mf.flat[k]), origin + np.array([col, row]) * cell
+
+
+def _refine(r: Raster, center_uv: np.ndarray, theta: float, length: float, width: float,
+            slack: float) -> tuple[float, np.ndarray]:
+    """Re-run the search on the fine raster in a window around a coarse candidate."""
+    half = 0.5 * math.hypot(length, width) + slack
+    lo = np.floor((center_uv - half - r.origin) / r.cell).astype(int)
+    hi = np.ceil((center_uv + half - r.origin) / r.cell).astype(int) + 1
+    h, w = r.edt.shape
+    c0, r0 = max(lo[0], 0), max(lo[1], 0)
+    c1, r1 = min(hi[0], w), min(hi[1], h)
+    sub = r.edt[r0:r1, c0:c1]
+    if sub.size == 0:
+        return 0.0, center_uv
+    return _best_at_yaw(sub, r.cell, r.origin + np.array([c0, r0]) * r.cell, theta, length,
+                        width)
+
+
+def find_foothold(uv: np.ndarray, length: float, width: float, cell: float = 0.005,
+                  yaw_step_deg: float = 15.0, min_clearance: float = 0.0,
+                  fill_cells: int = 1, max_verify: int = 8,
+                  raster: Raster | None = None) -> tuple[Foothold | None, Raster]:
+    """Largest-clearance placement of a ``length`` x ``width`` foot on measured surface.
+
+    Args:
+        uv: ``(k, 2)`` plane coordinates of the measured surface points.
+        length, width: foot size [m] (foot x axis along ``length``).
+        cell: raster cell [m]; yaw_step_deg: yaw search step; min_clearance: required
+            conservative clearance [m]; fill_cells: dropout closing radius [cells];
+            max_verify: candidates (best yaws) refined and verified at most.
+
+    Returns:
+        ``(foothold or None, raster)``; the foothold has the largest verified clearance
+        among the refined candidates.
+    """
+    if not (length > 0 and width > 0 and cell > 0 and yaw_step_deg > 0):
+        raise FootholdError(f'bad sizes: length {length}, width {width}, cell {cell}, '
+                            f'yaw step {yaw_step_deg}')
+    r = raster if raster is not None else rasterize(uv, cell, fill_cells)
+    # a rectangle holds its inscribed circle: no position can fit if the EDT never reaches
+    # half the shorter side (cheap early exit for small planes)
+    if r.edt.max() < min(length, width) / 2:
+        return None, r
+    edt, scell, sorigin = _pooled_edt(r)
+    cands: list[tuple[float, np.ndarray, float]] = []
+    for yaw in np.arange(0.0, 180.0, yaw_step_deg):
+        theta = math.radians(float(yaw))
+        score, cuv = _best_at_yaw(edt, scell, sorigin, theta, length, width)
+        if score > 0:
+            cands.append((score, cuv, theta))
+    cands.sort(key=lambda t: -t[0])
+    tried: list[tuple[np.ndarray, float, float]] = []
+    best: tuple[np.ndarray, float, float] | None = None
+    for n, (_score, cuv, theta) in enumerate(cands[:max_verify]):
+        if best is not None and n >= 4:
+            break  # the best few coarse yaws decide; more only while none verified
+        if scell > r.cell:
+            _, cuv = _refine(r, cuv, theta, length, width, 2 * scell)
+        clr = rect_clearance(r, cuv, theta, length, width)
+        tried.append((cuv, theta, clr))
+        if clr >= min_clearance and (best is None or clr > best[2]):
+            best = (cuv, theta, clr)
+    if best is None:
+        return None, r
+    return Foothold(best[0], best[1], best[2], tried), r

@@ -1,0 +1,143 @@
+"""Plane availability (S_pa): pass-through box, voxel downsample, RANSAC planes (Open3D).
+
+The lab code refitted the same plane in its multi-plane loop and averaged per-point normals
+(NaN for isolated points).  Here each plane's inliers are removed before the next RANSAC run,
+the normal comes from a least-squares (PCA) refit of the inliers, and it is oriented towards
+the sensor (camera origin), i.e. away from the steel.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import open3d as o3d
+
+
+class PlaneError(ValueError):
+    """Input unusable for plane extraction (too few points, bad parameters)."""
+
+
+@dataclass
+class Plane:
+    """One extracted plane, in the frame of the points it was fitted to (camera frame)."""
+
+    normal: np.ndarray      # (3,) unit, pointing towards the sensor
+    centroid: np.ndarray    # (3,)
+    offset: float           # d of n.p + d = 0
+    points: np.ndarray      # (k, 3) inlier points
+    u: np.ndarray           # (3,) in-plane axis
+    v: np.ndarray           # (3,) in-plane axis, v = n x u
+
+    @property
+    def inlier_count(self) -> int:
+        return int(self.points.shape[0])
+
+    def to_plane_coords(self, pts: np.ndarray) -> np.ndarray:
+        """2-D coordinates ``(k, 2)`` of points in the plane frame (origin at the centroid)."""
+        d = np.asarray(pts) - self.centroid
+        return np.stack([d @ self.u, d @ self.v], axis=1)
+
+    def from_plane_coords(self, uv: np.ndarray) -> np.ndarray:
+        """3-D points on the plane from plane coordinates ``(k, 2)``."""
+        uv = np.atleast_2d(uv)
+        return self.centroid + uv[:, :1] * self.u + uv[:, 1:2] * self.v
+
+    def distance(self, pts: np.ndarray) -> np.ndarray:
+        """Unsigned distance of points to the (infinite) plane."""
+        return np.abs(np.asarray(pts) @ self.normal + self.offset)
+
+
+def passthrough(points: np.ndarray, lo, hi) -> np.ndarray:
+    """Keep the points inside the axis-aligned box ``lo <= p <= hi`` (camera frame).
+
+    NaN compares false, so invalid points never pass (no separate finite filter needed).
+    """
+    lo = np.asarray(lo, dtype=np.float64)
+    hi = np.asarray(hi, dtype=np.float64)
+    p = np.asarray(points)
+    x, y, z = p[:, 0], p[:, 1], p[:, 2]
+    m = (x >= lo[0]) & (x <= hi[0])
+    m &= (y >= lo[1]) & (y <= hi[1])
+    m &= (z >= lo[2]) & (z <= hi[2])
+    return np.ascontiguousarray(p[m], dtype=np.float64)
+
+
+def count_invalid(points: np.ndarray) -> int:
+    """Number of rows holding a NaN or inf (one pass over the columns, no (N, 3) mask)."""
+    p = np.asarray(points)
+    if p.shape[0] == 0:
+        return 0
+    s = p[:, 0] + p[:, 1]
+    s += p[:, 2]
+    return int(s.size - np.count_nonzero(np.isfinite(s)))
+
+
+def to_o3d(points: np.ndarray) -> o3d.geometry.PointCloud:
+    """Wrap ``(N, 3)`` points in an Open3D cloud."""
+    return o3d.geometry.PointCloud(o3d.utility.Vector3dVector(np.ascontiguousarray(points,
+                                                                                    np.float64)))
+
+
+def voxel_downsample(points: np.ndarray, voxel_size: float) -> np.ndarray:
+    """Open3D voxel-grid downsample (centroid per voxel); ``voxel_size <= 0`` returns a copy."""
+    if voxel_size <= 0 or points.shape[0] == 0:
+        return np.array(points, dtype=np.float64)
+    return np.asarray(to_o3d(points).voxel_down_sample(float(voxel_size)).points)
+
+
+def fit_plane(points: np.ndarray, sensor_origin=(0.0, 0.0, 0.0)) -> Plane:
+    """Least-squares plane through ``points`` (PCA), normal oriented towards ``sensor_origin``."""
+    pts = np.asarray(points, dtype=np.float64)
+    if pts.shape[0] < 3:
+        raise PlaneError(f'a plane needs 3 points, got {pts.shape[0]}')
+    c = pts.mean(axis=0)
+    d = pts - c
+    w, vecs = np.linalg.eigh(d.T @ d)
+    if w[1] <= 1e-12 * max(w[2], 1e-300):
+        raise PlaneError('points are collinear or coincident: no plane')
+    n = vecs[:, 0]
+    if np.dot(np.asarray(sensor_origin, dtype=np.float64) - c, n) < 0:
+        n = -n
+    # in-plane axes: the sensor x axis projected on the plane (stable for a camera), else y
+    ref = np.array([1.0, 0.0, 0.0]) if abs(n[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    u = ref - np.dot(ref, n) * n
+    u /= np.linalg.norm(u)
+    v = np.cross(n, u)
+    return Plane(normal=n, centroid=c, offset=float(-n @ c), points=pts, u=u, v=v)
+
+
+def extract_planes(points: np.ndarray, distance_threshold: float, iterations: int, seed: int,
+                   max_planes: int = 4, min_remaining_ratio: float = 0.3,
+                   min_inliers: int = 100) -> list[Plane]:
+    """Extract planes in turn with Open3D RANSAC (seeded), largest first.
+
+    After each plane its inliers are removed; extraction continues while more than
+    ``min_remaining_ratio`` of the input remains (the lab's 30 % rule), up to ``max_planes``.
+    Planes with fewer than ``min_inliers`` inliers are not returned.
+    """
+    pts = np.asarray(points, dtype=np.float64)
+    n0 = pts.shape[0]
+    planes: list[Plane] = []
+    rest = pts
+    while len(planes) < max_planes and rest.shape[0] >= max(3, min_inliers):
+        if planes and rest.shape[0] <= min_remaining_ratio * n0:
+            break
+        o3d.utility.random.seed(int(seed))  # reproducible RANSAC
+        _, idx = to_o3d(rest).segment_plane(float(distance_threshold), 3, int(iterations))
+        idx = np.asarray(idx, dtype=np.int64)
+        if idx.size < max(3, min_inliers):
+            break
+        try:
+            plane = fit_plane(rest[idx])
+        except PlaneError:
+            break
+        # keep only inliers that the refitted plane still explains
+        keep = plane.distance(rest[idx]) <= distance_threshold
+        if keep.sum() >= max(3, min_inliers) and not keep.all():
+            plane = fit_plane(rest[idx[keep]])
+        planes.append(plane)
+        mask = np.ones(rest.shape[0], dtype=bool)
+        mask[idx] = False
+        rest = rest[mask]
+    return planes

@@ -1,0 +1,42 @@
+# surface_assessor: the switching control's eye. Lab defaults (aralab-unr/HybridRobot
+# pcl_server.launch and the paper's experiment); groups may also be written as dotted keys.
+surface_assessor:
+  ros__parameters:
+    camera_to_base:                 # fixed extrinsic, p_base = R p_cam + t
+      translation: [0.10, 0.0, 0.50]                          # [m] camera origin in base_link
+      rotation: [0.6830127, -0.6830127, 0.1830127, -0.1830127]  # [qx,qy,qz,qw] optical frame pitched 60 deg down
+    # --- stage 1: pre-processing (camera optical frame)
+    passthrough:
+      min: [-1.0, -1.0, 0.5]        # [m] box lower corner (lab: depth z in [0.5, 0.72])
+      max: [1.0, 1.0, 0.72]         # [m] box upper corner
+    voxel_size: 0.005               # [m] voxel leaf (lab: 5 mm)
+    # --- stage 2: planes (S_pa)
+    ransac:
+      distance_threshold: 0.01      # [m] (lab: 0.01)
+      iterations: 100               # [-] (lab: 100)
+      seed: 42                      # [-] Open3D RNG seed: reproducible planes
+    plane:
+      max_planes: 4                 # [-] planes extracted in turn
+      min_remaining_ratio: 0.3      # [-] go on while > 30 % of the points remain (lab rule)
+      min_inliers: 100              # [-] smaller planes are ignored (after voxel)
+    # --- stage 3: area (S_am)
+    boundary:
+      slice_width: 0.02             # [m] alpha_s of Algorithm 1 (lab: 0.02)
+    foot:
+      length: 0.24                  # [m] along the foot pose x axis (lab launch: 0.24)
+      width: 0.28                   # [m] (lab launch: 0.28)
+    area:
+      method: footprint             # footprint (safe, default) | paper (Algorithm 2)
+      candidates: 5                 # [-] n (paper)
+      neighbors: 3                  # [-] m (paper)
+      tolerance: 0.02               # [-] t, relative (paper's experiment: 0.02)
+    foothold:
+      cell_size: 0.005              # [m] occupancy raster cell
+      yaw_step_deg: 15.0            # [deg] yaw search step over [0, 180)
+      min_clearance: 0.0            # [m] conservative clearance required to the edge
+      fill_cells: 1                 # [cells] closing radius for sensor dropouts
+    # --- stage 4: height (S_hc)
+    height:
+      base_height: 0.0              # [m] standing surface z in base_link
+      tolerance: 0.02               # [m] |z - base_height| allowed (paper: 7 cm step must fail)
+      max_tilt_deg: 10.0            # [deg] plane normal vs base z (a wall is not drivable)

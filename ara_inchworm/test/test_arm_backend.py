@@ -36,7 +36,7 @@ def test_accept_reorders_joints_and_rejects_bad_input():
     with pytest.raises(TrajectoryRejected, match="speed"):
         accept_trajectory(M.joint_names, np.array([np.zeros(6), np.full(6, 0.2)]), [0, 0.1], LIM)
     with pytest.raises(TrajectoryRejected, match="current"):
-        accept_trajectory(M.joint_names, p + 0.3, [0, 1], LIM, current=np.zeros(6))
+        accept_trajectory(M.joint_names, p + 0.1, [0, 1], LIM, current=np.zeros(6))
 
 
 def test_simulated_arm_follows_within_velocity_limits():

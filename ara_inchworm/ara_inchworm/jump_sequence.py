@@ -5,6 +5,14 @@
     foot is now the arm's base) -> both feet on the target plane -> mobile configuration -> both
     feet UNTOUCHED (mobile transformation).
 
+Three shapes of the sequence (``kind``):
+- ``full``: the whole jump above in one go (the swing lands the old standing foot in the mobile
+  configuration next to the moved one);
+- ``lead`` and ``follow``: the same jump split in the two goals the switching controller sends
+  (two_step_jump): ``lead`` moves the free foot onto the target and touches it; ``follow`` confirms the
+  new standing foot, releases the old one, brings it to its own target, confirms it on steel and
+  releases the standing foot for the mobile transformation.
+
 The machine is pure: it hands out actions (a magnet command or an arm motion) and is told their
 outcomes; the node executes them. Safety lives here, not in the executor:
 - a foot is only commanded UNTOUCHED when the *other* foot's TOUCHED state was confirmed by the
@@ -32,19 +40,27 @@ class SequenceError(RuntimeError):
 
 class Phase(Enum):
     TOUCH_STANDING = "touch_standing"
+    RELEASE_MOVING = "release_moving"
     TO_CONV = "p_conv"
     TO_TARGET = "to_target"
     TOUCH_MOVING = "touch_moving"
     RELEASE_STANDING = "release_standing"
     SWING = "swing"
     CONFIRM_SWUNG = "confirm_swung"
+    CONFIRM_MOVING = "confirm_moving"
     RELEASE_FOR_MOBILE = "release_for_mobile"
     DONE = "done"
     FAILED = "failed"
 
 
-ORDER = [Phase.TOUCH_STANDING, Phase.TO_CONV, Phase.TO_TARGET, Phase.TOUCH_MOVING, Phase.RELEASE_STANDING,
-         Phase.SWING, Phase.CONFIRM_SWUNG, Phase.RELEASE_FOR_MOBILE, Phase.DONE]
+SEQUENCES = {
+    "full": [Phase.TOUCH_STANDING, Phase.TO_CONV, Phase.TO_TARGET, Phase.TOUCH_MOVING, Phase.RELEASE_STANDING,
+             Phase.SWING, Phase.CONFIRM_SWUNG, Phase.RELEASE_FOR_MOBILE, Phase.DONE],
+    "lead": [Phase.TOUCH_STANDING, Phase.TO_CONV, Phase.TO_TARGET, Phase.TOUCH_MOVING, Phase.DONE],
+    "follow": [Phase.TOUCH_STANDING, Phase.RELEASE_MOVING, Phase.TO_TARGET, Phase.CONFIRM_MOVING,
+               Phase.RELEASE_FOR_MOBILE, Phase.DONE],
+}
+ORDER = SEQUENCES["full"]
 
 
 @dataclass(frozen=True)
@@ -84,9 +100,13 @@ class Outcome:
 class JumpSequence:
     """One jump of ``moving_foot`` (the other foot stands), driven by ``next_action`` / ``report``."""
 
-    def __init__(self, moving_foot: int):
+    def __init__(self, moving_foot: int, kind: str = "full"):
         if moving_foot not in (FRONT, REAR):
             raise ValueError(f"moving_foot must be FRONT (0) or REAR (1), got {moving_foot!r}")
+        if kind not in SEQUENCES:
+            raise ValueError(f"kind must be one of {sorted(SEQUENCES)}, got {kind!r}")
+        self.kind = kind
+        self.order = SEQUENCES[kind]
         self.moving = moving_foot
         self.standing = REAR if moving_foot == FRONT else FRONT
         self.phase = Phase.TOUCH_STANDING
@@ -106,8 +126,8 @@ class JumpSequence:
     def progress(self) -> float:
         """0..1 over the whole jump."""
         if self.phase == Phase.FAILED:
-            return ORDER.index(self.failed_phase) / (len(ORDER) - 1) if self.failed_phase else 0.0
-        return ORDER.index(self.phase) / (len(ORDER) - 1)
+            return self.order.index(self.failed_phase) / (len(self.order) - 1) if self.failed_phase else 0.0
+        return self.order.index(self.phase) / (len(self.order) - 1)
 
     def confirmed_touched(self, foot: int) -> bool:
         k = self.known[foot]
@@ -135,6 +155,12 @@ class JumpSequence:
         p = self.phase
         if p == Phase.TOUCH_STANDING:
             act = MagnetCommand(self.standing, TOUCHED)
+        elif p == Phase.RELEASE_MOVING:
+            if not self.confirmed_touched(self.standing):
+                return self._fail("refusing to release the moving foot: the standing foot is not confirmed TOUCHED")
+            act = MagnetCommand(self.moving, UNTOUCHED)
+        elif p == Phase.CONFIRM_MOVING:
+            act = MagnetCommand(self.moving, UNTOUCHED)
         elif p == Phase.TO_CONV:
             act = ArmMotion("p_conv", self.standing)
         elif p == Phase.TO_TARGET:
@@ -153,9 +179,12 @@ class JumpSequence:
             # Already untouched: asking again makes the firmware confirm that the foot lies on steel.
             act = MagnetCommand(self.standing, UNTOUCHED)
         elif p == Phase.RELEASE_FOR_MOBILE:
-            if not self.confirmed_on_steel(self.standing):
-                return self._fail("refusing to release the base foot: the swung foot is not confirmed on steel")
-            act = MagnetCommand(self.moving, UNTOUCHED)
+            # full: the moved foot is the base now and the swung (old standing) foot lies beside it;
+            # follow: the standing foot is the base and the moved foot lies beside it.
+            base, other = (self.moving, self.standing) if self.kind == "full" else (self.standing, self.moving)
+            if not self.confirmed_on_steel(other):
+                return self._fail("refusing to release the base foot: the other foot is not confirmed on steel")
+            act = MagnetCommand(base, UNTOUCHED)
         else:  # pragma: no cover - DONE/FAILED handled above
             return None
         self._pending = act
@@ -180,10 +209,10 @@ class JumpSequence:
             if act.mode == TOUCHED and not m.on_surface:
                 self._fail(f"{self.phase.value}: foot {act.foot} TOUCHED but not on a surface")
                 return self.phase
-            if self.phase == Phase.CONFIRM_SWUNG and not m.on_surface:
-                self._fail("confirm_swung: the swung foot is not on steel")
+            if self.phase in (Phase.CONFIRM_SWUNG, Phase.CONFIRM_MOVING) and not m.on_surface:
+                self._fail(f"{self.phase.value}: the foot is not on steel")
                 return self.phase
-        self.phase = ORDER[ORDER.index(self.phase) + 1]
+        self.phase = self.order[self.order.index(self.phase) + 1]
         return self.phase
 
     def abort(self, reason: str) -> None:

@@ -46,6 +46,22 @@ def test_happy_path_order():
     ]
 
 
+def test_lead_and_follow_split_the_jump_for_the_two_step_switching_controller():
+    lead = run_sequence(JumpSequence(FRONT, "lead"), robot := FakeRobot())
+    assert lead.phase == Phase.DONE
+    assert robot.log == [MagnetCommand(REAR, TOUCHED), ArmMotion("p_conv", REAR), ArmMotion("to_target", REAR),
+                         MagnetCommand(FRONT, TOUCHED)]
+    follow = run_sequence(JumpSequence(REAR, "follow"), robot2 := FakeRobot())
+    assert follow.phase == Phase.DONE
+    assert robot2.log == [MagnetCommand(FRONT, TOUCHED), MagnetCommand(REAR, UNTOUCHED), ArmMotion("to_target", FRONT),
+                          MagnetCommand(REAR, UNTOUCHED), MagnetCommand(FRONT, UNTOUCHED)]
+    # The follow step never releases the old standing foot unless the new one is confirmed.
+    f = run_sequence(JumpSequence(REAR, "follow"), robot3 := FakeRobot(off_surface=0))
+    assert f.phase == Phase.FAILED and MagnetCommand(REAR, UNTOUCHED) not in robot3.log
+    with pytest.raises(ValueError):
+        JumpSequence(FRONT, "sideways")
+
+
 def test_moving_foot_not_confirmed_keeps_the_standing_foot():
     seq = run_sequence(JumpSequence(FRONT), robot := FakeRobot(off_surface=3))
     assert seq.phase == Phase.FAILED and seq.failed_phase == Phase.TOUCH_MOVING
@@ -86,12 +102,16 @@ def test_abort_releases_nothing():
 
 @settings(max_examples=200, deadline=None)
 @given(fail_at=st.one_of(st.none(), st.integers(0, 8)), off_surface=st.one_of(st.none(), st.integers(0, 8)),
-       wrong=st.one_of(st.none(), st.integers(0, 8)), moving=st.sampled_from([FRONT, REAR]))
-def test_never_releases_the_only_attached_foot(fail_at, off_surface, wrong, moving):
+       wrong=st.one_of(st.none(), st.integers(0, 8)), moving=st.sampled_from([FRONT, REAR]),
+       kind=st.sampled_from(["full", "lead", "follow"]))
+def test_never_releases_the_only_attached_foot(fail_at, off_surface, wrong, moving, kind):
     robot = FakeRobot(fail_at, off_surface, wrong)
-    seq = JumpSequence(moving)
-    touched = {FRONT: False, REAR: False}  # confirmed by the fake firmware
+    seq = JumpSequence(moving, kind)
+    # Confirmed by the fake firmware; a follow step starts with the moving foot holding (it stood last).
+    touched = {FRONT: False, REAR: False}
     on_steel = {FRONT: False, REAR: False}
+    if kind == "follow":
+        touched[moving] = on_steel[moving] = True
     while not seq.finished:
         act = seq.next_action()
         if act is None:
@@ -111,6 +131,6 @@ def test_never_releases_the_only_attached_foot(fail_at, off_surface, wrong, movi
         lifted = any(isinstance(a, ArmMotion) for a in robot.log)
         if lifted:
             assert seq.attached_feet(), f"nothing holds after failing in {seq.failed_phase}"
-            before_swing = ArmMotion("swing", moving) not in robot.log
+            before_swing = ArmMotion("swing", moving) not in robot.log and kind != "follow"
             if before_swing:
                 assert seq.holding_feet(), f"no TOUCHED foot after failing in {seq.failed_phase}"

@@ -1,0 +1,1 @@
+"""ARA mobile transformation: path tracking, odometry and marker localization."""

@@ -1,0 +1,277 @@
+"""ArUco marker localization of the robot base (the paper's ground truth).
+
+The paper: "The robot is localized by aruco marker, which is placed on the robot standing
+surface. We performed a geometric calculation to locate the position between aruco marker and
+the robot base." Here, with OpenCV's ``cv2.aruco.ArucoDetector`` and ``cv2.solvePnP``:
+
+    p_cam  = T_cam_marker  p_marker          (solvePnP on the marker corners, CameraInfo K, D)
+    p_base = T_base_cam    p_cam             (the fixed extrinsic ``camera_to_base``: R p_cam + t)
+    T_odom_base = T_odom_marker (T_base_cam T_cam_marker)^-1
+
+``T_odom_marker`` comes from a marker map (id -> pose of the marker on the surface). With several
+known markers in view all their corners go into one PnP solve (more points, less noise). A single
+square marker has the planar two-fold ambiguity; of IPPE's two solutions we take the one whose
+base stands upright on the surface (the base z axis along the marker map's normal), which is
+physically certain for a wheeled robot, instead of trusting the smaller reprojection error alone.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import cv2
+import numpy as np
+
+
+class MarkerLocalizationError(ValueError):
+    """Base of the typed errors of this module."""
+
+
+class CameraModelError(MarkerLocalizationError):
+    """Unusable intrinsics (zero focal length, wrong sizes, non-finite values)."""
+
+
+class ImageFormatError(MarkerLocalizationError):
+    """An image whose encoding, size or buffer cannot be converted to grey."""
+
+
+DICTIONARIES = {name: getattr(cv2.aruco, name) for name in dir(cv2.aruco) if name.startswith("DICT_")}
+
+
+@dataclass(frozen=True)
+class CameraIntrinsics:
+    """Pinhole intrinsics from sensor_msgs/CameraInfo (K row-major 3x3, D plumb_bob coefficients)."""
+
+    K: np.ndarray
+    D: np.ndarray
+    width: int = 0
+    height: int = 0
+
+    @staticmethod
+    def from_lists(k, d, width: int = 0, height: int = 0) -> CameraIntrinsics:
+        K = np.asarray(k, dtype=float).reshape(-1)
+        if K.size != 9:
+            raise CameraModelError(f"K must have 9 entries, got {K.size}")
+        K = K.reshape(3, 3)
+        D = np.asarray(d if d is not None else [], dtype=float).reshape(-1)
+        if not (np.all(np.isfinite(K)) and np.all(np.isfinite(D))):
+            raise CameraModelError("camera intrinsics contain non-finite values")
+        if K[0, 0] <= 0.0 or K[1, 1] <= 0.0:
+            raise CameraModelError(f"focal lengths must be > 0, got fx={K[0, 0]} fy={K[1, 1]} (uncalibrated camera?)")
+        if D.size not in (0, 4, 5, 8, 12, 14):
+            raise CameraModelError(f"unsupported distortion vector length {D.size}")
+        return CameraIntrinsics(K=K, D=D if D.size else np.zeros(5), width=int(width), height=int(height))
+
+
+def pose_matrix(R: np.ndarray, t) -> np.ndarray:
+    """4x4 homogeneous transform from a rotation matrix and a translation."""
+    T = np.eye(4)
+    T[:3, :3] = R
+    T[:3, 3] = np.asarray(t, dtype=float).reshape(3)
+    return T
+
+
+def quat_to_matrix(q) -> np.ndarray:
+    """Rotation matrix of a quaternion (x, y, z, w); normalised, zero norm refused."""
+    x, y, z, w = (float(v) for v in q)
+    n = math.sqrt(x * x + y * y + z * z + w * w)
+    if not (n > 1e-9 and math.isfinite(n)):
+        raise MarkerLocalizationError(f"invalid quaternion {q}")
+    x, y, z, w = x / n, y / n, z / n, w / n
+    return np.array([
+        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+    ])
+
+
+def matrix_to_quat(R: np.ndarray) -> tuple[float, float, float, float]:
+    """Quaternion (x, y, z, w) of a rotation matrix."""
+    m = R
+    tr = m[0, 0] + m[1, 1] + m[2, 2]
+    if tr > 0:
+        s = math.sqrt(tr + 1.0) * 2
+        w, x, y, z = 0.25 * s, (m[2, 1] - m[1, 2]) / s, (m[0, 2] - m[2, 0]) / s, (m[1, 0] - m[0, 1]) / s
+    elif m[0, 0] > m[1, 1] and m[0, 0] > m[2, 2]:
+        s = math.sqrt(1.0 + m[0, 0] - m[1, 1] - m[2, 2]) * 2
+        w, x, y, z = (m[2, 1] - m[1, 2]) / s, 0.25 * s, (m[0, 1] + m[1, 0]) / s, (m[0, 2] + m[2, 0]) / s
+    elif m[1, 1] > m[2, 2]:
+        s = math.sqrt(1.0 + m[1, 1] - m[0, 0] - m[2, 2]) * 2
+        w, x, y, z = (m[0, 2] - m[2, 0]) / s, (m[0, 1] + m[1, 0]) / s, 0.25 * s, (m[1, 2] + m[2, 1]) / s
+    else:
+        s = math.sqrt(1.0 + m[2, 2] - m[0, 0] - m[1, 1]) * 2
+        w, x, y, z = (m[1, 0] - m[0, 1]) / s, (m[0, 2] + m[2, 0]) / s, (m[1, 2] + m[2, 1]) / s, 0.25 * s
+    return float(x), float(y), float(z), float(w)
+
+
+def marker_on_surface(x: float, y: float, yaw: float = 0.0, z: float = 0.0) -> np.ndarray:
+    """Pose of a marker lying flat on the surface (its normal along odom z), centre (x, y, z), rotated by yaw."""
+    c, s = math.cos(yaw), math.sin(yaw)
+    return pose_matrix(np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]), (x, y, z))
+
+
+def marker_corners_local(length: float) -> np.ndarray:
+    """Corner coordinates in the marker frame, in ArUco's order (top-left, top-right, bottom-right, bottom-left)."""
+    h = 0.5 * length
+    return np.array([[-h, h, 0.0], [h, h, 0.0], [h, -h, 0.0], [-h, -h, 0.0]])
+
+
+def image_to_gray(data, width: int, height: int, encoding: str, step: int = 0) -> np.ndarray:
+    """Grey uint8 image from a sensor_msgs/Image buffer (mono8/16, bgr8, rgb8, bgra8, rgba8)."""
+    enc = encoding.lower()
+    channels = {"mono8": 1, "8uc1": 1, "bgr8": 3, "rgb8": 3, "8uc3": 3, "bgra8": 4, "rgba8": 4, "mono16": 1, "16uc1": 1}
+    if enc not in channels:
+        raise ImageFormatError(f"unsupported image encoding {encoding!r}")
+    if width <= 0 or height <= 0:
+        raise ImageFormatError(f"empty image {width}x{height}")
+    bpp = channels[enc] * (2 if enc in ("mono16", "16uc1") else 1)
+    step = step or width * bpp
+    buf = np.frombuffer(bytes(data) if not isinstance(data, (bytes, bytearray, memoryview, np.ndarray)) else data,
+                        dtype=np.uint8)
+    if step < width * bpp or buf.size < step * height:
+        raise ImageFormatError(
+            f"image buffer of {buf.size} bytes too small for {width}x{height} {encoding} step {step}")
+    rows = buf[: step * height].reshape(height, step)[:, : width * bpp]
+    if bpp == 2:
+        img16 = rows.copy().view("<u2").reshape(height, width)
+        return (img16 >> 8).astype(np.uint8)
+    img = rows.reshape(height, width, channels[enc]) if channels[enc] > 1 else rows.reshape(height, width)
+    if enc in ("bgr8", "8uc3"):
+        return cv2.cvtColor(np.ascontiguousarray(img), cv2.COLOR_BGR2GRAY)
+    if enc == "rgb8":
+        return cv2.cvtColor(np.ascontiguousarray(img), cv2.COLOR_RGB2GRAY)
+    if enc == "bgra8":
+        return cv2.cvtColor(np.ascontiguousarray(img), cv2.COLOR_BGRA2GRAY)
+    if enc == "rgba8":
+        return cv2.cvtColor(np.ascontiguousarray(img), cv2.COLOR_RGBA2GRAY)
+    return np.ascontiguousarray(img)
+
+
+@dataclass
+class MarkerDetection:
+    """One detected marker: id and its 4 image corners (ArUco order)."""
+
+    marker_id: int
+    corners: np.ndarray
+
+
+@dataclass
+class BasePoseEstimate:
+    """The base pose in the odom (marker map) frame from one image."""
+
+    T_odom_base: np.ndarray
+    marker_ids: list[int]
+    reprojection_error_px: float
+    detections: list[MarkerDetection] = field(default_factory=list)
+
+    @property
+    def x(self) -> float:
+        return float(self.T_odom_base[0, 3])
+
+    @property
+    def y(self) -> float:
+        return float(self.T_odom_base[1, 3])
+
+    @property
+    def z(self) -> float:
+        return float(self.T_odom_base[2, 3])
+
+    @property
+    def yaw(self) -> float:
+        return math.atan2(self.T_odom_base[1, 0], self.T_odom_base[0, 0])
+
+
+class MarkerLocalizer:
+    """Detect ArUco markers and solve the base pose.
+
+    Args:
+        marker_map: marker id -> 4x4 pose of the marker in the odom frame.
+        marker_length: black-square side [m].
+        camera_to_base: 4x4 T_base_cam (p_base = R p_cam + t), camera optical frame.
+        dictionary: an OpenCV ``DICT_*`` name.
+        max_reprojection_error_px: solutions worse than this are refused (misdetections).
+        min_marker_side_px: smaller markers are ignored (too few pixels for a good pose).
+    """
+
+    def __init__(self, marker_map: dict[int, np.ndarray], marker_length: float, camera_to_base: np.ndarray,
+                 dictionary: str = "DICT_4X4_50", max_reprojection_error_px: float = 3.0,
+                 min_marker_side_px: float = 12.0) -> None:
+        if dictionary not in DICTIONARIES:
+            raise MarkerLocalizationError(f"unknown ArUco dictionary {dictionary!r}")
+        if not (marker_length > 0.0 and math.isfinite(marker_length)):
+            raise MarkerLocalizationError(f"marker_length must be > 0, got {marker_length}")
+        T = np.asarray(camera_to_base, dtype=float)
+        if T.shape != (4, 4) or not np.all(np.isfinite(T)):
+            raise MarkerLocalizationError("camera_to_base must be a finite 4x4 transform")
+        if not np.allclose(T[:3, :3] @ T[:3, :3].T, np.eye(3), atol=1e-6):
+            raise MarkerLocalizationError("camera_to_base rotation is not orthonormal")
+        if not marker_map:
+            raise MarkerLocalizationError("the marker map is empty")
+        self.marker_map = {int(k): np.asarray(v, dtype=float) for k, v in marker_map.items()}
+        self.marker_length = float(marker_length)
+        self.T_base_cam = T
+        self.max_reprojection_error_px = float(max_reprojection_error_px)
+        self.min_marker_side_px = float(min_marker_side_px)
+        params = cv2.aruco.DetectorParameters()
+        # sub-pixel corners: the pose accuracy is set by the corner accuracy
+        params.cornerRefinementMethod = cv2.aruco.CORNER_REFINE_SUBPIX
+        self.detector = cv2.aruco.ArucoDetector(cv2.aruco.getPredefinedDictionary(DICTIONARIES[dictionary]), params)
+        self._local = marker_corners_local(self.marker_length)
+
+    def detect(self, gray: np.ndarray) -> list[MarkerDetection]:
+        """All markers of the dictionary in a grey image (known or not)."""
+        if gray.ndim != 2 or gray.dtype != np.uint8:
+            raise ImageFormatError(f"detect needs a 2-D uint8 grey image, got {gray.dtype} {gray.shape}")
+        corners, ids, _ = self.detector.detectMarkers(gray)
+        if ids is None or len(corners) == 0:
+            return []
+        out = []
+        for c, i in zip(corners, np.asarray(ids).reshape(-1)):
+            c = np.asarray(c, dtype=np.float64).reshape(4, 2)
+            side = float(np.mean(np.linalg.norm(c - np.roll(c, 1, axis=0), axis=1)))
+            if side >= self.min_marker_side_px:
+                out.append(MarkerDetection(int(i), c))
+        return out
+
+    def localize(self, gray: np.ndarray, camera: CameraIntrinsics) -> BasePoseEstimate | None:
+        """The base pose from the known markers in view, or None when none is usable."""
+        dets = [d for d in self.detect(gray) if d.marker_id in self.marker_map]
+        if not dets:
+            return None
+        obj = []
+        img = []
+        for d in dets:
+            Tm = self.marker_map[d.marker_id]
+            obj.append((Tm[:3, :3] @ self._local.T).T + Tm[:3, 3])
+            img.append(d.corners)
+        obj_a = np.vstack(obj)
+        img_a = np.vstack(img)
+        candidates = []
+        if len(dets) == 1:
+            # IPPE in the marker frame gives both planar solutions
+            n, rvecs, tvecs, _ = cv2.solvePnPGeneric(self._local, img_a, camera.K, camera.D,
+                                                     flags=cv2.SOLVEPNP_IPPE_SQUARE)
+            Tm = self.marker_map[dets[0].marker_id]
+            for r, t in zip(rvecs[:n], tvecs[:n]):
+                T_cam_marker = pose_matrix(cv2.Rodrigues(r)[0], t)
+                candidates.append(T_cam_marker @ np.linalg.inv(Tm))  # T_cam_odom
+        else:
+            ok, r, t = cv2.solvePnP(obj_a, img_a, camera.K, camera.D, flags=cv2.SOLVEPNP_SQPNP)
+            if ok:
+                r, t = cv2.solvePnPRefineLM(obj_a, img_a, camera.K, camera.D, r, t)
+                candidates.append(pose_matrix(cv2.Rodrigues(r)[0], t))
+        best = None
+        for T_cam_odom in candidates:
+            r, _ = cv2.Rodrigues(T_cam_odom[:3, :3])
+            proj, _ = cv2.projectPoints(obj_a, r, T_cam_odom[:3, 3], camera.K, camera.D)
+            err = float(np.sqrt(np.mean(np.sum((proj.reshape(-1, 2) - img_a) ** 2, axis=1))))
+            T_odom_base = np.linalg.inv(self.T_base_cam @ T_cam_odom)
+            tilt = math.acos(min(1.0, max(-1.0, T_odom_base[2, 2])))  # base z vs odom z
+            # upright first (within 2 px of the best reprojection), then reprojection error
+            score = (tilt > math.radians(20.0), err)
+            if best is None or score < best[0]:
+                best = (score, T_odom_base, err)
+        if best is None or best[2] > self.max_reprojection_error_px:
+            return None
+        return BasePoseEstimate(best[1], [d.marker_id for d in dets], best[2], dets)

@@ -1,0 +1,149 @@
+"""marker_localizer: sensor_msgs/Image + CameraInfo -> geometry_msgs/PoseStamped ``marker_pose``.
+
+Detects the ArUco markers of the marker map in ``image`` (with the intrinsics of the latest
+``camera_info``) and publishes the robot *base* pose in the odom frame (stamped with the image
+time, so the odometry can compensate the latency). Marker map: ``marker_ids`` and, per id, 7
+numbers in ``marker_poses`` (x y z [m], qx qy qz qw) of the marker in the odom frame; the fixed
+camera extrinsic is ``camera_to_base`` (tx ty tz [m], qx qy qz qw: p_base = R p_cam + t, camera
+optical frame).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import rclpy
+from geometry_msgs.msg import PoseStamped
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import CameraInfo, Image
+
+from ara_mobile.marker_localization import (
+    CameraIntrinsics,
+    MarkerLocalizationError,
+    MarkerLocalizer,
+    image_to_gray,
+    matrix_to_quat,
+    pose_matrix,
+    quat_to_matrix,
+)
+from ara_mobile.node_params import Spec, declare, on_set
+
+
+@dataclass
+class MarkerLocalizerParams:
+    marker_length: float = 0.05
+    dictionary: str = "DICT_4X4_50"
+    marker_ids: list = field(default_factory=lambda: [0])
+    marker_poses: list = field(default_factory=lambda: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0])
+    camera_to_base: list = field(default_factory=lambda: [0.05, 0.0, 0.25, -0.653281, 0.653281, -0.270598, 0.270598])
+    max_reprojection_error_px: float = 3.0
+    min_marker_side_px: float = 12.0
+    frame_id: str = "odom"
+
+
+SPECS = {
+    "marker_length": Spec("[m] side of the markers' black square", 0.005, 2.0),
+    "dictionary": Spec("OpenCV ArUco dictionary name, e.g. DICT_4X4_50"),
+    "marker_ids": Spec("ids of the mapped markers"),
+    "marker_poses": Spec("per id: x y z [m] qx qy qz qw of the marker in the odom frame"),
+    "camera_to_base": Spec("tx ty tz [m] qx qy qz qw: p_base = R p_cam + t (camera optical frame)"),
+    "max_reprojection_error_px": Spec("[px] pose solutions worse than this are refused", 0.1, 50.0),
+    "min_marker_side_px": Spec("[px] smaller markers are ignored", 4.0, 1000.0),
+    "frame_id": Spec("frame of the published pose (the marker map's)", read_only=True),
+}
+
+
+def build_localizer(p: MarkerLocalizerParams) -> MarkerLocalizer:
+    """Localizer from the node parameters; raises MarkerLocalizationError with the bad value."""
+    ids = list(p.marker_ids)
+    poses = list(p.marker_poses)
+    if len(poses) != 7 * len(ids):
+        raise MarkerLocalizationError(f"marker_poses needs 7 numbers per marker id: {len(ids)} ids, "
+                                      f"{len(poses)} numbers")
+    if len(set(ids)) != len(ids):
+        raise MarkerLocalizationError(f"duplicate marker ids in {ids}")
+    mmap = {}
+    for k, mid in enumerate(ids):
+        v = poses[7 * k: 7 * k + 7]
+        mmap[int(mid)] = pose_matrix(quat_to_matrix(v[3:7]), v[0:3])
+    c = list(p.camera_to_base)
+    if len(c) != 7:
+        raise MarkerLocalizationError(f"camera_to_base needs 7 numbers, got {len(c)}")
+    T = pose_matrix(quat_to_matrix(c[3:7]), c[0:3])
+    return MarkerLocalizer(mmap, p.marker_length, T, p.dictionary, p.max_reprojection_error_px, p.min_marker_side_px)
+
+
+class MarkerLocalizerNode(Node):
+    def __init__(self) -> None:
+        super().__init__("marker_localizer")
+        self.params: MarkerLocalizerParams = declare(self, MarkerLocalizerParams, SPECS)
+        try:
+            self.localizer = build_localizer(self.params)
+        except MarkerLocalizationError as exc:
+            raise SystemExit(f"marker_localizer: invalid parameters: {exc}") from exc
+        self.add_on_set_parameters_callback(on_set(self, MarkerLocalizerParams, SPECS, self._apply))
+        self.camera: CameraIntrinsics | None = None
+        sensor = QoSProfile(depth=5, reliability=ReliabilityPolicy.BEST_EFFORT)
+        self.pub = self.create_publisher(PoseStamped, "marker_pose", 10)
+        self.create_subscription(CameraInfo, "camera_info", self._on_info, sensor)
+        self.create_subscription(Image, "image", self._on_image, sensor)
+        self.get_logger().info(f"marker_localizer: {len(self.localizer.marker_map)} mapped markers, "
+                               f"{self.params.dictionary}, {self.params.marker_length} m")
+
+    def _apply(self, candidate: MarkerLocalizerParams) -> None:
+        try:
+            self.localizer = build_localizer(candidate)
+        except MarkerLocalizationError as exc:
+            raise ValueError(str(exc)) from exc
+
+    def _on_info(self, msg: CameraInfo) -> None:
+        try:
+            self.camera = CameraIntrinsics.from_lists(list(msg.k), list(msg.d), msg.width, msg.height)
+        except MarkerLocalizationError as exc:
+            self.get_logger().warning(f"camera_info ignored: {exc} (k={list(msg.k)})", throttle_duration_sec=5.0)
+
+    def _on_image(self, msg: Image) -> None:
+        if self.camera is None:
+            self.get_logger().warning("image ignored: no valid camera_info yet", throttle_duration_sec=5.0)
+            return
+        try:
+            gray = image_to_gray(msg.data, msg.width, msg.height, msg.encoding, msg.step)
+            est = self.localizer.localize(gray, self.camera)
+        except MarkerLocalizationError as exc:
+            self.get_logger().warning(f"image ignored: {exc} ({msg.width}x{msg.height} {msg.encoding!r})",
+                                      throttle_duration_sec=2.0)
+            return
+        if est is None:
+            return
+        out = PoseStamped()
+        out.header.stamp = msg.header.stamp
+        out.header.frame_id = self.params.frame_id
+        T = est.T_odom_base
+        out.pose.position.x, out.pose.position.y, out.pose.position.z = (float(v) for v in T[:3, 3])
+        q = matrix_to_quat(T[:3, :3])
+        out.pose.orientation.x, out.pose.orientation.y, out.pose.orientation.z, out.pose.orientation.w = q
+        if not np.all(np.isfinite(T)):
+            self.get_logger().warning("non-finite marker pose dropped", throttle_duration_sec=2.0)
+            return
+        self.pub.publish(out)
+
+
+def main(args=None) -> None:
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = MarkerLocalizerNode()
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == "__main__":
+    main()

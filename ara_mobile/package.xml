@@ -1,0 +1,27 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>ara_mobile</name>
+  <version>0.1.0</version>
+  <description>ARA mobile transformation: mixed-PID path tracker (paper Eq. 7-8), coverage paths, wheel/IMU
+    odometry with ArUco marker corrections, marker localization, differential-drive simulator.</description>
+  <maintainer email="ara@example.org">ARA team</maintainer>
+  <license>BSD-2-Clause</license>
+
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>ara_msgs</exec_depend>
+  <exec_depend>geometry_msgs</exec_depend>
+  <exec_depend>nav_msgs</exec_depend>
+  <exec_depend>sensor_msgs</exec_depend>
+  <exec_depend>std_srvs</exec_depend>
+  <exec_depend>rcl_interfaces</exec_depend>
+  <exec_depend>action_msgs</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-opencv</exec_depend>
+
+  <test_depend>python3-pytest</test_depend>
+
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>

@@ -1,0 +1,115 @@
+"""ArUco localization on rendered images: perspective, blur, noise, partial occlusion, bad input."""
+
+import math
+
+import numpy as np
+import pytest
+
+from ara_mobile.marker_localization import (
+    CameraIntrinsics,
+    CameraModelError,
+    ImageFormatError,
+    MarkerLocalizationError,
+    MarkerLocalizer,
+    image_to_gray,
+    marker_on_surface,
+    matrix_to_quat,
+    quat_to_matrix,
+)
+from ara_mobile.marker_render import look_at, render_markers
+
+K = np.array([[525.0, 0, 319.5], [0, 525.0, 239.5], [0, 0, 1]])
+CAM = CameraIntrinsics.from_lists(K.ravel(), [0.0] * 5, 640, 480)
+T_BASE_CAM = look_at((0.05, 0.0, 0.25), (0.30, 0.0, 0.0))  # 25 cm up, looking down-forward
+LENGTH = 0.06
+MAP = {0: marker_on_surface(0.45, 0.06, 0.3), 1: marker_on_surface(0.45, -0.08, -0.2)}
+
+
+def _view(base, markers=None, **kw):
+    Tb = marker_on_surface(*base)
+    mm = MAP if markers is None else {i: MAP[i] for i in markers}
+    return render_markers(K, (640, 480), Tb @ T_BASE_CAM, mm, LENGTH, **kw)
+
+
+@pytest.fixture(scope="module")
+def loc():
+    return MarkerLocalizer(MAP, LENGTH, T_BASE_CAM)
+
+
+@pytest.mark.parametrize("base", [(0.15, 0.0, 0.0), (0.10, 0.04, 0.25), (0.20, -0.03, -0.35), (0.05, 0.0, 0.1)])
+def test_base_pose_from_perspective_views(loc, base):
+    est = loc.localize(_view(base), CAM)
+    assert est is not None
+    assert math.hypot(est.x - base[0], est.y - base[1]) < 0.003
+    assert abs(math.remainder(est.yaw - base[2], 2 * math.pi)) < math.radians(0.5)
+    assert abs(est.z) < 0.004 and est.reprojection_error_px < 1.0
+
+
+def test_single_marker_ambiguity_resolved_upright(loc):
+    base = (0.12, 0.02, 0.15)
+    est = loc.localize(_view(base, markers=[0]), CAM)
+    assert est is not None and est.marker_ids == [0]
+    assert est.T_odom_base[2, 2] > math.cos(math.radians(3))  # base z along the surface normal
+    assert math.hypot(est.x - base[0], est.y - base[1]) < 0.004
+
+
+def test_blur_and_noise(loc):
+    base = (0.15, 0.01, 0.1)
+    est = loc.localize(_view(base, blur_sigma=1.5, noise_std=5.0, seed=3), CAM)
+    assert est is not None
+    assert math.hypot(est.x - base[0], est.y - base[1]) < 0.005
+
+
+def test_partial_occlusion(loc):
+    base = (0.15, 0.0, 0.0)
+    # a corner of marker 0 hidden: it cannot be decoded, marker 1 alone still localizes
+    est = loc.localize(_view(base, occluders={0: (-0.3, -0.3, 0.3, 0.3)}), CAM)
+    assert est is not None and est.marker_ids == [1]
+    assert math.hypot(est.x - base[0], est.y - base[1]) < 0.004
+    # one data cell of each marker hidden: ArUco's error correction still decodes both
+    est = loc.localize(_view(base, occluders={0: (0.52, 0.19, 0.65, 0.31), 1: (0.52, 0.19, 0.65, 0.31)}), CAM)
+    assert est is not None and sorted(est.marker_ids) == [0, 1]
+    # both markers' corners hidden: no fix rather than a wrong one
+    both = {0: (-0.3, -0.3, 0.3, 0.3), 1: (-0.3, -0.3, 0.3, 0.3)}
+    assert loc.localize(_view(base, occluders=both), CAM) is None
+
+
+def test_unknown_markers_and_empty_images_give_no_fix():
+    only1 = MarkerLocalizer({7: MAP[0]}, LENGTH, T_BASE_CAM)
+    assert only1.localize(_view((0.15, 0.0, 0.0)), CAM) is None
+    assert only1.localize(np.full((480, 640), 128, np.uint8), CAM) is None
+
+
+def test_bad_camera_and_parameters_are_refused():
+    with pytest.raises(CameraModelError, match="focal"):
+        CameraIntrinsics.from_lists([0.0] * 9, [])
+    with pytest.raises(CameraModelError, match="9 entries"):
+        CameraIntrinsics.from_lists([1.0] * 4, [])
+    with pytest.raises(MarkerLocalizationError, match="dictionary"):
+        MarkerLocalizer(MAP, LENGTH, T_BASE_CAM, dictionary="DICT_NOPE")
+    with pytest.raises(MarkerLocalizationError, match="orthonormal"):
+        MarkerLocalizer(MAP, LENGTH, np.diag([2.0, 1.0, 1.0, 1.0]))
+
+
+def test_image_conversion():
+    rgb = np.zeros((4, 5, 3), np.uint8)
+    rgb[..., 0] = 255  # pure red
+    g = image_to_gray(rgb.tobytes(), 5, 4, "rgb8")
+    assert g.shape == (4, 5) and int(g[0, 0]) == 76
+    assert int(image_to_gray(rgb.tobytes(), 5, 4, "bgr8")[0, 0]) == 29  # the same bytes read as blue
+    padded = np.zeros((4, 8), np.uint8)
+    padded[:, :5] = 200
+    assert np.all(image_to_gray(padded.tobytes(), 5, 4, "mono8", step=8) == 200)
+    with pytest.raises(ImageFormatError, match="encoding"):
+        image_to_gray(b"\0" * 20, 5, 4, "yuv422")
+    with pytest.raises(ImageFormatError, match="too small"):
+        image_to_gray(b"\0" * 7, 5, 4, "mono8")
+
+
+def test_quaternion_round_trip():
+    rng = np.random.default_rng(0)
+    for _ in range(20):
+        q = rng.normal(size=4)
+        q /= np.linalg.norm(q)
+        R = quat_to_matrix(q)
+        assert np.allclose(quat_to_matrix(matrix_to_quat(R)), R, atol=1e-9)

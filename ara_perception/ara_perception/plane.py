@@ -132,10 +132,16 @@ def extract_planes(points: np.ndarray, distance_threshold: float, iterations: in
             plane = fit_plane(rest[idx])
         except PlaneError:
             break
-        # keep only inliers that the refitted plane still explains
-        keep = plane.distance(rest[idx]) <= distance_threshold
-        if keep.sum() >= max(3, min_inliers) and not keep.all():
-            plane = fit_plane(rest[idx[keep]])
+        # Least-squares refinement: re-select the inliers of the refitted plane among all
+        # remaining points and refit, twice.  Besides a better plane, this makes the result
+        # independent of which of several near-equal RANSAC models Open3D's parallel loop
+        # kept (seeding alone does not make its OpenMP search bit-reproducible).
+        for _ in range(2):
+            sel = np.flatnonzero(plane.distance(rest) <= distance_threshold)
+            if sel.size < max(3, min_inliers):
+                break
+            idx = sel
+            plane = fit_plane(rest[idx])
         planes.append(plane)
         mask = np.ones(rest.shape[0], dtype=bool)
         mask[idx] = False

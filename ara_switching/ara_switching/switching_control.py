@@ -10,7 +10,8 @@ jump. This module adds what the paper leaves out:
   driving, and decides only after ``debounce`` (k) *consistent* assessments captured after it
   stopped (a cloud captured while still driving never counts);
 - **staleness**: any input older than its timeout (perception 0.5 s, magnets, odometry) sends the
-  robot to HOLD;
+  robot to HOLD; for perception "older" is the capture stamp, so a stream that keeps arriving but
+  carries old or repeated frames is stale too;
 - **HOLD is sticky**: wheels stopped (goals cancelled), magnets held (TOUCHED where a foot is on a
   surface); only an explicit resume leaves it, and resume itself re-checks every input and goes
   through ASSESS again;
@@ -322,6 +323,7 @@ class SwitchingMachine:
         self._assess_mode: int | None = None
         self._assess_count = 0
         self.dropped_out_of_order = 0
+        self.dropped_stale = 0
 
     # -- public helpers ------------------------------------------------------------------------
     @property
@@ -512,9 +514,16 @@ class SwitchingMachine:
         if ev.mode not in (SurfaceMode.MOBILE, SurfaceMode.INCHWORM, SurfaceMode.HOLD):
             raise EventError(f"unknown assessment mode {ev.mode!r}")
         out = Outcome()
-        if self._newest_stamp is not None and stamp < self._newest_stamp:
-            # Captured before one already seen (a late delivery): it says nothing new.
+        if self._newest_stamp is not None and stamp <= self._newest_stamp:
+            # Captured before (or is) one already seen: a late delivery or a frozen camera
+            # republishing its last frame. It says nothing new and must not look like fresh input.
             self.dropped_out_of_order += 1
+            return out
+        t = self.config.perception_timeout_s
+        if t > 0 and now - stamp > t:
+            # Arrives now but was captured long ago (a delayed or replayed stream): stale data is
+            # no evidence, so it neither refreshes perception nor votes.
+            self.dropped_stale += 1
             return out
         self._newest_stamp = stamp
         self._last_perception = now

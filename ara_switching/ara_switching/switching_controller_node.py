@@ -253,7 +253,14 @@ class SwitchingControllerNode(Node):
         pose = PoseStamped()
         pose.header = msg.header
         pose.pose = msg.foot_pose
+        stale, late = self.machine.dropped_stale, self.machine.dropped_out_of_order
         self._feed(Assessment(now, stamp, msg.mode, bool(msg.foot_pose_valid), pose, msg.reason))
+        if self.machine.dropped_stale > stale:
+            self.get_logger().warn(f"surface_assessment captured {now - stamp:.2f} s ago: stale, ignored",
+                                   throttle_duration_sec=2.0)
+        elif self.machine.dropped_out_of_order > late:
+            self.get_logger().warn("surface_assessment not newer than the last one: ignored",
+                                   throttle_duration_sec=2.0)
 
     def _on_magnet(self, msg: MagnetState) -> None:
         self._feed(MagnetUpdate(self._now(), msg.foot, msg.mode, bool(msg.on_surface), msg.fault))

@@ -64,7 +64,7 @@ def machine_in(state: State, **cfg) -> SwitchingMachine:
         m.handle(Pause(T0))
         assert m.state == State.HOLD
         return m
-    m.handle(Assessment(T0, T0, SurfaceMode.INCHWORM, True, POSE))
+    m.handle(Assessment(T0, T0 + 0.001, SurfaceMode.INCHWORM, True, POSE))
     assert m.state == State.ASSESS
     if state == State.ASSESS:
         return m
@@ -272,6 +272,26 @@ def test_stale_perception_during_a_jump_is_ignored_but_stale_magnets_are_not():
     assert m.state == State.INCHWORM
     m.handle(Tick(T0 + 1.5))  # magnets 0.6 s old: the link is down mid-jump
     assert m.state == State.HOLD
+
+
+def test_a_frozen_or_delayed_cloud_stream_is_stale():
+    m = machine_in(State.MOBILE)
+    # the camera driver keeps republishing its last frame: arrivals are fresh, the capture is not
+    for i in range(1, 8):
+        m.handle(Assessment(T0 + 0.1 * i, T0, SurfaceMode.MOBILE))
+        for f in Foot:
+            m.handle(MagnetUpdate(T0 + 0.1 * i, f, MagnetMode.UNTOUCHED, True))
+        m.handle(OdomUpdate(T0 + 0.1 * i))
+        m.handle(Tick(T0 + 0.1 * i))
+    assert m.state == State.HOLD and "surface_assessment stale" in m.history[-1].reason
+    assert m.dropped_out_of_order == 7
+    # a stream that arrives now but was captured 2 s ago does not count as fresh either
+    feed_fresh(m, T0 + 2.0)
+    m.handle(Resume(T0 + 2.0))
+    assert m.state == State.ASSESS
+    for i in range(1, 5):
+        m.handle(Assessment(T0 + 3.0 + 0.1 * i, T0 + 2.0 + 0.1 * i, SurfaceMode.MOBILE))  # each 1 s old
+    assert m.state == State.ASSESS and m.dropped_stale == 4
 
 
 def test_zero_timeout_disables_a_check():

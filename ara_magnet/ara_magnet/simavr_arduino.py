@@ -11,7 +11,9 @@ from __future__ import annotations
 import os
 import select
 import subprocess
+import threading
 import time
+from collections import deque
 from pathlib import Path
 
 
@@ -51,6 +53,7 @@ class SimavrArduino:
         self.start_timeout = start_timeout
         self.proc: subprocess.Popen | None = None
         self.slave_name = ''
+        self.output: deque[str] = deque(maxlen=200)
 
     def start(self) -> SimavrArduino:
         for f in (self.elf, self.sim_binary):
@@ -74,9 +77,22 @@ class SimavrArduino:
                 for line in buf.decode(errors='replace').splitlines():
                     if line.startswith('READY '):
                         self.slave_name = line.split(None, 1)[1].strip()
+                        # Keep reading its output, or a full pipe would block the simulation.
+                        self._drain = threading.Thread(target=self._drain_output, daemon=True)
+                        self._drain.start()
                         return self
         self.stop()
         raise SimavrError(f'ara_sim not ready in {self.start_timeout} s: {buf.decode(errors="replace")}')
+
+    def _drain_output(self) -> None:
+        proc = self.proc
+        if proc is None:
+            return
+        try:
+            for line in iter(proc.stdout.readline, b''):
+                self.output.append(line.decode(errors='replace').rstrip())
+        except (OSError, ValueError):
+            pass
 
     def _cmd(self, line: str) -> None:
         if self.proc is None or self.proc.poll() is not None:

@@ -17,7 +17,7 @@ def simavr_built() -> bool:
     return default_elf().exists() and default_sim_binary().exists()
 
 
-@pytest.fixture(params=['fake'])
+@pytest.fixture(params=['fake', 'simavr'])
 def device(request, tmp_path):
     """A running device behind ``tmp_path/link``; the firmware build must exist for simavr."""
     link = tmp_path / 'link'

@@ -169,10 +169,8 @@ class VirtualRgbdCamera:
 
         depth = np.full((H, W), np.inf, dtype=np.float32)
         sid = np.full((H, W), -1, dtype=np.int16)
-        shade = np.zeros((H, W), dtype=np.float32)
-        rgb = np.empty((H, W, 3), dtype=np.uint8)
-        rgb[:] = self.world.background
-        flags = np.zeros((H, W), dtype=np.uint8)
+        shade = np.zeros((H, W), dtype=np.float32)  # |cos| of the incidence angle
+        texel = np.zeros((H, W), dtype=np.int32)  # flat texel index of the visible surface
 
         for s, tex, rings in zip(self.world.surfaces, self.textures, self._rings32):
             box = self._pixel_box((s.to_world(s.outer) @ Rcw.T) + tcw)
@@ -187,40 +185,53 @@ class VirtualRgbdCamera:
             if abs(num) < 1e-9:
                 continue  # the camera lies in the plane: the surface is seen edge-on
             xn, yn = self._xn[c0:c1][None, :], self._yn[r0:r1][:, None]
-            denom = xn * np.float32(n[0]) + yn * np.float32(n[1]) + np.float32(n[2])
-            with np.errstate(divide="ignore", invalid="ignore"):
-                t = np.float32(num) / denom
             au, av = Rcw @ s.R[:, 0], Rcw @ s.R[:, 1]
-            u = t * (xn * np.float32(au[0]) + yn * np.float32(au[1]) + np.float32(au[2])) - np.float32(o @ au)
-            v = t * (xn * np.float32(av[0]) + yn * np.float32(av[1]) + np.float32(av[2])) - np.float32(o @ av)
-            d_region = depth[r0:r1, c0:c1]
-            cand = (t > NEAR) & (t < d_region)
-            if not cand.any():
-                continue
-            rr, cc = np.nonzero(cand)
-            uu, vv = u[rr, cc], v[rr, cc]
-            idx, in_raster = tex.index(uu, vv)
-            f = tex.flags.ravel()[idx]
-            on = in_raster & ((f & STEEL) != 0)
-            band = in_raster & ((f & BAND) != 0)
+            with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+                # Rays have d_z = 1, so the ray parameter t is the depth z itself.
+                denom = xn * np.float32(n[0]) + yn * np.float32(n[1]) + np.float32(n[2])
+                t = np.float32(num) / denom
+                d_region = depth[r0:r1, c0:c1]
+                cand = (t > NEAR) & (t < d_region)
+                if not cand.any():
+                    continue
+                u = t * (xn * np.float32(au[0]) + yn * np.float32(au[1]) + np.float32(au[2])) - np.float32(o @ au)
+                v = t * (xn * np.float32(av[0]) + yn * np.float32(av[1]) + np.float32(av[2])) - np.float32(o @ av)
+                rows, cols = tex.flags.shape
+                fu = (u - np.float32(tex.u0)) * np.float32(1.0 / tex.texel)
+                fv = (v - np.float32(tex.v0)) * np.float32(1.0 / tex.texel)
+                cand &= (fu >= 0) & (fu < cols) & (fv >= 0) & (fv < rows)
+                # Non-negative here, so truncation is floor; the clip only guards the masked-out NaNs.
+                idx = np.clip(fv.astype(np.int32), 0, rows - 1) * np.int32(cols) + np.clip(
+                    fu.astype(np.int32), 0, cols - 1)
+            f = np.take(tex.flags.ravel(), idx)
+            on = cand & ((f & STEEL) != 0)
+            band = cand & ((f & BAND) != 0)
             if band.any():
                 # The boundary crosses these texels: decide them by the exact polygon test.
-                on[band] = points_in_rings(np.stack([uu[band], vv[band]], axis=1).astype(np.float64), rings)
+                br, bc = np.nonzero(band)
+                uv = np.stack([u[br, bc], v[br, bc]], axis=1).astype(np.float64)
+                on[br, bc] = points_in_rings(uv, rings)
             if not on.any():
                 continue
-            rr, cc, idx = rr[on] + r0, cc[on] + c0, idx[on]
-            depth[rr, cc] = t[rr - r0, cc - c0]
-            sid[rr, cc] = s.index
-            shade[rr, cc] = np.abs(denom[rr - r0, cc - c0]) * self._inv_norm[rr, cc]
-            rgb[rr, cc] = tex.rgb.reshape(-1, 3)[idx]
-            flags[rr, cc] = tex.flags.ravel()[idx]
+            np.copyto(d_region, t, where=on)
+            sid[r0:r1, c0:c1][on] = s.index
+            np.copyto(shade[r0:r1, c0:c1], np.abs(denom) * self._inv_norm[r0:r1, c0:c1], where=on)
+            np.copyto(texel[r0:r1, c0:c1], idx, where=on)
 
         hit = sid >= 0
         true_depth = np.where(hit, depth, np.float32(np.nan))
-        cos_inc = shade.copy()  # |cos| of the incidence angle (0 where nothing is hit)
-        lit = np.float32(self.ambient) + np.float32(1.0 - self.ambient) * shade
-        rgb_f = rgb.astype(np.float32)
-        rgb_f[hit] *= lit[hit][:, None]
+        rgb = np.empty((H, W, 3), dtype=np.uint8)
+        rgb[:] = self.world.background
+        flags = np.zeros((H, W), dtype=np.uint8)
+        for s, tex in zip(self.world.surfaces, self.textures):
+            mine = sid == s.index
+            if mine.any():
+                ti = texel[mine]
+                rgb[mine] = tex.rgb.reshape(-1, 3)[ti]
+                flags[mine] = tex.flags.ravel()[ti]
+        # Headlight shading in 8.8 fixed point: ambient + (1 - ambient) |cos|.
+        lit = np.where(hit, np.float32(self.ambient) + np.float32(1.0 - self.ambient) * shade, np.float32(1.0))
+        rgb16 = ((rgb.astype(np.uint16) * (lit * 256.0).astype(np.uint16)[..., None]) >> 8).astype(np.int16)
 
         z = true_depth.copy()
         if noise:
@@ -231,21 +242,21 @@ class VirtualRgbdCamera:
             drop = ~hit
             if nz.dropout_probability > 0:
                 drop |= rng.random((H, W), dtype=np.float32) < np.float32(nz.dropout_probability)
-            drop |= cos_inc < np.float32(math.cos(math.radians(nz.max_incidence_deg)))
+            drop |= shade < np.float32(math.cos(math.radians(nz.max_incidence_deg)))
             with np.errstate(invalid="ignore"):
                 drop |= (true_depth < nz.min_range) | (true_depth > nz.max_range)
             if nz.shadow_jump > 0:
                 drop |= self._shadows(true_depth, nz.shadow_jump)
             z[drop] = np.nan
             if nz.rgb_noise > 0:
-                rgb_f += self._colour_noise(rng, nz.rgb_noise)
-        np.clip(rgb_f, 0, 255, out=rgb_f)
+                rgb16 += self._colour_noise(rng, nz.rgb_noise)
+        np.clip(rgb16, 0, 255, out=rgb16)
 
         xyz = np.empty((H, W, 3), dtype=np.float32)
         np.multiply(z, self._ray_x, out=xyz[..., 0])
         np.multiply(z, self._ray_y, out=xyz[..., 1])
         xyz[..., 2] = z
-        return RgbdFrame(xyz=xyz, rgb=rgb_f.astype(np.uint8), true_depth=true_depth, surface_id=sid,
+        return RgbdFrame(xyz=xyz, rgb=rgb16.astype(np.uint8), true_depth=true_depth, surface_id=sid,
                          rust=(flags & RUST) != 0, marker=(flags & MARKER) != 0)
 
     @staticmethod
@@ -268,9 +279,9 @@ class VirtualRgbdCamera:
         # once and take a random window of it each frame.
         # The field has its own fixed seed so that a frame depends on ``rng`` alone.
         k = self.intrinsics
-        if self._rgb_noise is None or self._rgb_noise[0] != sigma:
+        if self._rgb_noise is None or self._rgb_noise[0] != sigma:  # integer levels, like the sensor's
             field_rng = np.random.default_rng(0x5EED)
-            field = field_rng.standard_normal((k.height + 64, k.width + 64, 3)).astype(np.float32) * np.float32(sigma)
+            field = np.round(field_rng.standard_normal((k.height + 64, k.width + 64, 3)) * sigma).astype(np.int16)
             self._rgb_noise = (sigma, field)
         dr, dc = rng.integers(0, 64, size=2)
         return self._rgb_noise[1][dr:dr + k.height, dc:dc + k.width]

@@ -100,11 +100,18 @@ def points_in_rings(points: np.ndarray, rings: list[np.ndarray]) -> np.ndarray:
     so that two surfaces sharing an edge never both claim a point.
     """
     pts = np.asarray(points)
-    x = pts[:, 0:1]
-    y = pts[:, 1:2]
     inside = np.zeros(len(pts), dtype=bool)
     for ring in rings:
         a = np.asarray(ring, dtype=pts.dtype if pts.dtype.kind == "f" else float)
+        # A closed ring changes the parity only of points inside its bounding box (a ray from
+        # a point outside it crosses the ring an even number of times): test only those.
+        lo, hi = a.min(axis=0), a.max(axis=0)
+        box = (pts[:, 0] >= lo[0]) & (pts[:, 0] <= hi[0]) & (pts[:, 1] >= lo[1]) & (pts[:, 1] <= hi[1])
+        sel = np.nonzero(box)[0]
+        if sel.size == 0:
+            continue
+        x = pts[sel, 0:1]
+        y = pts[sel, 1:2]
         b = np.roll(a, -1, axis=0)
         ax, ay, bx, by = a[:, 0], a[:, 1], b[:, 0], b[:, 1]
         # The edge straddles the horizontal line through the point (half-open in y) ...
@@ -113,7 +120,7 @@ def points_in_rings(points: np.ndarray, rings: list[np.ndarray]) -> np.ndarray:
             x_cross = ax + (y - ay) * (bx - ax) / (by - ay)
         # ... and crosses it to the right of the point.
         crossing = straddle & (x < x_cross)
-        inside ^= (np.count_nonzero(crossing, axis=1) % 2).astype(bool)
+        inside[sel] ^= (np.count_nonzero(crossing, axis=1) % 2).astype(bool)
     return inside
 
 

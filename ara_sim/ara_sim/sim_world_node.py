@@ -36,7 +36,7 @@ from ara_sim.geometry import GeometryError, extrinsic_transform, make_transform,
 from ara_sim.robot import OffSurfaceError, SimRobot
 from ara_sim.world import WorldError, load_world, resolve_world
 
-DRIVE_SOURCES = ("cmd_vel", "external", "none")
+DRIVE_SOURCES = ("cmd_vel", "fake_arduino", "external", "none")
 
 
 @dataclass
@@ -65,14 +65,18 @@ class SimWorldParams:
     camera_to_base__rotation: list[float] = field(
         default_factory=lambda: [-0.6532815, 0.6532815, -0.2705981, 0.2705981])  # looking ahead, 45 deg down
     base__rate_hz: float = 50.0
-    base__track_width: float = 0.20
-    base__wheel_radius: float = 0.025
-    base__max_wheel_speed: float = 0.30
+    base__track_width: float = 0.30
+    base__wheel_radius: float = 0.05
+    base__max_wheel_speed: float = 0.60
     base__motor_time_constant: float = 0.05
+    base__foot_offset: float = 0.17
     base__teleport_tolerance: float = 0.03
     base__teleport_max_tilt_deg: float = 15.0
     drive__source: str = "cmd_vel"
     drive__cmd_timeout: float = 0.5
+    fake_arduino__link: str = "/tmp/ara_arduino"
+    fake_arduino__seed: int = 0
+    fake_arduino__touched_gap_mm: float = 0.5
     arm__home_positions: list[float] = field(default_factory=list)
     arm__home_tolerance: float = 0.05
     ground_truth_rate_hz: float = 20.0
@@ -88,8 +92,17 @@ class SimWorldParams:
                           self.camera__noise__rgb_noise)
 
     def drive(self) -> DiffDriveParams:
-        return DiffDriveParams(self.base__track_width, self.base__wheel_radius, self.base__max_wheel_speed,
-                               self.base__motor_time_constant)
+        # With the fake Arduino the wheel speeds come out of its own motor model already lagged
+        # and limited: the sim's plant must not filter them a second time.
+        fake = self.drive__source == "fake_arduino"
+        return DiffDriveParams(self.base__track_width, self.base__wheel_radius,
+                               1e3 if fake else self.base__max_wheel_speed,
+                               0.0 if fake else self.base__motor_time_constant)
+
+    def wheel_contacts(self) -> list[tuple[float, float]]:
+        """Wheel contact points (x, y) in base_link: under both feet, on both sides."""
+        x, y = self.base__foot_offset, self.base__track_width / 2.0
+        return [(x, y), (x, -y), (-x, y), (-x, -y)]
 
     def T_base_cam(self) -> np.ndarray:
         return extrinsic_transform(self.camera_to_base__translation, self.camera_to_base__rotation)
@@ -133,10 +146,16 @@ _DESCRIPTIONS: dict[str, tuple[str, tuple[float, float] | None, bool]] = {
     "base.wheel_radius": ("[m] wheel radius", (0.001, 1.0), True),
     "base.max_wheel_speed": ("[m/s] motor saturation", (0.001, 10.0), True),
     "base.motor_time_constant": ("[s] first-order motor lag; 0 = ideal", (0.0, 10.0), True),
+    "base.foot_offset": ("[m] distance of each foot's wheels from base_link along x", (0.0, 2.0), True),
     "base.teleport_tolerance": ("[m] how far set_base_pose may be off a surface plane", (0.0, 1.0), False),
     "base.teleport_max_tilt_deg": ("[deg] allowed angle between pose z and surface normal", (0.0, 90.0), False),
-    "drive.source": ("wheel speeds from: cmd_vel | external (a plant hooked in-process) | none", None, True),
+    "drive.source": ("wheel speeds from: cmd_vel | fake_arduino (ara_magnet's, served here on a pty) | "
+                     "external (a plant hooked in-process) | none", None, True),
     "drive.cmd_timeout": ("[s] a cmd_vel older than this stops the wheels", (0.01, 10.0), False),
+    "fake_arduino.link": ("path of the fake Arduino's serial link (a symlink to its pty)", None, True),
+    "fake_arduino.seed": ("fake Arduino sensor noise seed", (0, 2**31 - 1), True),
+    "fake_arduino.touched_gap_mm": ("[mm] an array closer than this to the steel blocks the wheels", (0.0, 6.0),
+                                    False),
     "arm.home_positions": ("[rad] folded arm (joint_states order); empty = never lock the wheels", None, False),
     "arm.home_tolerance": ("[rad] joint deviation from home that locks the wheels", (0.0, 10.0), False),
     "ground_truth_rate_hz": ("[Hz] ground_truth_pose rate", (0.1, 1000.0), True),
@@ -190,7 +209,7 @@ class SimWorldNode(Node):
             raise SystemExit(f"sim_world: bad parameters: {exc}") from exc
         path = resolve_world(self.params.world_file)
         self.world = load_world(path)
-        self.robot = SimRobot(self.world, self.params.drive())
+        self.robot = SimRobot(self.world, self.params.drive(), self.params.wheel_contacts())
         self.camera = VirtualRgbdCamera(self.world, self.params.intrinsics(), self.params.noise())
         self.T_base_cam = self.params.T_base_cam()
         seed = self.params.camera__seed
@@ -204,6 +223,10 @@ class SimWorldNode(Node):
         self._frames = 0
         self._render_ms = 0.0
         self._last_step = time.monotonic()
+        self.fake = None
+        self._feet_on = [None, None]
+        if self.params.drive__source == "fake_arduino":
+            self._start_fake_arduino()
 
         self._cam_group = MutuallyExclusiveCallbackGroup()
         self._base_group = MutuallyExclusiveCallbackGroup()
@@ -298,6 +321,37 @@ class SimWorldNode(Node):
         commanded rim speeds (v_left, v_right) [m/s]; used when ``drive.source`` is 'external'."""
         self._wheel_source = source
 
+    def _start_fake_arduino(self) -> None:
+        # Imported here: ara_magnet is needed only for this source.
+        from ara_magnet.fake_arduino import FakeArduino
+
+        self.fake = FakeArduino(self.params.fake_arduino__link, seed=self.params.fake_arduino__seed).start()
+        r = self.params.base__wheel_radius
+
+        def wheels() -> tuple[float, float]:
+            w = self.fake.plant.wheels  # FL FR RL RR [rad/s]; float reads need no lock
+            return 0.5 * (w[0].omega + w[2].omega) * r, 0.5 * (w[1].omega + w[3].omega) * r
+
+        self._wheel_source = wheels
+        self.get_logger().info(f"fake Arduino serving on {self.params.fake_arduino__link}")
+
+    def _sync_fake_arduino(self) -> None:
+        """Tell the fake Arduino's plant which feet are over steel; block the wheels while a
+        magnetic array touches (full holding force: the wheels cannot turn the robot)."""
+        fake = self.fake
+        T = self.robot.T_world_base
+        for foot, sign in ((0, 1.0), (1, -1.0)):  # FRONT, REAR
+            centre = T @ np.array([sign * self.params.base__foot_offset, 0.0, 0.0, 1.0])
+            on = self.world.surface_under(centre[:3], tolerance=0.01) is not None
+            if on != self._feet_on[foot]:
+                fake.set_surface(foot, on)
+                self._feet_on[foot] = on
+        gaps = [fake.gap_mm(0), fake.gap_mm(1)]
+        if min(gaps) < self.params.fake_arduino__touched_gap_mm:
+            self.robot.lock("magnets", f"magnetic array touched (front {gaps[0]:.2f} mm, rear {gaps[1]:.2f} mm)")
+        else:
+            self.robot.unlock("magnets")
+
     def _on_cmd_vel(self, msg: Twist) -> None:
         v, w = float(msg.linear.x), float(msg.angular.z)
         if not (math.isfinite(v) and math.isfinite(w)):
@@ -310,7 +364,7 @@ class SimWorldNode(Node):
         src = self.params.drive__source
         if src == "cmd_vel":
             return self._cmd if now - self._cmd_time <= self.params.drive__cmd_timeout else (0.0, 0.0)
-        if src == "external" and self._wheel_source is not None:
+        if src in ("external", "fake_arduino") and self._wheel_source is not None:
             return self._wheel_source()
         return 0.0, 0.0
 
@@ -323,6 +377,8 @@ class SimWorldNode(Node):
         vl, vr = self._wheel_command(now)
         try:
             with self.lock:
+                if self.fake is not None:
+                    self._sync_fake_arduino()
                 result = self.robot.drive(vl, vr, dt)
         except DriveError as exc:
             self.get_logger().error(f"wheel command refused: {exc}")
@@ -481,6 +537,8 @@ def main(args=None) -> None:
         if executor is not None:
             executor.shutdown(timeout_sec=2.0)
         if node is not None:
+            if node.fake is not None:
+                node.fake.stop()
             node.destroy_node()
         rclpy.try_shutdown()
     if code:

@@ -32,15 +32,20 @@ sim_world:
     # --- base: wheel plant --------------------------------------------------------------------
     base:
       rate_hz: 50.0                  # [Hz] integration rate
-      track_width: 0.20              # [m]
-      wheel_radius: 0.025            # [m]
-      max_wheel_speed: 0.30          # [m/s]
-      motor_time_constant: 0.05      # [s]
+      track_width: 0.30              # [m] as ara_magnet (bridge and fake Arduino plant)
+      wheel_radius: 0.05             # [m]
+      max_wheel_speed: 0.60          # [m/s] rim speed (the plant's 12 rad/s)
+      motor_time_constant: 0.05      # [s] (unused with fake_arduino: its plant has its own motors)
+      foot_offset: 0.17              # [m] wheels of each foot ahead of / behind base_link
       teleport_tolerance: 0.03       # [m] set_base_pose distance to a surface plane
       teleport_max_tilt_deg: 15.0    # [deg]
     drive:
-      source: cmd_vel                # cmd_vel | external (in-process plant, e.g. the fake Arduino) | none
-      cmd_timeout: 0.5               # [s] stale cmd_vel stops the wheels
+      source: cmd_vel                # cmd_vel | fake_arduino | external (in-process plant) | none
+      cmd_timeout: 0.5               # [s] stale cmd_vel stops the wheels (source cmd_vel)
+    fake_arduino:                    # source fake_arduino: ara_magnet's FakeArduino served on a pty
+      link: /tmp/ara_arduino         # the bridge's `port`
+      seed: 0
+      touched_gap_mm: 0.5            # [mm] an array closer than this blocks the wheels
 
     # --- arm ------------------------------------------------------------------------------------
     arm:

@@ -308,6 +308,62 @@ class JumpPlanner:
                           f", {len(goals)} goal(s), {len(traj.times)} points, {traj.duration:.1f} s",
                           time.perf_counter() - t0, traj, [g[0] for g in goals], n_attempts, direct, transit)
 
+    def plan_to_joints(self, scene: Scene, start, goal, seed: int | None = None) -> PlanResult:
+        """Plan from ``start`` to the joint configuration ``goal`` (e.g. P_conv): lift off a surface the
+        foot lies on, then a direct line or RRTConnect; no approach. Never raises for a failed plan."""
+        c = self.config
+        t0 = time.perf_counter()
+
+        def fail(reason, msg):
+            return PlanResult(False, reason, msg, time.perf_counter() - t0)
+
+        try:
+            q0 = self.model.check_joints(start)
+            qg = self.model.check_joints(goal)
+        except JointLimitError as exc:
+            return fail(REASON_BAD_INPUT, str(exc))
+        plan_checker, contact_checker, exact_checker = self.checkers(scene)
+        if not plan_checker.is_valid(qg):
+            hit = plan_checker.first_collision(qg) or ("joint limits", "")
+            return fail(REASON_COLLISION, f"goal configuration in collision: {hit[0]} with {hit[1]}")
+        prefix, labels = [q0], ["start"]
+        if not plan_checker.is_valid(q0):
+            lifted = None
+            if contact_checker.is_valid(q0):
+                tip = self.model.fk(q0)
+                lifted = self.straight_line(q0, tip, offset_along_normal(tip, c.precontact_offset),
+                                            contact_checker.is_valid)
+                if lifted is not None and not plan_checker.is_valid(lifted[-1]):
+                    lifted = None
+            if lifted is None:
+                hit = exact_checker.first_collision(q0) or plan_checker.first_collision(q0) or ("?", "?")
+                return fail(REASON_COLLISION, f"start configuration in collision: {hit[0]} with {hit[1]}")
+            prefix, labels = lifted, ["start"] + ["departure"] * (len(lifted) - 1)
+        q_from = prefix[-1]
+        transit, n = None, 0
+        if plan_checker.motion_valid(q_from, qg, c.check_resolution):
+            transit = [q_from, qg]
+        else:
+            while n < c.attempts and transit is None:
+                n += 1
+                transit = self._rrt_connect(q_from, [qg], plan_checker, c.attempt_time)
+        if transit is None:
+            return fail(REASON_NO_PATH, f"no collision-free path to the goal configuration in {n} attempt(s)")
+        waypoints = list(prefix) + list(transit[1:])
+        wl = labels + ["transit"] * (len(transit) - 1)
+        dense, idx = densify(waypoints, c.output_step)
+        dense_labels = []
+        for i in range(len(waypoints)):
+            lo = idx[i - 1] + 1 if i > 0 else 0
+            dense_labels += [wl[i]] * (idx[i] - lo + 1)
+        bad = self.verify(dense, dense_labels, plan_checker=exact_checker, contact_checker=contact_checker)
+        if bad is not None:
+            return fail(REASON_NO_PATH, f"trajectory failed the final unpadded check at point {bad}")
+        traj = time_parameterize(dense, self.model.velocity * c.velocity_scale, c.max_acceleration,
+                                 joint_names=self.model.joint_names, labels=dense_labels)
+        return PlanResult(True, "ok", f"joint goal: {len(traj.times)} points, {traj.duration:.1f} s",
+                          time.perf_counter() - t0, traj, [qg], n, n == 0, transit)
+
     def verify(self, points, labels, plan_checker: CollisionChecker, contact_checker: CollisionChecker):
         """Index of the first segment that is not collision-free (unpadded, fine resolution), or None.
 

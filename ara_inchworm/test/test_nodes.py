@@ -1,0 +1,189 @@
+"""inchworm_planner + arm_driver as separate processes over DDS, with a fake set_magnet_mode here."""
+
+from __future__ import annotations
+
+import threading
+from pathlib import Path
+
+import numpy as np
+import pytest
+from ara_harness import wait_until
+from ara_msgs.action import InchwormJump
+from ara_msgs.msg import MagnetState
+from ara_msgs.srv import SetMagnetMode
+from diagnostic_msgs.msg import DiagnosticStatus
+from geometry_msgs.msg import PoseStamped
+from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+from rcl_interfaces.srv import SetParameters
+from sensor_msgs.msg import JointState
+from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
+from visualization_msgs.msg import MarkerArray
+
+from ara_inchworm.configurations import MOBILE
+from ara_inchworm.robot_model import default_model, swap_base
+
+PKG = Path(__file__).resolve().parent.parent
+PLANNER_CFG = PKG / "config" / "inchworm_planner.yaml"
+DRIVER_CFG = PKG / "config" / "arm_driver.yaml"
+M = default_model()
+FRONT, REAR = MagnetState.FRONT, MagnetState.REAR
+
+
+class FakeMagnets:
+    """set_magnet_mode + magnet_state: every command is reached at once unless scripted to fail."""
+
+    def __init__(self, ros):
+        self.ros = ros
+        self.mode = {FRONT: MagnetState.UNTOUCHED, REAR: MagnetState.UNTOUCHED}
+        self.calls: list[tuple[int, int]] = []
+        self.fail: set[tuple[int, int]] = set()
+        self.lock = threading.Lock()
+        self.srv = ros.node.create_service(SetMagnetMode, "set_magnet_mode", self._serve)
+        self.pub = ros.node.create_publisher(MagnetState, "magnet_state", 10)
+        self.timer = ros.node.create_timer(0.05, self._publish)
+
+    def _state(self, foot):
+        return MagnetState(foot=foot, mode=self.mode[foot], requested_mode=self.mode[foot], on_surface=True)
+
+    def _serve(self, req, resp):
+        with self.lock:
+            self.calls.append((req.foot, req.mode))
+            if (req.foot, req.mode) in self.fail:
+                resp.success, resp.message = False, "scripted: sensor out of range"
+            else:
+                self.mode[req.foot] = req.mode
+                resp.success, resp.message = True, "reached"
+            resp.state = self._state(req.foot)
+        return resp
+
+    def _publish(self):
+        with self.lock:
+            for f in (FRONT, REAR):
+                self.pub.publish(self._state(f))
+
+    def close(self):
+        self.ros.node.destroy_timer(self.timer)
+        self.ros.node.destroy_service(self.srv)
+        self.ros.node.destroy_publisher(self.pub)
+
+
+@pytest.fixture
+def magnets(ros):
+    fm = FakeMagnets(ros)
+    yield fm
+    fm.close()
+
+
+@pytest.fixture
+def stack(launch_node):
+    launch_node("arm_driver", params_file=DRIVER_CFG, params={"sim_speed": 8.0})
+    launch_node("inchworm_planner", params_file=PLANNER_CFG)
+
+
+def target(frame, x, y=0.0, z=0.0):
+    p = PoseStamped()
+    p.header.frame_id = frame
+    p.pose.position.x, p.pose.position.y, p.pose.position.z = x, y, z
+    p.pose.orientation.w = 1.0  # flat, z = the surface normal
+    return p
+
+
+def latest_joints(js):
+    msgs = js.wait_for(1)
+    m = msgs[-1]
+    return np.array([m.position[list(m.name).index(n)] for n in M.joint_names])
+
+
+def test_arm_driver_follows_rejects_and_refuses_parameters(ros, launch_node):
+    launch_node("arm_driver", params_file=DRIVER_CFG, params={"sim_speed": 4.0})
+    js = ros.collector(JointState, "joint_states")
+    status = ros.collector(DiagnosticStatus, "arm_status")
+    q0 = latest_joints(js)
+    np.testing.assert_allclose(q0, MOBILE, atol=1e-9)
+    pub = ros.publisher(JointTrajectory, "arm_trajectory")
+    ros.wait_for_subscribers(pub)
+    msg = JointTrajectory(joint_names=list(M.joint_names))
+    goal = q0.copy()
+    goal[1] += 0.3
+    for t, q in ((0.0, q0), (1.0, goal)):
+        pt = JointTrajectoryPoint(positions=[float(v) for v in q])
+        pt.time_from_start.sec, pt.time_from_start.nanosec = int(t), 0
+        msg.points.append(pt)
+    pub.publish(msg)
+    status.wait_for(1, lambda s: s.message == "done", timeout=10)
+    js.wait_for(1, lambda m: np.max(np.abs(np.array(m.position) - goal)) <= 0.0101, timeout=5)
+    # Garbage: unknown joints, then a jump away from the arm: rejected, nothing moves, still alive.
+    bad = JointTrajectory(joint_names=["a", "b", "c", "d", "e", "f"], points=msg.points)
+    pub.publish(bad)
+    status.wait_for(1, lambda s: s.message.startswith("rejected") and "names" in s.message)
+    far = JointTrajectory(joint_names=list(M.joint_names), points=[msg.points[0]])
+    pub.publish(far)
+    status.wait_for(1, lambda s: "current position" in s.message)
+    js.clear()
+    np.testing.assert_allclose(latest_joints(js), goal, atol=0.0101)
+    client = ros.client(SetParameters, "/arm_driver/set_parameters")
+    req = SetParameters.Request(parameters=[Parameter(
+        name="sim_speed", value=ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=500.0))])
+    res = ros.call(client, req).results[0]
+    assert not res.successful and "sim_speed" in res.reason
+
+
+def test_plan_only_returns_a_trajectory_and_markers(ros, stack, magnets):
+    js = ros.collector(JointState, "joint_states")
+    markers = ros.collector(MarkerArray, "planned_path_markers")
+    q0 = latest_joints(js)
+    client = ros.action_client(InchwormJump, "inchworm_jump")
+    goal = InchwormJump.Goal(moving_foot=FRONT, plan_only=True, target_foot_pose=target("foot_rear", 0.35, 0, -0.07))
+    accepted, res = ros.send_goal(client, goal, timeout=30)
+    assert accepted
+    r = res.result
+    assert r.success, r.message
+    pts = r.executed_trajectory.points
+    assert len(pts) > 2 and r.planning_time_s > 0
+    np.testing.assert_allclose(pts[0].positions, q0, atol=1e-9)
+    # The last point puts the front foot flat at 0.35 m ahead, 7 cm down (rear foot's URDF: x backwards).
+    tip = M.fk(np.array(pts[-1].positions))
+    np.testing.assert_allclose(tip[:3, 3], [-0.35, 0, -0.07], atol=0.01)
+    assert tip[2, 2] < -0.999
+    m = markers.wait_for(1, lambda a: a.markers and len(a.markers[0].points) == len(pts))[-1]
+    assert m.markers[0].header.frame_id == "foot_rear"
+    assert m.markers[0].points[-1].x == pytest.approx(0.35, abs=0.01)
+    assert not magnets.calls  # plan_only moves nothing, commands nothing
+    # A target in a frame the planner does not know is refused with the reason.
+    bad = InchwormJump.Goal(moving_foot=FRONT, target_foot_pose=target("camera_link", 0.3))
+    accepted, res = ros.send_goal(client, bad)
+    assert accepted and not res.result.success and "camera_link" in res.result.message
+
+
+def test_lead_and_follow_steps_move_the_feet_and_sequence_the_magnets(ros, stack, magnets):
+    js = ros.collector(JointState, "joint_states")
+    client = ros.action_client(InchwormJump, "inchworm_jump")
+    feedback = []
+    lead = InchwormJump.Goal(moving_foot=FRONT, target_foot_pose=target("base_link", -0.11 + 0.38))
+    accepted, res = ros.send_goal(client, lead, feedback_cb=lambda f: feedback.append(f.feedback.phase), timeout=60)
+    assert accepted and res.result.success, res.result.message
+    assert magnets.calls == [(REAR, MagnetState.TOUCHED), (FRONT, MagnetState.TOUCHED)]
+    assert {"touch_standing", "p_conv", "to_target", "touch_moving"} <= set(feedback)
+    tip = M.fk(latest_joints(js))
+    np.testing.assert_allclose(tip[:3, 3], [-0.38, 0, 0], atol=0.01)
+    # The follow step: the rear foot (TOUCHED now) comes to 0.22 m behind the front foot.
+    wait_until(lambda: magnets.mode[FRONT] == MagnetState.TOUCHED, 2)
+    magnets.calls.clear()
+    follow = InchwormJump.Goal(moving_foot=REAR, target_foot_pose=target("foot_front", -0.22))
+    accepted, res = ros.send_goal(client, follow, timeout=60)
+    assert accepted and res.result.success, res.result.message
+    assert magnets.calls == [(FRONT, MagnetState.TOUCHED), (REAR, MagnetState.UNTOUCHED),
+                             (REAR, MagnetState.UNTOUCHED), (FRONT, MagnetState.UNTOUCHED)]
+    q_front_base = swap_base(M, latest_joints(js))
+    np.testing.assert_allclose(M.fk(q_front_base)[:3, 3], [-0.22, 0, 0], atol=0.01)
+
+
+def test_failed_touch_never_releases_the_standing_foot(ros, stack, magnets):
+    magnets.fail.add((FRONT, MagnetState.TOUCHED))
+    client = ros.action_client(InchwormJump, "inchworm_jump")
+    goal = InchwormJump.Goal(moving_foot=FRONT, target_foot_pose=target("foot_rear", 0.33))
+    accepted, res = ros.send_goal(client, goal, timeout=60)
+    assert accepted and not res.result.success
+    assert "stopped safely" in res.result.message and "REAR" in res.result.message
+    assert (REAR, MagnetState.UNTOUCHED) not in magnets.calls
+    assert magnets.mode[REAR] == MagnetState.TOUCHED

@@ -41,7 +41,7 @@ def _block(x0, x1, y0, y1, top, depth=0.3, name=""):
 
 
 def random_scenario(model: ArmModel, rng: random.Random, kind: str | None = None, ik: IKSolver | None = None,
-                    obstacle_probability: float = 0.3, tries: int = 40) -> Scenario:
+                    obstacle_probability: float = 0.4, tries: int = 40) -> Scenario:
     """One scenario with a reachable target (raises RuntimeError after ``tries`` unlucky draws)."""
     ik = ik or IKSolver(model)
     kind = kind or rng.choice(KINDS)
@@ -88,7 +88,7 @@ def random_scenario(model: ArmModel, rng: random.Random, kind: str | None = None
         obstacles = []
         if rng.random() < obstacle_probability and kind != "wall":
             # A bar across the way, high enough to pass under or over.
-            zb = rng.uniform(0.3, 0.5)
+            zb = rng.uniform(0.25, 0.5)
             xb = pos[0] * rng.uniform(0.35, 0.65)
             obstacles.append(Box(make_transform(np.eye(3), [xb, 0.0, zb]), np.array([0.04, 0.8, 0.04]), "bar"))
         scene = Scene(standing, target_s, obstacles)

@@ -187,3 +187,18 @@ def test_failed_touch_never_releases_the_standing_foot(ros, stack, magnets):
     assert "stopped safely" in res.result.message and "REAR" in res.result.message
     assert (REAR, MagnetState.UNTOUCHED) not in magnets.calls
     assert magnets.mode[REAR] == MagnetState.TOUCHED
+
+
+def test_full_sequence_in_one_goal_ends_in_the_mobile_configuration(ros, launch_node, magnets):
+    launch_node("arm_driver", params_file=DRIVER_CFG, params={"sim_speed": 8.0})
+    launch_node("inchworm_planner", params_file=PLANNER_CFG, params={"sequence": "full"})
+    js = ros.collector(JointState, "joint_states")
+    client = ros.action_client(InchwormJump, "inchworm_jump")
+    goal = InchwormJump.Goal(moving_foot=FRONT, target_foot_pose=target("foot_rear", 0.36))
+    accepted, res = ros.send_goal(client, goal, timeout=90)
+    assert accepted and res.result.success, res.result.message
+    assert magnets.calls == [(REAR, MagnetState.TOUCHED), (FRONT, MagnetState.TOUCHED), (REAR, MagnetState.UNTOUCHED),
+                             (REAR, MagnetState.UNTOUCHED), (FRONT, MagnetState.UNTOUCHED)]
+    # The rear foot landed beside the front one: the mobile configuration with the front foot as the base.
+    q_front_base = swap_base(M, latest_joints(js))
+    np.testing.assert_allclose(M.fk(q_front_base)[:3, 3], M.fk(np.array(MOBILE))[:3, 3], atol=0.01)

@@ -1,0 +1,33 @@
+"""Jump planning benchmark: RRTConnect once (the lab's approach) vs the full planner (ara-worm-bench).
+
+Usage: bench_planner.py [scenarios=60] [seed=0]. Prints the table and the ratios; the JSON form is
+``ara-worm-bench --scenarios N --seed S --json``.
+"""
+
+from __future__ import annotations
+
+import sys
+
+from ara_inchworm.cli import run_benchmark
+
+
+def main() -> None:
+    n = int(sys.argv[1]) if len(sys.argv) > 1 else 60
+    seed = int(sys.argv[2]) if len(sys.argv) > 2 else 0
+    res = run_benchmark(n, seed)
+    print(f"{n} random jump scenarios, seed {seed}: {res['kinds']}")
+    print(f"{'method':16s} {'success':>8s} {'hard':>8s} {'median':>8s} {'p95':>8s} {'path':>7s} {'invalid':>7s}")
+    for key in ("full", "rrtconnect_once"):
+        s = res[key]
+        h = s["hard"]
+        print(f"{key:16s} {100 * (s['success_rate'] or 0):7.1f}% {100 * (h['success_rate'] or 0):7.1f}% "
+              f"{s['median_time_s']:7.3f}s {s['p95_time_s']:7.3f}s {s['mean_path_length_rad'] or 0:6.2f} "
+              f"{s['invalid_trajectories']:7d}")
+    f, o = res["full"], res["rrtconnect_once"]
+    print(f"solvable {f['solvable']} of {f['scenarios']}, hard {f['hard']['solvable']}")
+    print(f"ratio success full/once: {(f['success_rate'] or 0) / max(o['success_rate'] or 0, 1e-9):.3f}x; "
+          f"median time full/once: {f['median_time_s'] / o['median_time_s']:.2f}x")
+
+
+if __name__ == "__main__":
+    main()

@@ -483,6 +483,8 @@ class SwitchingMachine:
             return self._refuse(f"cannot start: {why}")
         out = self._enter_mobile(Outcome(message="mission started"), "start", "mission started", now, restart=True)
         if out.transition is not None and out.transition.state == State.HOLD:
+            # Not started: it went straight to HOLD (a refused release); say so to the caller.
+            out.accepted = False
             out.message = out.transition.reason
         return out
 

@@ -20,14 +20,16 @@ from rclpy.qos import DurabilityPolicy, QoSProfile
 
 
 class FakeRobot:
-    def __init__(self, ros, ns: str = "") -> None:
+    def __init__(self, ros, ns: str = "", *, magnets: bool = True, perception: bool = True) -> None:
+        """``magnets=False``: no fake set_magnet_mode / magnet_state (a real arduino_bridge runs);
+        ``perception=False``: no fake surface_assessment (a real surface_assessor runs)."""
         self.ros = ros
         node = ros.node
         p = (ns.rstrip("/") + "/") if ns else ""
         self.lock = threading.Lock()
         self.group = ReentrantCallbackGroup()
-        self.assessment_mode: int | None = SurfaceAssessment.MOBILE  # None: perception silent
-        self.publish_magnets = True
+        self.assessment_mode: int | None = SurfaceAssessment.MOBILE if perception else None
+        self.publish_magnets = magnets
         self.publish_odom = True
         self.feet = {MagnetState.FRONT: [MagnetState.UNTOUCHED, True, ""],
                      MagnetState.REAR: [MagnetState.UNTOUCHED, True, ""]}
@@ -37,6 +39,7 @@ class FakeRobot:
         self.jump_goals: list = []
         self.path_outcome = threading.Event()  # set: the running path goal succeeds
         self.path_cancelled = threading.Event()
+        self.jump_cancelled = threading.Event()
         self.jump_success = True
         self.jump_delay_s = 0.2
         self.pub_assess = node.create_publisher(SurfaceAssessment, p + "surface_assessment", 10)
@@ -52,8 +55,10 @@ class FakeRobot:
                                         goal_callback=lambda g: GoalResponse.ACCEPT,
                                         cancel_callback=lambda g: CancelResponse.ACCEPT,
                                         callback_group=self.group)
-        self.magnet_srv = node.create_service(SetMagnetMode, p + "set_magnet_mode", self._on_magnet_cmd,
-                                              callback_group=self.group)
+        self.magnet_srv = None
+        if magnets:
+            self.magnet_srv = node.create_service(SetMagnetMode, p + "set_magnet_mode", self._on_magnet_cmd,
+                                                  callback_group=self.group)
         self.timer = node.create_timer(0.05, self._publish, callback_group=self.group)
 
     def close(self) -> None:
@@ -63,7 +68,8 @@ class FakeRobot:
         self.path_outcome.set()
         self.path_server.destroy()
         self.jump_server.destroy()
-        node.destroy_service(self.magnet_srv)
+        if self.magnet_srv is not None:
+            node.destroy_service(self.magnet_srv)
         for pub in (self.pub_assess, self.pub_magnet, self.pub_odom):
             node.destroy_publisher(pub)
         node.destroy_subscription(self.modes.subscription)
@@ -141,6 +147,7 @@ class FakeRobot:
         deadline = time.monotonic() + self.jump_delay_s
         while time.monotonic() < deadline:
             if goal_handle.is_cancel_requested:
+                self.jump_cancelled.set()
                 goal_handle.canceled()
                 result.message = "cancelled"
                 return result

@@ -338,6 +338,7 @@ def test_release_is_refused_by_the_controller_when_the_other_foot_is_off_the_sur
     m.handle(MagnetUpdate(T0, Foot.REAR, MagnetMode.TOUCHED, False))  # rear foot over nothing
     out = m.handle(Start(T0))
     assert m.state == State.HOLD and m.history[-1].event == "magnet_refused"
+    assert not out.accepted and "not confirmed on a surface" in out.message
     # nothing released: no UNTOUCHED command at all
     assert not any(isinstance(c, SetMagnets) and c.mode == MagnetMode.UNTOUCHED for c in out.commands)
 

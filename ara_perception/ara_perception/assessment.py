@@ -123,15 +123,16 @@ class _Timer:
         self.t = now
 
 
-def _boundary(pl: plane.Plane, p: AssessorParams) -> np.ndarray:
-    axes = np.stack([pl.u, pl.v, pl.normal])
-    idx = boundary.boundary_indices(pl.points, p.boundary_slice_width, axes=axes,
-                                    coords=pl.to_plane_coords(pl.points))
+def _boundary(pl: plane.Plane, p: AssessorParams, naive: bool = False) -> np.ndarray:
+    # slices along the sensor frame's axes, as the paper's xy / yz / zx planes; "furthest"
+    # measured in the fitted plane's coordinates (removes the depth noise across the plane)
+    fn = boundary.boundary_indices_naive if naive else boundary.boundary_indices
+    idx = fn(pl.points, p.boundary_slice_width, coords=pl.to_plane_coords(pl.points))
     return pl.points[idx]
 
 
 def assess(points: np.ndarray, params: AssessorParams | None = None,
-           compute_boundary: bool = False) -> Assessment:
+           compute_boundary: bool = False, naive_boundary: bool = False) -> Assessment:
     """Assess one cloud (``(N, 3)`` camera frame, NaN/inf allowed).
 
     Never raises for bad data: an empty, all-NaN, degenerate or plane-less cloud gives
@@ -190,7 +191,7 @@ def assess(points: np.ndarray, params: AssessorParams | None = None,
     target = None
     for i in order:
         ev = evals[i]
-        _area(ev, box, p, tm)
+        _area(ev, box, p, tm, naive_boundary)
         if ev.placement is not None:
             target = ev
             break
@@ -201,7 +202,7 @@ def assess(points: np.ndarray, params: AssessorParams | None = None,
     out.height_available = target.height.available
     out.area_available = target.placement is not None
     if compute_boundary and target.boundary is None:
-        target.boundary = _boundary(target.plane, p)
+        target.boundary = _boundary(target.plane, p, naive_boundary)
         tm.lap('boundary')
     if out.area_available:
         fp = target.placement
@@ -232,10 +233,11 @@ def _clearance_text(c: float) -> str:
     return 'clearance unknown' if not np.isfinite(c) else f'clearance {c * 100:.1f} cm'
 
 
-def _area(ev: _Eval, box: np.ndarray, p: AssessorParams, tm: _Timer) -> None:
+def _area(ev: _Eval, box: np.ndarray, p: AssessorParams, tm: _Timer,
+          naive_boundary: bool = False) -> None:
     pl = ev.plane
     if p.area_method == 'paper':
-        ev.boundary = _boundary(pl, p)
+        ev.boundary = _boundary(pl, p, naive_boundary)
         tm.lap('boundary')
         try:
             placement, rects = area.paper_area_check(

@@ -102,6 +102,25 @@ def boundary_indices(points: np.ndarray, alpha_s: float, axes: np.ndarray | None
     return np.unique(np.asarray(out, dtype=np.int64))
 
 
+def _pairwise_argmax(pts: np.ndarray, block: int = 2048) -> tuple[int, int]:
+    """All-pairs furthest pair, O(k^2) time, in row blocks so memory stays bounded."""
+    k = pts.shape[0]
+    if k <= block:
+        d = squareform(pdist(pts, 'sqeuclidean'))
+        a, b = np.unravel_index(int(np.argmax(d)), d.shape)
+        return int(a), int(b)
+    best, pair = -1.0, (0, 0)
+    sq = (pts ** 2).sum(axis=1)
+    for s in range(0, k, block):
+        blk = pts[s:s + block]
+        d = sq[s:s + block, None] + sq[None, :] - 2.0 * blk @ pts.T
+        j = int(np.argmax(d))
+        r, c = divmod(j, k)
+        if d[r, c] > best:
+            best, pair = float(d[r, c]), (s + r, c)
+    return pair
+
+
 def boundary_indices_naive(points: np.ndarray, alpha_s: float, axes: np.ndarray | None = None,
                            coords: np.ndarray | None = None) -> np.ndarray:
     """The paper's Algorithm 1 literally: one mask per slice, all-pairs distances per slice.
@@ -126,7 +145,6 @@ def boundary_indices_naive(points: np.ndarray, alpha_s: float, axes: np.ndarray 
             i += 1
             if idx.size == 0:
                 continue
-            d = squareform(pdist(cc[idx], 'sqeuclidean'))
-            p, q = np.unravel_index(int(np.argmax(d)), d.shape)
+            p, q = _pairwise_argmax(cc[idx])
             out.extend((int(idx[p]), int(idx[q])))
     return np.unique(np.asarray(out, dtype=np.int64))

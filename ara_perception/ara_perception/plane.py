@@ -56,11 +56,14 @@ def passthrough(points: np.ndarray, lo, hi) -> np.ndarray:
     lo = np.asarray(lo, dtype=np.float64)
     hi = np.asarray(hi, dtype=np.float64)
     p = np.asarray(points)
-    x, y, z = p[:, 0], p[:, 1], p[:, 2]
+    # depth first: on a camera frame it is the most selective test, the rest run on fewer
+    z = p[:, 2]
+    idx = np.flatnonzero((z >= lo[2]) & (z <= hi[2]))
+    sub = p[idx]
+    x, y = sub[:, 0], sub[:, 1]
     m = (x >= lo[0]) & (x <= hi[0])
     m &= (y >= lo[1]) & (y <= hi[1])
-    m &= (z >= lo[2]) & (z <= hi[2])
-    return np.ascontiguousarray(p[m], dtype=np.float64)
+    return np.ascontiguousarray(sub[m], dtype=np.float64)
 
 
 def count_invalid(points: np.ndarray) -> int:

@@ -87,21 +87,25 @@ class GroundTruth:
         return float(self.in_dist.max())
 
     def witness(self, length: float, width: float, rng: np.random.Generator,
-                tries: int = 3000) -> float:
-        """Best clearance found by random search over poses (independent of the pipeline)."""
-        cand = np.argwhere(self.in_dist >= min(length, width) / 2)
+                tries: int = 400, need: float = 0.02) -> float:
+        """Best clearance found by a random search over poses, independent of the pipeline.
+
+        Only centres at least ``min(length, width) / 2 + need`` inside the shape can give a
+        clearance of ``need``; the search stops as soon as one does.
+        """
+        cand = np.argwhere(self.in_dist >= min(length, width) / 2 + need)
         if cand.size == 0:
             return -1.0
         best = -1.0
         idx = rng.integers(0, len(cand), size=tries)
         yaws = rng.uniform(0, math.pi, size=tries)
-        # grid yaws 0/90 too: axis-aligned placements are the usual witnesses
-        yaws[: tries // 3] = rng.choice([0.0, math.pi / 2], size=tries // 3)
+        # axis-aligned placements are the usual witnesses on rectilinear steel
+        yaws[: tries // 2] = rng.choice([0.0, math.pi / 2], size=tries // 2)
         for k in range(tries):
             rc = cand[idx[k]]
             c = self.origin + rc[::-1] * self.res
             best = max(best, self.clearance(c, float(yaws[k]), length, width))
-            if best >= 0.03:
+            if best >= need:
                 break
         return best
 

@@ -23,12 +23,15 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseStamped, Twist
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
+from rclpy.exceptions import InvalidParameterValueException
 from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import CameraInfo, Image, JointState, PointCloud2, PointField
 from std_srvs.srv import Trigger
+
+from ara_perception.cloud_io import cloud_from_msg, pointcloud2_fields
 
 from ara_sim.camera import CameraError, CameraIntrinsics, DepthNoise, VirtualRgbdCamera
 from ara_sim.diff_drive import DiffDriveBase, DiffDriveParams, DriveError
@@ -167,33 +170,29 @@ def _attr(name: str) -> str:
 
 
 def pack_pointcloud2(xyz: np.ndarray, header) -> PointCloud2:
-    """An organized PointCloud2 (fields x, y, z float32, point_step 12) of an (H, W, 3) float32 array.
+    """An organized PointCloud2 (float32 x, y, z) of an (H, W, 3) array, NaN where no return.
 
-    Kept here until ara_perception.cloud_io lands; both should use one packer.
+    The encoding is ara_perception.cloud_io's (the one the surface assessor decodes), so the
+    simulator and perception share one packer.
     """
     h, w, _ = xyz.shape
+    enc = pointcloud2_fields(xyz.reshape(-1, 3), height=h, width=w)
     msg = PointCloud2()
     msg.header = header
-    msg.height, msg.width = h, w
-    msg.fields = [PointField(name=n, offset=4 * i, datatype=PointField.FLOAT32, count=1)
-                  for i, n in enumerate("xyz")]
-    msg.is_bigendian = False
-    msg.point_step = 12
-    msg.row_step = 12 * w
-    msg.is_dense = bool(np.isfinite(xyz).all())
-    msg.data = np.ascontiguousarray(xyz, dtype="<f4").tobytes()
+    msg.height, msg.width = enc["height"], enc["width"]
+    msg.fields = [PointField(name=f.name, offset=f.offset, datatype=f.datatype, count=f.count)
+                  for f in enc["fields"]]
+    msg.is_bigendian = enc["is_bigendian"]
+    msg.point_step, msg.row_step = enc["point_step"], enc["row_step"]
+    msg.is_dense = bool(enc["is_dense"])
+    msg.data = enc["data"]
     return msg
 
 
 def unpack_pointcloud2(msg: PointCloud2) -> np.ndarray:
-    """(H, W, 3) float32 xyz of an organized PointCloud2 with float32 x, y, z fields (any offsets)."""
-    offs = {f.name: f.offset for f in msg.fields if f.datatype == PointField.FLOAT32}
-    if not {"x", "y", "z"} <= offs.keys():
-        raise ValueError(f"cloud has no float32 x, y, z fields (fields: {[f.name for f in msg.fields]})")
-    dtype = np.dtype({"names": ["x", "y", "z"], "formats": ["<f4"] * 3,
-                      "offsets": [offs["x"], offs["y"], offs["z"]], "itemsize": msg.point_step})
-    arr = np.frombuffer(bytes(msg.data), dtype=dtype, count=msg.width * msg.height)
-    return np.stack([arr["x"], arr["y"], arr["z"]], axis=-1).reshape(msg.height, msg.width, 3)
+    """(H, W, 3) float32 xyz of an organized PointCloud2 (ara_perception.cloud_io's decoder)."""
+    cloud = cloud_from_msg(msg)
+    return np.asarray(cloud.points, dtype=np.float32).reshape(msg.height, msg.width, 3)
 
 
 class SimWorldNode(Node):
@@ -525,9 +524,12 @@ def main(args=None) -> None:
         executor = MultiThreadedExecutor(num_threads=3)
         executor.add_node(node)
         executor.spin()
-    except (WorldError, OffSurfaceError) as exc:
-        # A bad world file is a user error: say which entry, exit non-zero, no traceback.
+    except (WorldError, OffSurfaceError, InvalidParameterValueException) as exc:
+        # A bad world file or parameter is a user error: say which, exit non-zero, no traceback.
         print(f"sim_world: {exc}", flush=True)
+        code = 2
+    except SystemExit as exc:  # bad parameter combination, message already in exc
+        print(exc, flush=True)
         code = 2
     except (KeyboardInterrupt, ExternalShutdownException):
         pass

@@ -9,7 +9,7 @@ from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseStamped, Twist
 from rcl_interfaces.srv import SetParameters
 from rclpy.parameter import Parameter
-from sensor_msgs.msg import CameraInfo, Image, PointCloud2, PointField
+from sensor_msgs.msg import CameraInfo, Image, JointState, PointCloud2, PointField
 from std_srvs.srv import Trigger
 
 from ara_harness import wait_until
@@ -35,7 +35,7 @@ def test_publishes_an_organized_cloud_consistent_with_the_world(ros, launch_node
     assert cloud.header.frame_id == "camera_depth_optical_frame"
     assert [(f.name, f.offset, f.datatype) for f in cloud.fields] == [
         ("x", 0, PointField.FLOAT32), ("y", 4, PointField.FLOAT32), ("z", 8, PointField.FLOAT32)]
-    assert cloud.point_step == 12 and cloud.row_step == 12 * 640 and not cloud.is_dense
+    assert cloud.row_step == cloud.point_step * 640 and not cloud.is_dense
     xyz = unpack_pointcloud2(cloud)
     finite = np.isfinite(xyz).all(axis=2)
     assert 0.5 < finite.mean() < 0.999  # mostly steel, some dropouts / sky
@@ -132,6 +132,20 @@ def test_drives_on_cmd_vel_teleports_and_refuses_bad_updates(ros, launch_node):
     assert not r.successful  # read-only: a world change needs a restart
     r = set_param("camera.noise.dropout_probability", 0.1)
     assert r.successful
+
+    # The arm away from its folded pose (one foot lifted) locks the wheels; folded again, they drive.
+    assert set_param("arm.home_positions", [0.0, 0.0]).successful
+    joints = ros.publisher(JointState, "joint_states")
+    ros.wait_for_subscribers(joints)
+    joints.publish(JointState(name=["j1", "j2"], position=[0.6, 0.0]))
+    twist.linear.x = 0.2
+    drive_until(lambda: any("arm" in s.message for d in diags.messages[-2:] for s in d.status), 10)
+    x_locked = x_now()
+    poses.clear()
+    drive_until(lambda: len(poses.messages) >= 10, 5)  # commanding forward all the while
+    assert x_now() == pytest.approx(x_locked, abs=1e-9)
+    joints.publish(JointState(name=["j1", "j2"], position=[0.01, 0.0]))
+    drive_until(lambda: x_now() > x_locked + 0.02, 10)
     assert node.alive()
 
 

@@ -117,10 +117,18 @@ def marker_corners_local(length: float) -> np.ndarray:
     return np.array([[-h, h, 0.0], [h, h, 0.0], [h, -h, 0.0], [-h, -h, 0.0]])
 
 
+_CHANNELS = {"mono8": 1, "8uc1": 1, "bgr8": 3, "rgb8": 3, "8uc3": 3, "bgra8": 4, "rgba8": 4, "mono16": 1, "16uc1": 1}
+
+
+def supported_encoding(encoding: str) -> bool:
+    """Whether :func:`image_to_gray` reads this sensor_msgs/Image encoding."""
+    return encoding.lower() in _CHANNELS
+
+
 def image_to_gray(data, width: int, height: int, encoding: str, step: int = 0) -> np.ndarray:
     """Grey uint8 image from a sensor_msgs/Image buffer (mono8/16, bgr8, rgb8, bgra8, rgba8)."""
     enc = encoding.lower()
-    channels = {"mono8": 1, "8uc1": 1, "bgr8": 3, "rgb8": 3, "8uc3": 3, "bgra8": 4, "rgba8": 4, "mono16": 1, "16uc1": 1}
+    channels = _CHANNELS
     if enc not in channels:
         raise ImageFormatError(f"unsupported image encoding {encoding!r}")
     if width <= 0 or height <= 0:

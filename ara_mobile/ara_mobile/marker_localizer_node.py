@@ -28,6 +28,7 @@ from ara_mobile.marker_localization import (
     matrix_to_quat,
     pose_matrix,
     quat_to_matrix,
+    supported_encoding,
 )
 from ara_mobile.node_params import Spec, declare, on_set
 
@@ -86,6 +87,7 @@ class MarkerLocalizerNode(Node):
             raise SystemExit(f"marker_localizer: invalid parameters: {exc}") from exc
         self.add_on_set_parameters_callback(on_set(self, MarkerLocalizerParams, SPECS, self._apply))
         self.camera: CameraIntrinsics | None = None
+        self._bad_encodings: set[str] = set()
         sensor = QoSProfile(depth=5, reliability=ReliabilityPolicy.BEST_EFFORT)
         self.pub = self.create_publisher(PoseStamped, "marker_pose", 10)
         self.create_subscription(CameraInfo, "camera_info", self._on_info, sensor)
@@ -109,12 +111,21 @@ class MarkerLocalizerNode(Node):
         if self.camera is None:
             self.get_logger().warning("image ignored: no valid camera_info yet", throttle_duration_sec=5.0)
             return
+        if not supported_encoding(msg.encoding):
+            # a configuration problem: say it once per encoding, not at the frame rate
+            if msg.encoding not in self._bad_encodings:
+                self._bad_encodings.add(msg.encoding)
+                self.get_logger().error(f"images ignored: unsupported image encoding {msg.encoding!r}")
+            return
         try:
             gray = image_to_gray(msg.data, msg.width, msg.height, msg.encoding, msg.step)
+        except MarkerLocalizationError as exc:
+            self.get_logger().warning(f"image ignored: {exc}", throttle_duration_sec=2.0)
+            return
+        try:
             est = self.localizer.localize(gray, self.camera)
         except MarkerLocalizationError as exc:
-            self.get_logger().warning(f"image ignored: {exc} ({msg.width}x{msg.height} {msg.encoding!r})",
-                                      throttle_duration_sec=2.0)
+            self.get_logger().warning(f"no marker fix: {exc}", throttle_duration_sec=2.0)
             return
         if est is None:
             return

@@ -1,0 +1,179 @@
+"""mobile_tracker over DDS: a closed loop with a simulated plant in the test process.
+
+The test publishes ``odom`` from a DiffDriveSim driven by the node's ``cmd_vel``, sends
+``track_path`` goals, and checks success, the stale-odometry stop, cancel, enable/disable,
+invalid goals and parameter refusal.
+"""
+
+import itertools
+import math
+import threading
+import time
+from pathlib import Path as FsPath
+
+import pytest
+from action_msgs.msg import GoalStatus
+from ara_msgs.action import TrackPath
+from geometry_msgs.msg import PoseStamped, Twist
+from nav_msgs.msg import Odometry
+from nav_msgs.msg import Path as PathMsg
+from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+from rcl_interfaces.srv import SetParameters
+from std_srvs.srv import SetBool
+
+from ara_harness import wait_until
+from ara_mobile.diff_drive_sim import DiffDriveSim, SimParams
+
+CONFIG = FsPath(__file__).resolve().parents[1] / "config" / "mobile_tracker.yaml"
+
+
+class Plant:
+    """Sim in the test process: cmd_vel in, odom out at 50 Hz (pausable)."""
+
+    def __init__(self, ros, ns):
+        self.sim = DiffDriveSim(SimParams(slip_std=0.005, lateral_creep_std=0.0005), seed=2)
+        self.cmds = []
+        self.lock = threading.Lock()
+        self.publishing = True
+        self.pub = ros.publisher(Odometry, f"{ns}/odom")
+        self.sub = ros.node.create_subscription(Twist, f"{ns}/cmd_vel", self._on_cmd, 10)
+        self._stop = threading.Event()
+        self.thread = threading.Thread(target=self._run, daemon=True)
+        self.thread.start()
+
+    def _on_cmd(self, msg):
+        with self.lock:
+            self.cmds.append((time.monotonic(), msg.linear.x, msg.angular.z))
+            self.sim.command_twist(msg.linear.x, msg.angular.z)
+
+    def _run(self):
+        nxt = time.monotonic()
+        while not self._stop.is_set():
+            nxt += 0.02
+            with self.lock:
+                self.sim.step(0.02)
+                x, y, yaw = self.sim.pose
+            if self.publishing:
+                m = Odometry()
+                m.header.frame_id = "odom"
+                m.pose.pose.position.x, m.pose.pose.position.y = x, y
+                m.pose.pose.orientation.z, m.pose.pose.orientation.w = math.sin(yaw / 2), math.cos(yaw / 2)
+                self.pub.publish(m)
+            time.sleep(max(0.0, nxt - time.monotonic()))
+
+    def close(self, ros):
+        self._stop.set()
+        self.thread.join(2)
+        ros.node.destroy_subscription(self.sub)
+
+    def last_cmd(self):
+        with self.lock:
+            return self.cmds[-1] if self.cmds else None
+
+
+def _path_msg(points):
+    msg = PathMsg()
+    msg.header.frame_id = "odom"
+    for x, y in points:
+        ps = PoseStamped()
+        ps.header.frame_id = "odom"
+        ps.pose.position.x, ps.pose.position.y = float(x), float(y)
+        ps.pose.orientation.w = 1.0
+        msg.poses.append(ps)
+    return msg
+
+
+def _goal(points, speed=0.1):
+    g = TrackPath.Goal()
+    g.path = _path_msg(points)
+    g.speed = speed
+    return g
+
+
+_COUNT = itertools.count()
+
+
+@pytest.fixture
+def setup(ros, launch_node):
+    ns = f"/mobile_tracker_test{next(_COUNT)}"
+    node = launch_node("mobile_tracker", namespace=ns, params_file=CONFIG)
+    plant = Plant(ros, ns)
+    ros.wait_for_subscribers(plant.pub)
+    client = ros.action_client(TrackPath, f"{ns}/track_path")
+    yield ns, node, plant, client
+    plant.close(ros)
+    client.destroy()
+
+
+def test_tracks_a_path_with_a_corner_over_dds(ros, setup):
+    ns, node, plant, client = setup
+    feedback = []
+    ok, res = ros.send_goal(client, _goal([[0, 0], [0.3, 0], [0.3, 0.2]]),
+                            feedback_cb=lambda fb: feedback.append(fb.feedback), timeout=40)
+    assert ok and res.status == GoalStatus.STATUS_SUCCEEDED, res.result.message
+    r = res.result
+    assert r.success and r.message == "arrived"
+    assert r.rms_cross_track_error < 0.005 and r.max_cross_track_error < 0.012
+    assert r.final_error < 0.01
+    x, y, _ = plant.sim.pose
+    assert math.hypot(x - 0.3, y - 0.2) < 0.012  # the plant really went there
+    assert len(feedback) > 10 and feedback[-1].progress > 0.8
+    assert plant.last_cmd()[1:] == (0.0, 0.0)  # wheels stopped at the end
+
+
+def test_stale_odometry_stops_then_cancel(ros, setup):
+    ns, node, plant, client = setup
+    handle = ros.send_goal_handle(client, _goal([[0, 0], [2.0, 0]]))
+    assert handle.accepted
+    wait_until(lambda: plant.last_cmd() is not None and plant.last_cmd()[1] > 0.05, 10, message="moving")
+    plant.publishing = False
+    t_stop = time.monotonic()
+    wait_until(lambda: plant.last_cmd()[1] == 0.0 and plant.last_cmd()[0] > t_stop, 2, message="stopped")
+    assert plant.last_cmd()[0] - t_stop < 0.2 + 0.1  # within the 200 ms timeout (+ a tick)
+    t_seen = time.monotonic()
+    time.sleep(0.3)  # observe that no motion command follows while odometry is stale
+    assert all(c[1] == 0.0 for c in plant.cmds if c[0] > t_seen)
+    plant.publishing = True
+    wait_until(lambda: plant.last_cmd()[1] > 0.05, 5, message="resumed")
+    cancel = ros.wait(handle.cancel_goal_async(), 10, "cancel")
+    assert len(cancel.goals_canceling) == 1
+    res = ros.wait(handle.get_result_async(), 10, "result")
+    assert res.status == GoalStatus.STATUS_CANCELED and not res.result.success
+    wait_until(lambda: plant.last_cmd()[1:] == (0.0, 0.0), 2, message="stopped after cancel")
+    x, _, _ = plant.sim.pose
+    assert 0.0 < x < 1.0
+
+
+def test_enable_disable_invalid_goals_and_parameters(ros, setup):
+    ns, node, plant, client = setup
+    enable = ros.client(SetBool, f"{ns}/enable")
+    handle = ros.send_goal_handle(client, _goal([[0, 0], [2.0, 0]]))
+    wait_until(lambda: plant.last_cmd() is not None and plant.last_cmd()[1] > 0.05, 10, message="moving")
+    assert ros.call(enable, SetBool.Request(data=False)).success
+    res = ros.wait(handle.get_result_async(), 10, "result")
+    assert res.status == GoalStatus.STATUS_ABORTED and "disabled" in res.result.message
+    assert plant.last_cmd()[1:] == (0.0, 0.0)
+    ok, _ = ros.send_goal(client, _goal([[0, 0], [1, 0]]))
+    assert not ok  # rejected while disabled
+    assert ros.call(enable, SetBool.Request(data=True)).success
+    ok, res = ros.send_goal(client, _goal([[0.5, 0.5]]))
+    assert ok and res.status == GoalStatus.STATUS_ABORTED and "at least 2" in res.result.message
+    ok, res = ros.send_goal(client, _goal([[0, 0], [1, 0]], speed=3.0))
+    assert ok and not res.result.success and "speed" in res.result.message
+    bad = _goal([[0, 0], [1, 0]])
+    bad.path.header.frame_id = "map"
+    ok, res = ros.send_goal(client, bad)
+    assert ok and not res.result.success and "frame" in res.result.message
+
+    setp = ros.client(SetParameters, f"{ns}/mobile_tracker/set_parameters")
+
+    def set_param(name, value):
+        v = ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=value)
+        return ros.call(setp, SetParameters.Request(parameters=[Parameter(name=name, value=v)])).results[0]
+
+    r = set_param("odom_timeout", -1.0)
+    assert not r.successful and "odom_timeout" in r.reason
+    r = set_param("turn_exit_angle", 1.2)  # above turn_in_place_angle: the core refuses it
+    assert not r.successful and "turn_exit_angle" in r.reason
+    assert set_param("heading_kp", 5.0).successful
+    assert node.alive()

@@ -29,7 +29,7 @@ from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import CameraInfo, Image, JointState, PointCloud2, PointField
-from std_srvs.srv import Trigger
+from std_srvs.srv import SetBool, Trigger
 
 from ara_perception.cloud_io import cloud_from_msg, pointcloud2_fields
 
@@ -80,6 +80,7 @@ class SimWorldParams:
     fake_arduino__link: str = "/tmp/ara_arduino"
     fake_arduino__seed: int = 0
     fake_arduino__touched_gap_mm: float = 0.5
+    fake_arduino__drop_duration: float = 1.0
     arm__home_positions: list[float] = field(default_factory=list)
     arm__home_tolerance: float = 0.05
     ground_truth_rate_hz: float = 20.0
@@ -159,6 +160,8 @@ _DESCRIPTIONS: dict[str, tuple[str, tuple[float, float] | None, bool]] = {
     "fake_arduino.seed": ("fake Arduino sensor noise seed", (0, 2**31 - 1), True),
     "fake_arduino.touched_gap_mm": ("[mm] an array closer than this to the steel blocks the wheels", (0.0, 6.0),
                                     False),
+    "fake_arduino.drop_duration": ("[s] how long ~/fake_arduino/drop_link takes the serial link away", (0.0, 60.0),
+                                   False),
     "arm.home_positions": ("[rad] folded arm (joint_states order); empty = never lock the wheels", None, False),
     "arm.home_tolerance": ("[rad] joint deviation from home that locks the wheels", (0.0, 10.0), False),
     "ground_truth_rate_hz": ("[Hz] ground_truth_pose rate", (0.1, 1000.0), True),
@@ -224,8 +227,6 @@ class SimWorldNode(Node):
         self._last_step = time.monotonic()
         self.fake = None
         self._feet_on = [None, None]
-        if self.params.drive__source == "fake_arduino":
-            self._start_fake_arduino()
 
         self._cam_group = MutuallyExclusiveCallbackGroup()
         self._base_group = MutuallyExclusiveCallbackGroup()
@@ -248,6 +249,8 @@ class SimWorldNode(Node):
                           callback_group=self._base_group)
         self.create_timer(1.0, self._publish_diagnostics, callback_group=self._base_group)
         self.add_on_set_parameters_callback(self._on_set_parameters)
+        if self.params.drive__source == "fake_arduino":
+            self._start_fake_arduino()
         self.get_logger().info(
             f"world '{self.world.name}' ({path}): {len(self.world.surfaces)} surfaces, "
             f"{len(self.world.markers)} markers; camera {self.params.camera__width}x{self.params.camera__height} "
@@ -322,9 +325,13 @@ class SimWorldNode(Node):
 
     def _start_fake_arduino(self) -> None:
         # Imported here: ara_magnet is needed only for this source.
-        from ara_magnet.fake_arduino import FakeArduino
+        from ara_magnet.fake_arduino import FakeArduino, FakeArduinoError
 
-        self.fake = FakeArduino(self.params.fake_arduino__link, seed=self.params.fake_arduino__seed).start()
+        try:
+            self.fake = FakeArduino(self.params.fake_arduino__link, seed=self.params.fake_arduino__seed).start()
+        except FakeArduinoError as exc:
+            link = self.params.fake_arduino__link
+            raise SystemExit(f"sim_world: cannot serve the fake Arduino on {link}: {exc}") from exc
         r = self.params.base__wheel_radius
 
         def wheels() -> tuple[float, float]:
@@ -332,7 +339,43 @@ class SimWorldNode(Node):
             return 0.5 * (w[0].omega + w[2].omega) * r, 0.5 * (w[1].omega + w[3].omega) * r
 
         self._wheel_source = wheels
+        self._lifted = [False, False]
+        # Fault injection and jump state for tests and the mission (private names: this node's).
+        grp = self._base_group
+        self.create_service(Trigger, "~/fake_arduino/drop_link", self._on_drop_link, callback_group=grp)
+        for foot, name in ((0, "front"), (1, "rear")):
+            for what in ("refuse", "stall", "lift"):
+                self.create_service(SetBool, f"~/fake_arduino/{what}_{name}",
+                                    self._fault_handler(what, foot), callback_group=grp)
         self.get_logger().info(f"fake Arduino serving on {self.params.fake_arduino__link}")
+
+    def _on_drop_link(self, request, response):
+        self.fake.drop_link(self.params.fake_arduino__drop_duration)
+        response.success = True
+        response.message = f"serial link dropped for {self.params.fake_arduino__drop_duration} s"
+        self.get_logger().warning(response.message)
+        return response
+
+    def _fault_handler(self, what: str, foot: int):
+        name = ("front", "rear")[foot]
+
+        def handler(request, response):
+            on = bool(request.data)
+            if what == "refuse":
+                self.fake.set_refuse(foot, on)
+            elif what == "stall":
+                self.fake.set_stall(foot, on)
+            else:
+                # A lifted foot (the moving foot of a jump) is off the steel for its sensors.
+                with self.lock:
+                    self._lifted[foot] = on
+                    self._feet_on[foot] = None  # re-sync on the next base step
+            response.success = True
+            response.message = f"{name} foot: {what} {'on' if on else 'off'}"
+            self.get_logger().info(f"fake Arduino {response.message}")
+            return response
+
+        return handler
 
     def _sync_fake_arduino(self) -> None:
         """Tell the fake Arduino's plant which feet are over steel; block the wheels while a
@@ -341,7 +384,7 @@ class SimWorldNode(Node):
         T = self.robot.T_world_base
         for foot, sign in ((0, 1.0), (1, -1.0)):  # FRONT, REAR
             centre = T @ np.array([sign * self.params.base__foot_offset, 0.0, 0.0, 1.0])
-            on = self.world.surface_under(centre[:3], tolerance=0.01) is not None
+            on = not self._lifted[foot] and self.world.surface_under(centre[:3], tolerance=0.01) is not None
             if on != self._feet_on[foot]:
                 fake.set_surface(foot, on)
                 self._feet_on[foot] = on

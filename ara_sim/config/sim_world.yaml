@@ -46,6 +46,7 @@ sim_world:
       link: /tmp/ara_arduino         # the bridge's `port`
       seed: 0
       touched_gap_mm: 0.5            # [mm] an array closer than this blocks the wheels
+      drop_duration: 1.0             # [s] link outage of the ~/fake_arduino/drop_link service
 
     # --- arm ------------------------------------------------------------------------------------
     arm:

@@ -8,6 +8,7 @@ from ara_msgs.msg import MagnetState
 from ara_msgs.srv import SetMagnetMode
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseStamped, Twist
+from std_srvs.srv import SetBool, Trigger
 
 from ara_harness import wait_until
 
@@ -52,3 +53,30 @@ def test_wheels_through_bridge_and_fake_arduino(ros, launch_node, tmp_path):
     drive_for(lambda: poses.messages[-1].pose.position.x > x0 + 0.05, 15)
     p = poses.messages[-1].pose.position
     assert abs(p.y) < 0.01 and p.z == pytest.approx(0.0)  # straight ahead on the floor
+
+    # Fault injection into the fake Arduino that sim_world hosts (the mission's fault tests).
+    def inject(name, on=True):
+        res = ros.call(ros.client(SetBool, f"/sim_world/fake_arduino/{name}"), SetBool.Request(data=on))
+        assert res.success, res.message
+
+    def mode(foot, m):
+        return ros.call(cli, SetMagnetMode.Request(foot=foot, mode=m, setpoint_mm=-1.0), timeout=15)
+
+    inject("refuse_front")
+    res = mode(MagnetState.FRONT, MagnetState.TOUCHED)
+    assert not res.success and "fault" in res.message
+    inject("refuse_front", False)
+    # The front foot lifted (a jump): releasing the rear it would hang on is refused.
+    assert mode(MagnetState.REAR, MagnetState.TOUCHED).success
+    inject("lift_front")
+    mags.wait_for(predicate=lambda m: m.foot == MagnetState.FRONT and not m.on_surface, timeout=5)
+    res = mode(MagnetState.REAR, MagnetState.UNTOUCHED)
+    assert not res.success and "interlock" in res.message
+    inject("lift_front", False)
+    mags.wait_for(predicate=lambda m: m.foot == MagnetState.FRONT and m.on_surface, timeout=5)
+    # A dropped serial link: the bridge reports it (magnet FAULT "link lost") and recovers.
+    mags.clear()
+    res = ros.call(ros.client(Trigger, "/sim_world/fake_arduino/drop_link"), Trigger.Request())
+    assert res.success
+    mags.wait_for(predicate=lambda m: m.mode == MagnetState.FAULT and "link" in m.fault, timeout=5)
+    mags.wait_for(predicate=lambda m: m.mode != MagnetState.FAULT, timeout=10)

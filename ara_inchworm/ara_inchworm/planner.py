@@ -72,6 +72,7 @@ class PlannerConfig:
     velocity_scale: float = 1.0  # fraction of the URDF velocity limits
     contact_depth: float = 0.002  # [m] slack of a touching foot
     departure: bool = True  # a start whose foot touches a surface first lifts straight off it
+    clearance_weight: float = 2.0  # [rad/m] goal choice: joint distance minus this x clearance (capped at 0.1 m)
 
 
 @dataclass
@@ -264,7 +265,12 @@ class JumpPlanner:
         n_attempts = 0
         direct = False
         if try_direct:
-            for q_goal, app in sorted(goals, key=lambda g: float(np.linalg.norm(g[0] - q_from))):
+            # Solution selection: closest to the current joints, rewarded for clearance (select_solution's cost).
+            def cost(g):
+                return float(np.linalg.norm(g[0] - q_from)) - c.clearance_weight * min(exact_checker.clearance(g[0]),
+                                                                                      0.1)
+
+            for q_goal, app in sorted(goals, key=cost):
                 if plan_checker.motion_valid(q_from, q_goal, c.check_resolution):
                     transit, used_goal, direct = [q_from, q_goal], (q_goal, app), True
                     break

@@ -28,12 +28,13 @@ OBJ := $(SRC:src/%.cpp=$(BUILD)/fw/%.o)
 ELF := $(BUILD)/ara_firmware.elf
 HEX := $(BUILD)/ara_firmware.hex
 SIM := $(BUILD)/ara_sim
+HOSTLIB := $(BUILD)/libara_host.so
 
 SIM_CFLAGS := -O2 -std=gnu11 -Wall -Wextra -Werror $(shell pkg-config --cflags simavr simavrparts 2>/dev/null || echo -I/usr/include/simavr)
 SIM_LIBS := $(shell pkg-config --libs simavr 2>/dev/null || echo -lsimavr) -lelf -lutil -lm -lpthread
 
 .PHONY: all clean size
-all: $(ELF) $(HEX) $(SIM)
+all: $(ELF) $(HEX) $(SIM) $(HOSTLIB)
 
 $(BUILD)/core/%.o: $(CORE)/%.c
 	@mkdir -p $(@D)
@@ -61,6 +62,14 @@ $(SIM): sim/ara_sim.c sim/plant.h include/ara_protocol.h
 	@mkdir -p $(@D)
 	@gcc $(SIM_CFLAGS) -o $@ sim/ara_sim.c $(SIM_LIBS)
 	@echo "simavr harness: $@"
+
+# The portable modules for the host: tests drive the firmware's own C++ through ctypes.
+$(HOSTLIB): test/host_shim.cpp src/frame.cpp src/magnet.cpp src/frame.h src/magnet.h src/config.h include/ara_protocol.h
+	@mkdir -p $(@D)
+	@g++ -O2 -std=gnu++11 -Wall -Wextra -Werror -shared -fPIC -o $@ test/host_shim.cpp src/frame.cpp src/magnet.cpp
+
+print-%:
+	@echo '$($*)'
 
 size: $(ELF)
 	@avr-size --mcu=$(MCU) -C $(ELF)

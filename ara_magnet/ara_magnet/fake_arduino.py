@@ -128,16 +128,28 @@ class FirmwareModel:
             # Touching aims below the surface so the array is pressed onto the hard stop
             # rather than creeping onto it inside the motor's deadband.
             err_mm = ((TOUCH_AIM_UM if touched_goal else sp) - mean) / 1000.0
-            if touched_goal and mean < p.TOUCH_TOL_UM:
-                # On the steel: the self-locking screws hold; no current needed.
-                f.out = [0, 0]
-                f.integ = 0.0
-                f.hold_ms += dt_ms
-                if f.hold_ms >= p.REACHED_HOLD_MS:
-                    f.mode = p.MODE_TOUCHED
-                f.prev_mean = mean
-                f.stall_ms = 0
-                continue
+            if touched_goal:
+                # Keep pressing until the array has sat on the steel for the hold time; then the
+                # self-locking screws hold without current. Leave TOUCHED only well above the
+                # tolerance (hysteresis against sensor noise).
+                if f.mode == p.MODE_TOUCHED and mean < 4 * p.TOUCH_TOL_UM:
+                    f.out = [0, 0]
+                    f.integ = 0.0
+                    f.prev_mean = mean
+                    f.stall_ms = 0
+                    continue
+                if mean < p.TOUCH_TOL_UM:
+                    f.hold_ms += dt_ms
+                    if f.hold_ms >= p.REACHED_HOLD_MS:
+                        f.mode = p.MODE_TOUCHED
+                        f.out = [0, 0]
+                        f.integ = 0.0
+                        f.prev_mean = mean
+                        f.stall_ms = 0
+                        continue
+                else:
+                    f.hold_ms = 0
+                f.mode = p.MODE_MOVING
             deriv = 0.0 if f.prev_mean is None else -g.kd * (mean - f.prev_mean) / 1000.0 / dt
             f.prev_mean = mean
             u_unsat = g.kp * err_mm + f.integ + deriv
@@ -160,8 +172,7 @@ class FirmwareModel:
                 outs.append(int(min(max(v, -OUT_MAX), OUT_MAX)))
             f.out = outs
             if touched_goal:
-                f.hold_ms = 0
-                f.mode = p.MODE_MOVING
+                pass  # TOUCHED is detected above, while pressing
             elif abs(sp - mean) <= p.REACHED_TOL_UM:
                 f.hold_ms += dt_ms
                 if f.hold_ms >= p.REACHED_HOLD_MS:
@@ -320,8 +331,8 @@ class FakeArduino:
 
     ``start()`` returns once the link exists (a few ms); ``stop()`` closes the pty and removes the
     link. Thread-safe fault hooks: :meth:`drop_link`, :meth:`set_surface`, :meth:`set_stall`,
-    :meth:`set_refuse`. ``trace`` (a list) receives ``(t_s, gap_front_mm, gap_rear_mm)`` samples of
-    the true plant state every PID tick when given.
+    :meth:`set_refuse`. ``trace`` (a list) receives ``(t_s, gap_front_mm, gap_rear_mm, pwm_front_0,
+    pwm_front_1)`` samples of the true plant state every PID tick when given.
     """
 
     def __init__(self, link_path: str | os.PathLike, seed: int = 0, trace: list | None = None) -> None:
@@ -501,7 +512,7 @@ class FakeArduino:
         fw.check_watchdog(self._now_ms())
         if self.trace is not None:
             self.trace.append((now_ms / 1000.0, sum(plant.arrays[0].gap_mm) / 2,
-                               sum(plant.arrays[1].gap_mm) / 2))
+                               sum(plant.arrays[1].gap_mm) / 2, fw.feet[0].out[0], fw.feet[0].out[1]))
         if now_ms % p.TELEMETRY_PERIOD_MS == 0:
             self._write(fw.telemetry(self._now_ms()))
 

@@ -89,20 +89,30 @@ class RawClient:
         return p.decode_hello_reply(self.wait_frame(lambda f: f.type == p.MSG_HELLO_REPLY).payload)
 
     def wait_telemetry(self, pred, timeout: float, heartbeat: bool = True) -> p.Telemetry:
-        """Wait for telemetry (received from now on) satisfying ``pred``; heartbeats meanwhile."""
+        """Wait for telemetry (received from now on) satisfying ``pred``; heartbeats meanwhile.
+
+        ``timeout`` counts *device* time (the firmware's t_ms): on this shared machine simavr can
+        fall behind the wall clock, and the behaviour under test runs on the device's clock. The
+        wall clock only caps the wait (8x, at least 10 s) so a dead device still fails the test.
+        """
         start = len(self.telemetry)
-        end = time.monotonic() + timeout
+        t_start = None
+        wall_end = time.monotonic() + max(10.0, 8.0 * timeout)
         last_hb = 0.0
-        while time.monotonic() < end:
+        while time.monotonic() < wall_end:
             if heartbeat and time.monotonic() - last_hb > 0.1:
                 self.send(p.MSG_HEARTBEAT)
                 last_hb = time.monotonic()
             self.pump(0.01)
             for _, t in self.telemetry[start:]:
+                if t_start is None:
+                    t_start = t.t_ms
                 if pred(t):
                     return t
+                if t.t_ms - t_start > timeout * 1000.0:
+                    raise TimeoutError(f'telemetry condition not met in {timeout} s of device time')
             start = len(self.telemetry)
-        raise TimeoutError('telemetry condition not met')
+        raise TimeoutError('telemetry condition not met (wall-clock cap)')
 
 
 @pytest.fixture

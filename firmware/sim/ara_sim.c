@@ -268,6 +268,7 @@ static void io_poll(void) {
 
 static void handle_command(char *line) {
   int a = 0, b = 0;
+  if (line[0] == 0) return;
   if (sscanf(line, "surface %d %d", &a, &b) == 2 && a >= 0 && a < 2) {
     g_arr[a].on_surface = b != 0;
   } else if (sscanf(line, "stall %d %d", &a, &b) == 2 && a >= 0 && a < 2) {

@@ -60,16 +60,31 @@ void foot_tick(Foot &f, uint8_t dt_ms) {
   const float sp = f.setpoint_um;
   const bool touched_goal = f.requested == ARA_MODE_TOUCHED && f.setpoint_um == 0;
   const float err_mm = ((touched_goal ? (float)TOUCH_AIM_UM : sp) - mean) / 1000.0f;
-  if (touched_goal && mean < ARA_TOUCH_TOL_UM) {
-    // On the steel: the self-locking screws hold without current.
-    f.out[0] = f.out[1] = 0;
-    f.integ = 0;
-    f.hold_ms = (uint16_t)(f.hold_ms + dt_ms);
-    if (f.hold_ms >= ARA_REACHED_HOLD_MS) f.mode = ARA_MODE_TOUCHED;
-    f.prev_mean = mean;
-    f.have_prev = true;
-    f.stall_ms = 0;
-    return;
+  if (touched_goal) {
+    // Keep pressing until the array has sat on the steel for the hold time; then the
+    // self-locking screws hold without current. Leave TOUCHED only well above the tolerance
+    // (hysteresis against sensor noise).
+    bool hold_still = f.mode == ARA_MODE_TOUCHED && mean < 4.0f * ARA_TOUCH_TOL_UM;
+    if (!hold_still) {
+      if (mean < ARA_TOUCH_TOL_UM) {
+        f.hold_ms = (uint16_t)(f.hold_ms + dt_ms);
+        if (f.hold_ms >= ARA_REACHED_HOLD_MS) {
+          f.mode = ARA_MODE_TOUCHED;
+          hold_still = true;
+        }
+      } else {
+        f.hold_ms = 0;
+      }
+    }
+    if (hold_still) {
+      f.out[0] = f.out[1] = 0;
+      f.integ = 0;
+      f.prev_mean = mean;
+      f.have_prev = true;
+      f.stall_ms = 0;
+      return;
+    }
+    f.mode = ARA_MODE_MOVING;
   }
   const float deriv = f.have_prev ? -g_gains.kd * (mean - f.prev_mean) / 1000.0f / dt : 0.0f;
   f.prev_mean = mean;
@@ -95,8 +110,7 @@ void foot_tick(Foot &f, uint8_t dt_ms) {
     if (fabsf(v) > maxabs) maxabs = fabsf(v);
   }
   if (touched_goal) {
-    f.hold_ms = 0;
-    f.mode = ARA_MODE_MOVING;
+    // reached above, while pressing
   } else if (fabsf(sp - mean) <= ARA_REACHED_TOL_UM) {
     f.hold_ms = (uint16_t)(f.hold_ms + dt_ms);
     if (f.hold_ms >= ARA_REACHED_HOLD_MS) f.mode = f.requested;

@@ -133,6 +133,7 @@ class VirtualRgbdCamera:
         self._ray_y = np.broadcast_to(self._yn[:, None], (k.height, k.width))
         self._inv_norm = (1.0 / np.sqrt(self._ray_x ** 2 + self._ray_y ** 2 + 1.0)).astype(np.float32)
         self._rgb_noise = None
+        self._cache = None  # (pose bytes, geometry of that pose)
         self._rings32 = [[r.astype(np.float64) for r in s.rings] for s in world.surfaces]
 
     # ------------------------------------------------------------------------------------------
@@ -162,6 +163,20 @@ class VirtualRgbdCamera:
         T_world_cam = np.asarray(T_world_cam, dtype=float)
         if T_world_cam.shape != (4, 4) or not np.all(np.isfinite(T_world_cam)):
             raise CameraError("camera pose must be a finite 4x4 transform")
+        key = T_world_cam.tobytes()
+        if self._cache is not None and self._cache[0] == key:
+            # The robot stands still (assessing, jumping): the geometry is the same, only the
+            # sensor noise is new. The world is static, so this is exact.
+            true_depth, sid, shade, rgb16_clean, flags = self._cache[1:]
+        else:
+            true_depth, sid, shade, rgb16_clean, flags = self._geometry(T_world_cam)
+            for a in (true_depth, sid, shade, rgb16_clean, flags):
+                a.setflags(write=False)
+            self._cache = (key, true_depth, sid, shade, rgb16_clean, flags)
+        return self._sense(true_depth, sid, shade, rgb16_clean, flags, rng, noise)
+
+    def _geometry(self, T_world_cam: np.ndarray):
+        """Noise-free ray casting: (true depth, surface id, |cos incidence|, shaded rgb int16, flags)."""
         k = self.intrinsics
         H, W = k.height, k.width
         T_cam_world = invert_transform(T_world_cam)
@@ -232,7 +247,14 @@ class VirtualRgbdCamera:
         # Headlight shading in 8.8 fixed point: ambient + (1 - ambient) |cos|.
         lit = np.where(hit, np.float32(self.ambient) + np.float32(1.0 - self.ambient) * shade, np.float32(1.0))
         rgb16 = ((rgb.astype(np.uint16) * (lit * 256.0).astype(np.uint16)[..., None]) >> 8).astype(np.int16)
+        return true_depth, sid, shade, rgb16, flags
 
+    def _sense(self, true_depth, sid, shade, rgb16_clean, flags, rng, noise: bool) -> RgbdFrame:
+        """The sensor on top of the geometry: depth noise, dropouts, colour noise; the xyz cloud."""
+        k = self.intrinsics
+        H, W = k.height, k.width
+        hit = sid >= 0
+        rgb16 = rgb16_clean.copy()
         z = true_depth.copy()
         if noise:
             rng = rng if rng is not None else np.random.default_rng()

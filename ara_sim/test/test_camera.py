@@ -205,8 +205,12 @@ def test_seeded_noise_is_reproducible_and_bad_inputs_refused():
     T = make_transform(DOWN, [0, 0, 0.6])
     a = cam.render(T, np.random.default_rng(9))
     b = cam.render(T, np.random.default_rng(9))
-    np.testing.assert_array_equal(a.xyz, b.xyz)
+    np.testing.assert_array_equal(a.xyz, b.xyz)  # b came from the cached geometry of the same pose ...
     np.testing.assert_array_equal(a.rgb, b.rgb)
+    fresh = VirtualRgbdCamera(world, SMALL, textures=cam.textures).render(T, np.random.default_rng(9))
+    np.testing.assert_array_equal(fresh.xyz, b.xyz)  # ... and equals a fresh camera's
+    moved = cam.render(make_transform(DOWN, [0, 0, 0.7]), np.random.default_rng(9))
+    assert np.nanmean(moved.depth) == pytest.approx(0.7, abs=1e-3)  # a new pose is rendered anew
     assert a.xyz.dtype == np.float32 and a.xyz.shape == (120, 160, 3) and a.rgb.dtype == np.uint8
     with pytest.raises(CameraError, match="not finite"):
         VirtualRgbdCamera(world, CameraIntrinsics(fx=float("nan")))

@@ -226,6 +226,7 @@ class MarkerLocalizer:
         params.cornerRefinementMethod = cv2.aruco.CORNER_REFINE_SUBPIX
         self.detector = cv2.aruco.ArucoDetector(cv2.aruco.getPredefinedDictionary(DICTIONARIES[dictionary]), params)
         self._local = marker_corners_local(self.marker_length)
+        self.last_rejection = ""  # why the last localize() gave no fix (diagnostics)
 
     def detect(self, gray: np.ndarray) -> list[MarkerDetection]:
         """All markers of the dictionary in a grey image (known or not)."""
@@ -244,8 +245,11 @@ class MarkerLocalizer:
 
     def localize(self, gray: np.ndarray, camera: CameraIntrinsics) -> BasePoseEstimate | None:
         """The base pose from the known markers in view, or None when none is usable."""
-        dets = [d for d in self.detect(gray) if d.marker_id in self.marker_map]
+        all_dets = self.detect(gray)
+        dets = [d for d in all_dets if d.marker_id in self.marker_map]
         if not dets:
+            self.last_rejection = (f"no mapped marker in view (seen: {[d.marker_id for d in all_dets]})"
+                                   if all_dets else "no marker in view")
             return None
         obj = []
         img = []
@@ -280,6 +284,12 @@ class MarkerLocalizer:
             score = (tilt > math.radians(20.0), err)
             if best is None or score < best[0]:
                 best = (score, T_odom_base, err)
-        if best is None or best[2] > self.max_reprojection_error_px:
+        if best is None:
+            self.last_rejection = "PnP found no solution"
             return None
+        if best[2] > self.max_reprojection_error_px:
+            self.last_rejection = (f"reprojection error {best[2]:.2f} px > {self.max_reprojection_error_px} px "
+                                   f"(markers {[d.marker_id for d in dets]})")
+            return None
+        self.last_rejection = ""
         return BasePoseEstimate(best[1], [d.marker_id for d in dets], best[2], dets)

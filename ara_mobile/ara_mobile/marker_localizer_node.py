@@ -128,6 +128,7 @@ class MarkerLocalizerNode(Node):
             self.get_logger().warning(f"no marker fix: {exc}", throttle_duration_sec=2.0)
             return
         if est is None:
+            self.get_logger().debug(f"no marker fix: {self.localizer.last_rejection}")
             return
         out = PoseStamped()
         out.header.stamp = msg.header.stamp

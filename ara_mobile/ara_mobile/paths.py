@@ -12,6 +12,7 @@ centre keeps an edge margin from the plate's border.
 
 from __future__ import annotations
 
+import bisect
 import heapq
 import math
 from dataclasses import dataclass
@@ -77,6 +78,11 @@ class Path:
         self._pts_list = pts.tolist()
         self._u_list = self._u.tolist()
         self._heading_list = self._heading.tolist()
+        self._nseg = len(self._len)
+        self._ax = np.ascontiguousarray(self._a[:, 0])
+        self._ay = np.ascontiguousarray(self._a[:, 1])
+        self._ux = np.ascontiguousarray(self._u[:, 0])
+        self._uy = np.ascontiguousarray(self._u[:, 1])
 
     def __len__(self) -> int:
         return len(self.points)
@@ -91,8 +97,9 @@ class Path:
 
     def segment_at(self, s: float) -> int:
         """Index of the segment holding arc length ``s`` (clamped to the path)."""
-        i = int(np.searchsorted(self.cum_s, s, side="right")) - 1
-        return min(max(i, 0), len(self._len) - 1)
+        # bisect on a list: a numpy call on one scalar costs more than the search itself
+        i = bisect.bisect_right(self._cum_list, s) - 1
+        return min(max(i, 0), self._nseg - 1)
 
     def point_at(self, s: float) -> tuple[float, float]:
         """The point at arc length ``s`` (clamped to [0, length])."""
@@ -122,24 +129,31 @@ class Path:
         else:
             i0 = self.segment_at(s_hint - behind)
             i1 = self.segment_at(s_hint + ahead) + 1
-        a = self._a[i0:i1]
-        u = self._u[i0:i1]
-        ln = self._len[i0:i1]
-        rx = x - a[:, 0]
-        ry = y - a[:, 1]
-        t = np.clip(rx * u[:, 0] + ry * u[:, 1], 0.0, ln)
-        px = a[:, 0] + t * u[:, 0]
-        py = a[:, 1] + t * u[:, 1]
-        d2 = (x - px) ** 2 + (y - py) ** 2
-        k = int(np.argmin(d2))
+        # contiguous per-coordinate arrays and in-place ops: this runs every control step
+        rx = x - self._ax[i0:i1]
+        ry = y - self._ay[i0:i1]
+        ux = self._ux[i0:i1]
+        uy = self._uy[i0:i1]
+        t = rx * ux
+        t += ry * uy
+        np.maximum(t, 0.0, out=t)
+        np.minimum(t, self._len[i0:i1], out=t)
+        ex = rx - t * ux
+        ey = ry - t * uy
+        d2 = ex * ex
+        d2 += ey * ey
+        k = int(d2.argmin())
         i = i0 + k
-        ux, uy = self._u_list[i]
-        side = ux * (y - py[k]) - uy * (x - px[k])
-        dist = math.sqrt(float(d2[k]))
+        tk = float(t[k])
+        ux_, uy_ = self._u_list[i]
+        exk, eyk = float(ex[k]), float(ey[k])
+        side = ux_ * eyk - uy_ * exk
+        dist = math.sqrt(exk * exk + eyk * eyk)
+        a = self._pts_list[i]
         return Projection(
-            s=float(self.cum_s[i] + t[k]),
-            x=float(px[k]),
-            y=float(py[k]),
+            s=self._cum_list[i] + tk,
+            x=a[0] + tk * ux_,
+            y=a[1] + tk * uy_,
             heading=self._heading_list[i],
             cross_track=dist if side >= 0.0 else -dist,
             segment=i,

@@ -110,7 +110,7 @@ class TrackerParams:
     turn_in_place_angle: float = math.radians(50)  # [rad] |heading error| above this: rotate on the spot
     turn_exit_angle: float = math.radians(4)       # [rad] ... until below this
     behind: str = "turn"                     # 'turn' (on the spot) or 'reverse' when the point is behind
-    projection_window: float = 0.5           # [m] projection search ahead of the previous one
+    projection_window: float = 0.25          # [m] projection search ahead of the previous one
 
     def validate(self) -> None:
         """Raise :class:`TrackerError` for an unusable parameter set."""

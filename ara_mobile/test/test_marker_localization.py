@@ -77,7 +77,9 @@ def test_partial_occlusion(loc):
 def test_unknown_markers_and_empty_images_give_no_fix():
     only1 = MarkerLocalizer({7: MAP[0]}, LENGTH, T_BASE_CAM)
     assert only1.localize(_view((0.15, 0.0, 0.0)), CAM) is None
+    assert "no mapped marker" in only1.last_rejection and "[" in only1.last_rejection
     assert only1.localize(np.full((480, 640), 128, np.uint8), CAM) is None
+    assert only1.last_rejection == "no marker in view"
 
 
 def test_bad_camera_and_parameters_are_refused():

@@ -1,0 +1,1 @@
+"""ARA visual inspection: corrosion segmentation of steel-surface images."""

@@ -3,6 +3,7 @@
     ara-sim check WORLD                 validate; print surfaces, areas, markers, start pose
     ara-sim markers WORLD               marker poses (world frame) as YAML, for a marker map
     ara-sim render WORLD -o frame.png   the camera's view from the start pose (rgb + depth PNGs)
+    ara-sim plot WORLD -o world.png     a 3-D figure of the structure (surfaces, holes, rust, markers)
 
 WORLD is a path or a shipped world's name (two_slabs, step_down, ibeam).
 """
@@ -18,6 +19,7 @@ import yaml
 
 from ara_sim.camera import CameraError, DepthNoise, VirtualRgbdCamera
 from ara_sim.geometry import GeometryError, extrinsic_transform, matrix_to_quat
+from ara_sim.plot import plot_world
 from ara_sim.sim_world_node import SimWorldParams
 from ara_sim.world import WorldError, load_world, resolve_world
 
@@ -64,11 +66,12 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="ara-sim", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = ap.add_subparsers(dest="cmd", required=True)
-    for name in ("check", "markers", "render"):
+    for name in ("check", "markers", "render", "plot"):
         sp = sub.add_parser(name)
         sp.add_argument("world")
+        if name in ("render", "plot"):
+            sp.add_argument("-o", "--output", type=Path, default=Path(f"sim_{name}.png"))
         if name == "render":
-            sp.add_argument("-o", "--output", type=Path, default=Path("sim_frame.png"))
             sp.add_argument("--seed", type=int, default=0)
     args = ap.parse_args(argv)
     try:
@@ -77,6 +80,8 @@ def main(argv=None) -> int:
             _check(world)
         elif args.cmd == "markers":
             _markers(world)
+        elif args.cmd == "plot":
+            print(f"wrote {plot_world(world, args.output)}")
         else:
             _render(world, args.output, args.seed)
     except (WorldError, CameraError, GeometryError) as exc:

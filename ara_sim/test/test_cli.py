@@ -21,6 +21,9 @@ def test_check_markers_render_and_errors(tmp_path, capsys):
     depth = cv2.imread(str(tmp_path / "f_depth.png"), cv2.IMREAD_UNCHANGED)
     assert rgb.shape == (480, 640, 3) and depth.dtype == np.uint16
     assert 300 < np.median(depth[depth > 0]) < 1500  # [mm] the deck and the flange ahead
+    assert main(["plot", "two_slabs", "-o", str(tmp_path / "w.png")]) == 0
+    fig = cv2.imread(str(tmp_path / "w.png"))
+    assert fig is not None and fig.shape[0] > 300 and fig.std() > 10
     bad = tmp_path / "bad.yaml"
     bad.write_text("surfaces: []\nrobot: {surface: a, position: [0, 0, 0]}\n")
     assert main(["check", str(bad)]) == 2

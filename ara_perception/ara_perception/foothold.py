@@ -5,7 +5,8 @@ star-shaped outlines; holes, notches and L/T shapes fool it (the lab measured fe
 over gaps).  This search works on what was measured:
 
 1. The plane's inlier points, in plane coordinates, are rasterised into an occupancy grid
-   (cell ``cell_size``); a small closing (``fill_cells``) fills single-cell sensor dropouts.
+   (cell ``cell_size``); empty specks of at most ``fill_cells`` cells (sensor dropouts) are
+   filled, real gaps and holes are not.
 2. A Euclidean distance transform gives, for every occupied cell, the distance to the nearest
    unmeasured cell.  The clearance of a rectangle (its distance to the edge) is the minimum of
    that field over the rectangle.
@@ -74,14 +75,21 @@ class Foothold:
     candidates: list[tuple[np.ndarray, float, float]] = field(default_factory=list)
 
 
-def rasterize(uv: np.ndarray, cell: float, fill_cells: int = 1) -> Raster:
-    """Occupancy raster of plane points (k, 2) with a border of empty cells."""
+def rasterize(uv: np.ndarray, cell: float, fill_cells: int = 2) -> Raster:
+    """Occupancy raster of plane points (k, 2) with a border of empty cells.
+
+    Sensor dropouts leave isolated empty cells inside the surface; empty 8-connected
+    components of at most ``fill_cells`` cells are filled.  A morphological closing would
+    also do that but bridges real gaps narrower than its diameter (a 1.5 cm slot between two
+    plates with a 3 x 3 closing); a component this small is at most ~2 cells across, so any
+    point of it is within one cell of measured surface.
+    """
     uv = np.asarray(uv, dtype=np.float64)
     if uv.ndim != 2 or uv.shape[1] != 2 or uv.shape[0] == 0:
         raise FootholdError(f'need (k, 2) plane coordinates, got shape {uv.shape}')
     if not np.isfinite(uv).all():
         raise FootholdError('plane coordinates contain NaN/inf')
-    pad = fill_cells + 2
+    pad = 2
     lo = uv.min(axis=0) - pad * cell
     cr = np.rint((uv - lo) / cell).astype(np.int64)
     w, h = cr.max(axis=0) + pad + 1
@@ -90,13 +98,12 @@ def rasterize(uv: np.ndarray, cell: float, fill_cells: int = 1) -> Raster:
     occ = np.zeros((h, w), dtype=bool)
     occ[cr[:, 1], cr[:, 0]] = True
     if fill_cells > 0:
-        r = fill_cells
-        yy, xx = np.mgrid[-r:r + 1, -r:r + 1]
-        disk = xx * xx + yy * yy <= r * r
-        occ = ndimage.binary_closing(occ, structure=disk)
-        # closing must not grow the surface past where points were seen on the outline
-        occ[:pad - fill_cells, :] = occ[-(pad - fill_cells):, :] = False
-        occ[:, :pad - fill_cells] = occ[:, -(pad - fill_cells):] = False
+        lab, _ = ndimage.label(~occ, structure=np.ones((3, 3), dtype=bool))
+        sizes = np.bincount(lab.ravel())
+        small = sizes <= fill_cells
+        small[0] = False
+        small[lab[0, 0]] = False   # the outside (the padded border is always empty)
+        occ |= small[lab]
     edt = ndimage.distance_transform_edt(occ) * cell
     return Raster(occ, lo, cell, edt)
 
@@ -215,7 +222,7 @@ def _refine(r: Raster, center_uv: np.ndarray, theta: float, length: float, width
 
 def find_foothold(uv: np.ndarray, length: float, width: float, cell: float = 0.005,
                   yaw_step_deg: float = 15.0, min_clearance: float = 0.0,
-                  fill_cells: int = 1, max_verify: int = 8,
+                  fill_cells: int = 2, max_verify: int = 8,
                   raster: Raster | None = None) -> tuple[Foothold | None, Raster]:
     """Largest-clearance placement of a ``length`` x ``width`` foot on measured surface.
 
@@ -223,7 +230,7 @@ def find_foothold(uv: np.ndarray, length: float, width: float, cell: float = 0.0
         uv: ``(k, 2)`` plane coordinates of the measured surface points.
         length, width: foot size [m] (foot x axis along ``length``).
         cell: raster cell [m]; yaw_step_deg: yaw search step; min_clearance: required
-            conservative clearance [m]; fill_cells: dropout closing radius [cells];
+            conservative clearance [m]; fill_cells: largest dropout speck filled [cells];
             max_verify: candidates (best yaws) refined and verified at most.
 
     Returns:

@@ -56,7 +56,7 @@ class AssessorParams:
     foothold_cell_size: float = 0.005
     foothold_yaw_step_deg: float = 15.0
     foothold_min_clearance: float = 0.0
-    foothold_fill_cells: int = 1
+    foothold_fill_cells: int = 2
     height_base_height: float = 0.0
     height_tolerance: float = 0.02
     height_max_tilt_deg: float = 10.0
@@ -160,7 +160,7 @@ RANGES: dict[str, tuple[float, float]] = {
     'foothold.cell_size': (1e-3, 0.05),
     'foothold.yaw_step_deg': (1.0, 90.0),
     'foothold.min_clearance': (0.0, 0.5),
-    'foothold.fill_cells': (0, 5),
+    'foothold.fill_cells': (0, 10),
     'height.base_height': (-10.0, 10.0),
     'height.tolerance': (1e-4, 1.0),
     'height.max_tilt_deg': (0.0, 90.0),
@@ -188,7 +188,7 @@ DESCRIPTIONS: dict[str, str] = {
     'foothold.cell_size': '[m] occupancy raster cell (footprint)',
     'foothold.yaw_step_deg': '[deg] foot yaw search step (footprint)',
     'foothold.min_clearance': '[m] required clearance from foot to surface edge (footprint)',
-    'foothold.fill_cells': 'closing radius in cells filling sensor dropouts (footprint)',
+    'foothold.fill_cells': 'empty specks up to this many cells are dropouts, filled (footprint)',
     'height.base_height': '[m] standing surface height in base_link',
     'height.tolerance': '[m] allowed plane height difference for S_hc',
     'height.max_tilt_deg': '[deg] allowed plane normal tilt from base z for S_hc',

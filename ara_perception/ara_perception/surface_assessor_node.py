@@ -18,6 +18,7 @@ from ara_msgs.srv import AssessSurface
 from geometry_msgs.msg import Point
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
                                 ParameterType, SetParametersResult)
+from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data
@@ -168,15 +169,23 @@ class SurfaceAssessorNode(Node):
     def __init__(self, **kwargs) -> None:
         super().__init__('surface_assessor', **kwargs)
         defaults = AssessorParams().to_dict()
+        # A bad params file must neither crash the node (the switching controller would only
+        # see a stale topic) nor run half-configured: the node comes up, refuses to assess
+        # and publishes HOLD with the offending value until the parameters are fixed.
+        self.param_error: str | None = None
         for name, default in defaults.items():
-            self.declare_parameter(name, default, _descriptor(name, default))
-        values = {n: self._param_value(n) for n in defaults}
-        try:
-            self.params = from_dict(values)
-        except ParameterError as exc:
-            # a bad params file must not start a half-configured node silently
-            self.get_logger().fatal(f'invalid parameters: {exc}')
-            raise
+            try:
+                self.declare_parameter(name, default, _descriptor(name, default))
+            except (InvalidParameterValueException, InvalidParameterTypeException) as exc:
+                self._config_error(f'{name}: {exc}')
+                self.declare_parameter(name, default, _descriptor(name, default),
+                                       ignore_override=True)
+        self.params = AssessorParams()
+        if self.param_error is None:
+            try:
+                self.params = from_dict({n: self._param_value(n) for n in defaults})
+            except ParameterError as exc:
+                self._config_error(str(exc))
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self._last_cloud: tuple[np.ndarray, Any] | None = None
         self.pub = self.create_publisher(SurfaceAssessment, 'surface_assessment', 10)
@@ -187,6 +196,10 @@ class SurfaceAssessorNode(Node):
         self.get_logger().info(
             f'surface_assessor ready: area.method={self.params.area_method}, foot '
             f'{self.params.foot_length} x {self.params.foot_width} m')
+
+    def _config_error(self, text: str) -> None:
+        self.param_error = text
+        self.get_logger().error(f'invalid parameter, holding until fixed: {text}')
 
     def _param_value(self, name: str) -> Any:
         v = self.get_parameter(name).value
@@ -205,9 +218,17 @@ class SurfaceAssessorNode(Node):
             self.get_logger().warning(f'refused parameter update {changes}: {exc}')
             return SetParametersResult(successful=False, reason=str(exc))
         self.params = new
+        if self.param_error is not None:
+            self.get_logger().info(f'parameters valid again after {changes}')
+            self.param_error = None
         return SetParametersResult(successful=True)
 
     def _run(self, points: np.ndarray, stamp) -> Assessment:
+        if self.param_error is not None:
+            a = Assessment(reason=f'parameter error: {self.param_error}',
+                           input_points=int(len(points)), timing_ms={'total': 0.0})
+            self.pub.publish(assessment_to_msg(a, stamp))
+            return a
         want_markers = self.marker_pub.get_subscription_count() > 0
         a = assess(points, self.params, compute_boundary=want_markers)
         self.pub.publish(assessment_to_msg(a, stamp))

@@ -34,7 +34,7 @@ surface_assessor:
       cell_size: 0.005              # [m] occupancy raster cell
       yaw_step_deg: 15.0            # [deg] yaw search step over [0, 180)
       min_clearance: 0.0            # [m] conservative clearance required to the edge
-      fill_cells: 1                 # [cells] closing radius for sensor dropouts
+      fill_cells: 2                 # [cells] empty specks this small are dropouts, filled
     # --- stage 4: height (S_hc)
     height:
       base_height: 0.0              # [m] standing surface z in base_link

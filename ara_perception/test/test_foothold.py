@@ -79,8 +79,9 @@ def test_dropouts_do_not_make_holes_but_real_gaps_stay():
     rng = np.random.default_rng(4)
     uv = sample_uv(shape, rng, dropout=0.3)  # 30 % of the points missing
     assert find_foothold(uv, L, W)[0] is not None
-    gap = Shape([(0, 0, 0.40, 0.20), (0, 0.215, 0.40, 0.45)])  # 1.5 cm slot across
-    assert find_foothold(sample_uv(gap, rng), L, W)[0] is None
+    for slot in (0.010, 0.015, 0.03):   # a slot across the plate: never bridged
+        gap = Shape([(0, 0, 0.40, 0.20), (0, 0.20 + slot, 0.40, 0.45)])
+        assert find_foothold(sample_uv(gap, rng), L, W)[0] is None, slot
 
 
 def test_paper_method_hangs_over_a_hole_where_footprint_does_not():

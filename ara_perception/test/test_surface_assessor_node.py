@@ -140,3 +140,19 @@ def test_parameters_refused_and_accepted(ros, node):
     m = rig.send(pointcloud2_msg(STEP, 'camera_depth_optical_frame', height=240),
                  lambda m: True)
     assert m.mode == SurfaceAssessment.MOBILE  # the 7 cm step is now within tolerance
+
+
+def test_absurd_params_file_holds_with_the_reason_then_recovers(ros, launch_node, tmp_path):
+    bad = tmp_path / 'bad.yaml'
+    bad.write_text('surface_assessor:\n  ros__parameters:\n    foot:\n      length: -0.5\n')
+    proc = launch_node('surface_assessor', params_file=bad)
+    rig = Rig(ros)
+    m = rig.send(pointcloud2_msg(FLOOR, 'camera_depth_optical_frame', height=240),
+                 lambda m: True)
+    assert m.mode == SurfaceAssessment.HOLD and 'parameter error' in m.reason
+    assert 'foot.length' in m.reason and proc.alive()
+    ok = _set(ros, 'foot.length', ParameterValue(type=ParameterType.PARAMETER_DOUBLE,
+                                                double_value=0.24))
+    assert ok.successful
+    m = rig.send(pointcloud2_msg(FLOOR, 'camera_depth_optical_frame', height=240),
+                 lambda m: m.mode == SurfaceAssessment.MOBILE)

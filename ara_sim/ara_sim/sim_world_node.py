@@ -20,6 +20,7 @@ from typing import Callable
 import numpy as np
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from ara_msgs.msg import MagnetState
 from geometry_msgs.msg import PoseStamped, Twist
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
@@ -39,7 +40,7 @@ from ara_sim.geometry import GeometryError, extrinsic_transform, make_transform,
 from ara_sim.robot import OffSurfaceError, SimRobot
 from ara_sim.world import WorldError, load_world, resolve_world
 
-DRIVE_SOURCES = ("cmd_vel", "fake_arduino", "external", "none")
+DRIVE_SOURCES = ("cmd_vel", "fake_arduino", "wheel_joint_states", "external", "none")
 
 
 @dataclass
@@ -79,7 +80,7 @@ class SimWorldParams:
     drive__cmd_timeout: float = 0.5
     fake_arduino__link: str = "/tmp/ara_arduino"
     fake_arduino__seed: int = 0
-    fake_arduino__touched_gap_mm: float = 0.5
+    drive__touched_gap_mm: float = 0.5
     fake_arduino__drop_duration: float = 1.0
     arm__home_positions: list[float] = field(default_factory=list)
     arm__home_tolerance: float = 0.05
@@ -96,9 +97,9 @@ class SimWorldParams:
                           self.camera__noise__rgb_noise)
 
     def drive(self) -> DiffDriveParams:
-        # With the fake Arduino the wheel speeds come out of its own motor model already lagged
-        # and limited: the sim's plant must not filter them a second time.
-        fake = self.drive__source == "fake_arduino"
+        # With the fake Arduino (or measured wheel speeds) the speeds come out of the plant's own
+        # motor model already lagged and limited: the sim must not filter them a second time.
+        fake = self.drive__source in ("fake_arduino", "wheel_joint_states")
         return DiffDriveParams(self.base__track_width, self.base__wheel_radius,
                                1e3 if fake else self.base__max_wheel_speed,
                                0.0 if fake else self.base__motor_time_constant)
@@ -154,11 +155,13 @@ _DESCRIPTIONS: dict[str, tuple[str, tuple[float, float] | None, bool]] = {
     "base.teleport_tolerance": ("[m] how far set_base_pose may be off a surface plane", (0.0, 1.0), False),
     "base.teleport_max_tilt_deg": ("[deg] allowed angle between pose z and surface normal", (0.0, 90.0), False),
     "drive.source": ("wheel speeds from: cmd_vel | fake_arduino (ara_magnet's, served here on a pty) | "
+                     "wheel_joint_states (the bridge's encoder speeds: any Arduino, simavr too) | "
                      "external (a plant hooked in-process) | none", None, True),
-    "drive.cmd_timeout": ("[s] a cmd_vel older than this stops the wheels", (0.01, 10.0), False),
+    "drive.cmd_timeout": ("[s] a cmd_vel / wheel_joint_states older than this stops the wheels", (0.01, 10.0),
+                          False),
     "fake_arduino.link": ("path of the fake Arduino's serial link (a symlink to its pty)", None, True),
     "fake_arduino.seed": ("fake Arduino sensor noise seed", (0, 2**31 - 1), True),
-    "fake_arduino.touched_gap_mm": ("[mm] an array closer than this to the steel blocks the wheels", (0.0, 6.0),
+    "drive.touched_gap_mm": ("[mm] an array closer than this to the steel blocks the wheels", (0.0, 6.0),
                                     False),
     "fake_arduino.drop_duration": ("[s] how long ~/fake_arduino/drop_link takes the serial link away", (0.0, 60.0),
                                    False),
@@ -242,6 +245,14 @@ class SimWorldNode(Node):
         self.create_subscription(JointState, "joint_states", self._on_joint_states, 10,
                                  callback_group=self._base_group)
         self.create_service(Trigger, "reset_base", self._on_reset, callback_group=self._base_group)
+        self._wheel_meas = (0.0, 0.0)
+        self._wheel_meas_time = -math.inf
+        if self.params.drive__source == "wheel_joint_states":
+            self.create_subscription(JointState, "wheel_joint_states", self._on_wheel_joint_states, 20,
+                                     callback_group=self._base_group)
+            self.create_subscription(MagnetState, "magnet_state", self._on_magnet_state, 20,
+                                     callback_group=self._base_group)
+        self._touched = [False, False]
         self._cam_timer = self.create_timer(1.0 / self.params.camera__rate_hz, self._on_camera,
                                             callback_group=self._cam_group)
         self.create_timer(1.0 / self.params.base__rate_hz, self._on_base_step, callback_group=self._base_group)
@@ -389,10 +400,40 @@ class SimWorldNode(Node):
                 fake.set_surface(foot, on)
                 self._feet_on[foot] = on
         gaps = [fake.gap_mm(0), fake.gap_mm(1)]
-        if min(gaps) < self.params.fake_arduino__touched_gap_mm:
+        if min(gaps) < self.params.drive__touched_gap_mm:
             self.robot.lock("magnets", f"magnetic array touched (front {gaps[0]:.2f} mm, rear {gaps[1]:.2f} mm)")
         else:
             self.robot.unlock("magnets")
+
+    def _on_wheel_joint_states(self, msg: JointState) -> None:
+        vel = dict(zip(msg.name, msg.velocity))
+        try:
+            left = 0.5 * (vel["front_left_wheel"] + vel["rear_left_wheel"])
+            right = 0.5 * (vel["front_right_wheel"] + vel["rear_right_wheel"])
+        except KeyError as exc:
+            self.get_logger().error(f"wheel_joint_states without velocity of {exc} (names {list(msg.name)}): ignored")
+            return
+        if not (math.isfinite(left) and math.isfinite(right)):
+            self.get_logger().error(f"wheel_joint_states non-finite velocity {list(msg.velocity)}: wheels stopped")
+            left = right = 0.0
+        r = self.params.base__wheel_radius
+        self._wheel_meas = (left * r, right * r)
+        self._wheel_meas_time = time.monotonic()
+
+    def _on_magnet_state(self, msg: MagnetState) -> None:
+        if msg.foot not in (MagnetState.FRONT, MagnetState.REAR):
+            return
+        gap = [float(d) for d in msg.distance_mm]
+        touched = msg.mode == MagnetState.TOUCHED or (
+            msg.mode != MagnetState.FAULT and all(math.isfinite(g) for g in gap)
+            and sum(gap) / 2.0 < self.params.drive__touched_gap_mm)
+        with self.lock:
+            self._touched[msg.foot] = touched
+            if any(self._touched):
+                feet = [n for n, t in zip(("front", "rear"), self._touched) if t]
+                self.robot.lock("magnets", f"magnetic array touched ({', '.join(feet)})")
+            else:
+                self.robot.unlock("magnets")
 
     def _on_cmd_vel(self, msg: Twist) -> None:
         v, w = float(msg.linear.x), float(msg.angular.z)
@@ -406,6 +447,9 @@ class SimWorldNode(Node):
         src = self.params.drive__source
         if src == "cmd_vel":
             return self._cmd if now - self._cmd_time <= self.params.drive__cmd_timeout else (0.0, 0.0)
+        if src == "wheel_joint_states":
+            fresh = now - self._wheel_meas_time <= self.params.drive__cmd_timeout
+            return self._wheel_meas if fresh else (0.0, 0.0)
         if src in ("external", "fake_arduino") and self._wheel_source is not None:
             return self._wheel_source()
         return 0.0, 0.0

@@ -40,12 +40,13 @@ sim_world:
       teleport_tolerance: 0.03       # [m] set_base_pose distance to a surface plane
       teleport_max_tilt_deg: 15.0    # [deg]
     drive:
-      source: cmd_vel                # cmd_vel | fake_arduino | external (in-process plant) | none
-      cmd_timeout: 0.5               # [s] stale cmd_vel stops the wheels (source cmd_vel)
+      source: cmd_vel                # cmd_vel | fake_arduino | wheel_joint_states | external | none
+      cmd_timeout: 0.5               # [s] stale cmd_vel / wheel_joint_states stops the wheels
+      touched_gap_mm: 0.5            # [mm] an array closer than this blocks the wheels (fake_arduino,
+                                     #      wheel_joint_states: from magnet_state)
     fake_arduino:                    # source fake_arduino: ara_magnet's FakeArduino served on a pty
       link: /tmp/ara_arduino         # the bridge's `port`
       seed: 0
-      touched_gap_mm: 0.5            # [mm] an array closer than this blocks the wheels
       drop_duration: 1.0             # [s] link outage of the ~/fake_arduino/drop_link service
 
     # --- arm ------------------------------------------------------------------------------------

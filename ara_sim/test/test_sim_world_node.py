@@ -1,10 +1,12 @@
 """sim_world over DDS, as its own process: the organized cloud, image, camera_info, ground truth,
 driving on cmd_vel, teleporting with set_base_pose, refused parameters and bad worlds."""
 
+import math
 from pathlib import Path
 
 import numpy as np
 import pytest
+from ara_msgs.msg import MagnetState
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseStamped, Twist
 from rcl_interfaces.srv import SetParameters
@@ -157,3 +159,47 @@ def test_bad_world_exits_with_a_clear_message(ros, launch_node, tmp_path):
     wait_until(lambda: not node.alive(), 20)
     assert node.proc.returncode == 2
     assert "at least 3 vertices" in node.output() and "Traceback" not in node.output()
+
+
+def test_drives_on_measured_wheel_speeds_and_magnet_state(ros, launch_node):
+    """drive.source wheel_joint_states: the base follows the bridge's encoder speeds (any Arduino,
+    simavr included) and stays put while magnet_state reports an array touched."""
+    poses = ros.collector(PoseStamped, "ground_truth_pose")
+    launch_node("sim_world", params_file=CONFIG,
+                params={"drive.source": "wheel_joint_states", "camera.rate_hz": 0.5})
+    poses.wait_for(1, timeout=10)
+    wheels = ros.publisher(JointState, "wheel_joint_states")
+    mags = ros.publisher(MagnetState, "magnet_state")
+    ros.wait_for_subscribers(wheels)
+    ros.wait_for_subscribers(mags)
+    names = ["front_left_wheel", "front_right_wheel", "rear_left_wheel", "rear_right_wheel"]
+
+    def state(foot, mode, gap):
+        return MagnetState(foot=foot, mode=mode, distance_mm=[gap, gap], on_surface=True)
+
+    def spin(omega, pred, timeout):  # 2 rad/s x 0.05 m = 0.1 m/s
+        def step():
+            wheels.publish(JointState(name=names, position=[0.0] * 4, velocity=[omega] * 4))
+            return pred()
+        wait_until(step, timeout, interval=0.05)
+
+    mags.publish(state(MagnetState.FRONT, MagnetState.TOUCHED, 0.0))
+    mags.publish(state(MagnetState.REAR, MagnetState.UNTOUCHED, 1.0))
+    poses.clear()
+    spin(2.0, lambda: len(poses.messages) >= 20, 5)  # 1 s of wheel speed, front array touched
+    assert abs(poses.messages[-1].pose.position.x) < 1e-9
+    mags.publish(state(MagnetState.FRONT, MagnetState.UNTOUCHED, 1.0))
+    spin(2.0, lambda: poses.messages[-1].pose.position.x > 0.05, 10)
+    # Turning on the spot: left wheels back, right forward.
+    x = poses.messages[-1].pose.position.x
+
+    def yaw():
+        q = poses.messages[-1].pose.orientation
+        return 2.0 * math.atan2(q.z, q.w)
+
+    def turn():
+        wheels.publish(JointState(name=names, position=[0.0] * 4, velocity=[-2.0, 2.0, -2.0, 2.0]))
+        return yaw() > 0.2
+
+    wait_until(turn, 10, interval=0.05)
+    assert poses.messages[-1].pose.position.x == pytest.approx(x, abs=0.01)

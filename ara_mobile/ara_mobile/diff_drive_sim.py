@@ -30,8 +30,8 @@ class SimError(ValueError):
 class SimParams:
     """Plant parameters (defaults: the ARA robot in mobile transformation, magnets untouched)."""
 
-    wheel_radius: float = 0.035          # [m]
-    track_width: float = 0.18            # [m] between left and right wheel contact lines
+    wheel_radius: float = 0.05          # [m]
+    track_width: float = 0.30            # [m] between left and right wheel contact lines
     max_wheel_speed: float = 0.35        # [m/s] surface speed at full PWM
     max_wheel_accel: float = 1.5         # [m/s^2]
     motor_time_constant: float = 0.05    # [s] first-order lag of each wheel's speed loop

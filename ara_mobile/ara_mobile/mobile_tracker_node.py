@@ -47,7 +47,7 @@ class MobileTrackerParams:
     frame_id: str = "odom"
     start_enabled: bool = True
     feedback_rate: float = 10.0
-    track_width: float = 0.18
+    track_width: float = 0.30
     max_wheel_speed: float = 0.30
     max_speed: float = 0.25
     max_yaw_rate: float = 1.5

@@ -33,8 +33,8 @@ class OdometryError(ValueError):
 class OdometryParams:
     """Parameters of :class:`WheelImuOdometry` (units in brackets)."""
 
-    wheel_radius: float = 0.035        # [m]
-    track_width: float = 0.18          # [m]
+    wheel_radius: float = 0.05        # [m]
+    track_width: float = 0.30          # [m]
     gyro_weight: float = 1.0           # [-] 1 = heading from the gyro, 0 = from the encoders
     gyro_timeout: float = 0.1          # [s] an older gyro sample is not used (encoders only)
     bias_rate: float = 0.02            # [-] per-sample gain of the gyro bias estimate at standstill

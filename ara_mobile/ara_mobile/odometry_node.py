@@ -29,8 +29,8 @@ from ara_mobile.odometry import OdometryError, OdometryParams, WheelImuOdometry
 class OdometryNodeParams:
     left_joints: list = field(default_factory=lambda: ["front_left_wheel", "rear_left_wheel"])
     right_joints: list = field(default_factory=lambda: ["front_right_wheel", "rear_right_wheel"])
-    wheel_radius: float = 0.035
-    track_width: float = 0.18
+    wheel_radius: float = 0.05
+    track_width: float = 0.30
     gyro_weight: float = 1.0
     gyro_timeout: float = 0.1
     marker_gain: float = 0.5

@@ -20,7 +20,7 @@ from ara_mobile.tracker import TrackerError, TrackerOutput, mix
 class PurePursuitParams:
     """Parameters of :class:`PurePursuit` (units in brackets)."""
 
-    track_width: float = 0.18          # [m]
+    track_width: float = 0.30          # [m]
     max_wheel_speed: float = 0.30      # [m/s]
     max_speed: float = 0.25            # [m/s]
     max_yaw_rate: float = 1.5          # [rad/s]

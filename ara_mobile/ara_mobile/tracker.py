@@ -95,7 +95,7 @@ class Pid:
 class TrackerParams:
     """Parameters of :class:`MixedPidTracker` (units in brackets)."""
 
-    track_width: float = 0.18                # [m] wheel separation, for the mixer
+    track_width: float = 0.30                # [m] wheel separation, for the mixer
     max_wheel_speed: float = 0.30            # [m/s] per wheel
     max_speed: float = 0.25                  # [m/s] body speed limit
     max_yaw_rate: float = 1.5                # [rad/s]

@@ -11,7 +11,7 @@ mobile_tracker:
     start_enabled: true          # accept goals without an enable call first (read-only)
     feedback_rate: 10.0          # [Hz] action feedback
     # --- robot and limits (mixer)
-    track_width: 0.18            # [m] wheel separation
+    track_width: 0.30            # [m] wheel separation (as ara_magnet)
     max_wheel_speed: 0.30        # [m/s] per wheel; both wheels scaled together (curvature kept)
     max_speed: 0.25              # [m/s] body speed; faster goals are refused
     max_yaw_rate: 1.5            # [rad/s]

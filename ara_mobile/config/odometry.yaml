@@ -3,8 +3,8 @@ odometry:
     # --- wheels (names as published by ara_magnet/arduino_bridge on wheel_joint_states)
     left_joints: [front_left_wheel, rear_left_wheel]     # mean angle = left side [rad]
     right_joints: [front_right_wheel, rear_right_wheel]
-    wheel_radius: 0.035          # [m]
-    track_width: 0.18            # [m]
+    wheel_radius: 0.05           # [m] (as ara_magnet and ara_sim)
+    track_width: 0.30            # [m] left-right wheel distance (as ara_magnet)
     # --- IMU fusion
     gyro_weight: 1.0             # [-] 1: heading from the gyro (slip-free), 0: from the encoders
     gyro_timeout: 0.1            # [s] older gyro samples are not used

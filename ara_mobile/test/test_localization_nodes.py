@@ -37,7 +37,7 @@ def test_odometry_node_integrates_wheels_imu_and_marker_fixes(ros, launch_node):
     ros.wait_for_subscribers(imu)
     ros.wait_for_subscribers(marker)
     odom.wait_for_publishers()
-    r = 0.035
+    r = 0.05
     t0 = 1000.0
 
     def stamp(t):

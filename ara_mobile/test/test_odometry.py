@@ -89,7 +89,7 @@ def test_first_fix_is_taken_whole_and_bad_samples_are_refused():
     # a dropped link (2 s gap): the jump in wheel angle is not integrated as one step
     odo.update_wheels(2.0, 10.0, 10.0)
     assert (odo.x, odo.y) == (3.0, -2.0)
-    odo.update_wheels(2.02, 10.0 + 0.02 / 0.035, 10.0 + 0.02 / 0.035)
+    odo.update_wheels(2.02, 10.0 + 0.02 / 0.05, 10.0 + 0.02 / 0.05)
     assert math.hypot(odo.x - 3.0, odo.y + 2.0) == pytest.approx(0.02, abs=1e-9)
     with pytest.raises(OdometryError):
         OdometryParams(marker_gain=2.0).validate()

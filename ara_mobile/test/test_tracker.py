@@ -26,11 +26,11 @@ def test_eq7_tracking_error_in_the_robot_frame():
 
 
 def test_mixer_keeps_curvature_when_a_wheel_saturates():
-    vl, vr, v, w, sat = mix(0.3, 2.0, 0.18, 0.3)
+    vl, vr, v, w, sat = mix(0.3, 2.0, 0.30, 0.3)
     assert sat and max(abs(vl), abs(vr)) == pytest.approx(0.3)
     assert w / v == pytest.approx(2.0 / 0.3)  # same arc, slower
-    vl, vr, v, w, sat = mix(0.1, 0.5, 0.18, 0.3)
-    assert not sat and (vl, vr) == pytest.approx((0.1 - 0.045, 0.1 + 0.045))
+    vl, vr, v, w, sat = mix(0.1, 0.5, 0.30, 0.3)
+    assert not sat and (vl, vr) == pytest.approx((0.1 - 0.075, 0.1 + 0.075))
 
 
 def test_pid_anti_windup_recovers_immediately_after_saturation():
@@ -109,7 +109,7 @@ def test_speed_and_wheel_limits_hold():
     r = run_tracking(standard_path("circle"), tr, RunConfig(speed=0.12, seed=4))
     assert r.completed
     v, w = r.commands[:, 0], r.commands[:, 1]
-    wheels = np.abs(np.column_stack((v - w * 0.09, v + w * 0.09)))
+    wheels = np.abs(np.column_stack((v - w * 0.15, v + w * 0.15)))
     assert wheels.max() <= 0.12 + 1e-9
     assert v.max() <= 0.12 + 1e-9
     # at the wheel limit the robot slows down on the same arc: still on the circle

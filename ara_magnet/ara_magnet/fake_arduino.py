@@ -536,14 +536,14 @@ def main(argv: list[str] | None = None) -> int:
 
     signal.signal(signal.SIGINT, _on_signal)
     signal.signal(signal.SIGTERM, _on_signal)
+    from .simavr_arduino import SimavrArduino, SimavrError
     try:
         if args.simavr:
-            from .simavr_arduino import SimavrArduino
             dev = SimavrArduino(args.link, args.simavr, seed=args.seed)
         else:
             dev = FakeArduino(args.link, seed=args.seed)
         dev.start()
-    except (FakeArduinoError, OSError) as exc:
+    except (FakeArduinoError, SimavrError, OSError) as exc:
         print(f'ara-fake-arduino: {exc}', file=sys.stderr)
         return 1
     for foot in args.off_surface:

@@ -44,9 +44,11 @@ class Client:
                     return fr
         raise TimeoutError
 
-    def idle(self, dur):
-        end = time.monotonic() + dur
-        while time.monotonic() < end:
+    def idle(self, dur, device_now=None):
+        """Heartbeat for ``dur`` seconds of device time (``device_now()``), or of wall time."""
+        start = device_now() if device_now else None
+        end = time.monotonic() + (dur if device_now is None else 60.0 + 20 * dur)
+        while time.monotonic() < end and (device_now is None or device_now() < start + dur):
             self.ser.write(p.encode_frame(self.seq.next(), p.MSG_HEARTBEAT, b''))
             t1 = time.monotonic() + 0.1
             while time.monotonic() < t1:
@@ -91,7 +93,7 @@ def run_simavr(gains, tmp):
         for mode, sp, _target, dur in STEPS:
             marks.append(_sim_now(trace))
             assert c.cmd(p.MSG_SET_MAGNET, p.encode_set_magnet(0, mode, sp)).ok
-            c.idle(dur)
+            c.idle(dur, lambda: _sim_now(trace))
         c.ser.close()
     finally:
         dev.stop()
@@ -103,9 +105,14 @@ def _sim_now(trace):
     # The last traced simulated time: commands are issued after it.
     with open(trace, 'rb') as fh:
         fh.seek(0, os.SEEK_END)
-        fh.seek(max(0, fh.tell() - 200))
-        lines = fh.read().decode().strip().splitlines()
-    return float(lines[-1].split()[0]) if lines else 0.0
+        fh.seek(max(0, fh.tell() - 400))
+        lines = fh.read().decode(errors='replace').strip().splitlines()
+    for line in reversed(lines[1:]):  # the first may be cut, the last may be half written
+        try:
+            return float(line.split()[0])
+        except (ValueError, IndexError):
+            continue
+    return 0.0
 
 
 def run_fake(tmp):
@@ -120,7 +127,7 @@ def run_fake(tmp):
         for mode, sp, _target, dur in STEPS:
             marks.append(tr[-1][0])
             assert c.cmd(p.MSG_SET_MAGNET, p.encode_set_magnet(0, mode, sp)).ok
-            c.idle(dur)
+            c.idle(dur, lambda: tr[-1][0])
         c.ser.close()
     finally:
         dev.stop()

@@ -137,3 +137,32 @@ def test_reconnect_and_parameter_refusal(ros, fake, bridge):
     assert r.successful
     assert bridge.alive()
 
+
+
+def test_bridge_drives_the_real_firmware_in_simavr(ros, launch_node, tmp_path):
+    """The same node against the firmware ELF in simavr, served by the CLI as a user would."""
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    from ara_magnet.simavr_arduino import default_elf
+
+    link = tmp_path / 'sim_arduino'
+    cli = subprocess.Popen([str(Path(sys.executable).parent / 'ara-fake-arduino'), '--link', str(link),
+                            '--simavr', str(default_elf())], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        wait_until(lambda: link.exists(), 10.0, message='simavr link never appeared')
+        launch_node('arduino_bridge', params_file=str(CONFIG), params={'port': str(link)})
+        mags = ros.collector(MagnetState, 'magnet_state')
+        mags.wait_for(count=2, timeout=10)
+        t0 = time.monotonic()
+        res = call_mode(ros, MagnetState.REAR, MagnetState.UNTOUCHED)
+        assert res.success, res.message
+        assert abs(sum(res.state.distance_mm) / 2 - 1.0) <= 0.05
+        assert time.monotonic() - t0 < 10.0
+        res = call_mode(ros, MagnetState.REAR, MagnetState.TOUCHED)
+        assert res.success and res.state.mode == MagnetState.TOUCHED
+    finally:
+        cli.send_signal(signal.SIGTERM)
+        cli.wait(timeout=10)

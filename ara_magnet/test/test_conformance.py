@@ -79,17 +79,19 @@ def test_watchdog_stops_wheels_keeps_magnets(device, client):
     assert not moving.faults & p.FAULT_WATCHDOG
     # silence: no frame at all from now on
     silent_from = client.last_tx
-    client.wait_telemetry(lambda t: t.faults & p.FAULT_WATCHDOG, 2.0, heartbeat=False)
+    tripped = client.wait_telemetry(lambda t: t.faults & p.FAULT_WATCHDOG, 2.0, heartbeat=False)
     assert time.monotonic() - silent_from >= (p.WATCHDOG_MS - 20) / 1000.0
-    client.pump(0.4)
-    last = [t for _, t in client.telemetry[-6:]]
-    # stopped: the encoders no longer count (the wheel coasts down within ~0.2 s)
-    assert last[-1].encoders[0] - last[0].encoders[0] <= 1
-    assert last[-1].feet[0].mode == p.MODE_UNTOUCHED and last[-1].feet[1].mode == p.MODE_TOUCHED
+    # Judged on the device's clock (simavr may lag the wall clock on a busy machine): 200 ms
+    # after the trip the wheel has coasted down and the encoders no longer count.
+    later = client.wait_telemetry(lambda t: t.t_ms >= tripped.t_ms + 400, 2.0, heartbeat=False)
+    window = [t for _, t in client.telemetry if tripped.t_ms + 200 <= t.t_ms <= later.t_ms]
+    assert len(window) >= 5
+    assert window[-1].encoders[0] - window[0].encoders[0] <= 1
+    assert later.feet[0].mode == p.MODE_UNTOUCHED and later.feet[1].mode == p.MODE_TOUCHED
     # the next valid frame clears the flag; the wheels stay stopped until commanded again
-    t = client.wait_telemetry(lambda t: not t.faults & p.FAULT_WATCHDOG, 1.0)
-    client.pump(0.2)
-    assert client.telemetry[-1][1].encoders[0] - t.encoders[0] <= 1
+    cleared = client.wait_telemetry(lambda t: not t.faults & p.FAULT_WATCHDOG, 1.0)
+    after = client.wait_telemetry(lambda t: t.t_ms >= cleared.t_ms + 200, 1.0)
+    assert after.encoders[0] - cleared.encoders[0] <= 1
 
 
 def test_interlock_refuses_release_when_partner_off_surface(device, client):

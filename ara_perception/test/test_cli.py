@@ -102,6 +102,9 @@ def test_console_script(step_cloud):
                          text=True, timeout=60)
     assert out.returncode == 0, out.stderr
     assert json.loads(out.stdout)['mode'] == 'inchworm'
-    human = subprocess.run([str(EXE), str(step_cloud)], capture_output=True, text=True,
-                           timeout=60)
-    assert 'mode: inchworm' in human.stdout and 'foot pose' in human.stdout
+
+
+def test_human_readable_output(capsys, step_cloud):
+    assert main([str(step_cloud)]) == 0
+    out = capsys.readouterr().out
+    assert 'mode: inchworm' in out and 'foot pose' in out and 'height difference' in out

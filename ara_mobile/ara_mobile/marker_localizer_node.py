@@ -4,8 +4,8 @@ Detects the ArUco markers of the marker map in ``image`` (with the intrinsics of
 ``camera_info``) and publishes the robot *base* pose in the odom frame (stamped with the image
 time, so the odometry can compensate the latency). Marker map: ``marker_ids`` and, per id, 7
 numbers in ``marker_poses`` (x y z [m], qx qy qz qw) of the marker in the odom frame; the fixed
-camera extrinsic is ``camera_to_base`` (tx ty tz [m], qx qy qz qw: p_base = R p_cam + t, camera
-optical frame).
+camera extrinsic is ``camera_to_base.translation`` [m] and ``camera_to_base.rotation`` (qx qy qz
+qw): p_base = R p_cam + t, camera optical frame (the names ara_perception and ara_sim use).
 """
 
 from __future__ import annotations
@@ -39,7 +39,9 @@ class MarkerLocalizerParams:
     dictionary: str = "DICT_4X4_50"
     marker_ids: list = field(default_factory=lambda: [0])
     marker_poses: list = field(default_factory=lambda: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0])
-    camera_to_base: list = field(default_factory=lambda: [0.05, 0.0, 0.25, -0.653281, 0.653281, -0.270598, 0.270598])
+    # the extrinsic under the same names as ara_perception / ara_sim (defaults: ara_sim's camera)
+    camera_to_base__translation: list = field(default_factory=lambda: [0.25, 0.0, 0.40])
+    camera_to_base__rotation: list = field(default_factory=lambda: [-0.6532815, 0.6532815, -0.2705981, 0.2705981])
     max_reprojection_error_px: float = 3.0
     min_marker_side_px: float = 12.0
     frame_id: str = "odom"
@@ -50,7 +52,8 @@ SPECS = {
     "dictionary": Spec("OpenCV ArUco dictionary name, e.g. DICT_4X4_50"),
     "marker_ids": Spec("ids of the mapped markers"),
     "marker_poses": Spec("per id: x y z [m] qx qy qz qw of the marker in the odom frame"),
-    "camera_to_base": Spec("tx ty tz [m] qx qy qz qw: p_base = R p_cam + t (camera optical frame)"),
+    "camera_to_base__translation": Spec("[m] camera origin in base_link: p_base = R p_cam + t (optical frame)"),
+    "camera_to_base__rotation": Spec("[qx, qy, qz, qw] rotation R of camera_to_base"),
     "max_reprojection_error_px": Spec("[px] pose solutions worse than this are refused", 0.1, 50.0),
     "min_marker_side_px": Spec("[px] smaller markers are ignored", 4.0, 1000.0),
     "frame_id": Spec("frame of the published pose (the marker map's)", read_only=True),
@@ -70,10 +73,10 @@ def build_localizer(p: MarkerLocalizerParams) -> MarkerLocalizer:
     for k, mid in enumerate(ids):
         v = poses[7 * k: 7 * k + 7]
         mmap[int(mid)] = pose_matrix(quat_to_matrix(v[3:7]), v[0:3])
-    c = list(p.camera_to_base)
-    if len(c) != 7:
-        raise MarkerLocalizationError(f"camera_to_base needs 7 numbers, got {len(c)}")
-    T = pose_matrix(quat_to_matrix(c[3:7]), c[0:3])
+    t, q = list(p.camera_to_base__translation), list(p.camera_to_base__rotation)
+    if len(t) != 3 or len(q) != 4:
+        raise MarkerLocalizationError(f"camera_to_base needs translation [3] and rotation [4], got {t} and {q}")
+    T = pose_matrix(quat_to_matrix(q), t)
     return MarkerLocalizer(mmap, p.marker_length, T, p.dictionary, p.max_reprojection_error_px, p.min_marker_side_px)
 
 

@@ -19,6 +19,15 @@ class Spec:
     read_only: bool = False
 
 
+def ros_name(field_name: str) -> str:
+    """ROS parameter name of a dataclass field: ``a__b`` -> ``a.b`` (nested YAML groups)."""
+    return field_name.replace("__", ".")
+
+
+def field_name(ros_param: str) -> str:
+    return ros_param.replace(".", "__")
+
+
 def declare(node, params_cls, specs: dict[str, Spec]):
     """Declare every field of the dataclass ``params_cls`` and return the filled instance."""
     defaults = params_cls()
@@ -30,8 +39,8 @@ def declare(node, params_cls, specs: dict[str, Spec]):
             desc.integer_range = [IntegerRange(from_value=int(spec.lo), to_value=int(spec.hi), step=1)]
         elif spec.lo is not None and isinstance(value, float):
             desc.floating_point_range = [FloatingPointRange(from_value=float(spec.lo), to_value=float(spec.hi))]
-        node.declare_parameter(f.name, value, desc)
-    values = {f.name: node.get_parameter(f.name).value for f in dataclasses.fields(params_cls)}
+        node.declare_parameter(ros_name(f.name), value, desc)
+    values = {f.name: node.get_parameter(ros_name(f.name)).value for f in dataclasses.fields(params_cls)}
     return params_cls(**values)
 
 
@@ -61,13 +70,14 @@ def on_set(node, params_cls, specs: dict[str, Spec], apply) -> Any:
     def callback(parameters) -> SetParametersResult:
         changes = {}
         for prm in parameters:
-            if prm.name not in specs:
+            name = field_name(prm.name)
+            if name not in specs:
                 continue
-            reason = check_value(prm.name, prm.value, specs[prm.name], getattr(defaults, prm.name))
+            reason = check_value(prm.name, prm.value, specs[name], getattr(defaults, name))
             if reason:
                 node.get_logger().warning(f"parameter refused: {reason}")
                 return SetParametersResult(successful=False, reason=reason)
-            changes[prm.name] = prm.value
+            changes[name] = prm.value
         if not changes:
             return SetParametersResult(successful=True)
         candidate = dataclasses.replace(node.params, **changes)

@@ -6,6 +6,8 @@ from pathlib import Path as FsPath
 import numpy as np
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Odometry
+from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+from rcl_interfaces.srv import SetParameters
 from sensor_msgs.msg import CameraInfo, Image, Imu, JointState
 
 from ara_harness import wait_until
@@ -103,7 +105,8 @@ def test_marker_localizer_node_publishes_the_base_pose(ros, launch_node):
         "marker_ids": [3, 4],
         "marker_poses": [0.45, 0.06, 0.0, 0.0, 0.0, math.sin(0.15), math.cos(0.15),
                          0.45, -0.08, 0.0, 0.0, 0.0, math.sin(-0.1), math.cos(-0.1)],
-        "camera_to_base": [0.05, 0.0, 0.25, *q],
+        "camera_to_base.translation": [0.05, 0.0, 0.25],
+        "camera_to_base.rotation": list(q),
     }
     node = launch_node("marker_localizer", namespace=ns, params_file=CONFIG / "marker_localizer.yaml", params=params)
     info_pub = ros.publisher(CameraInfo, f"{ns}/camera_info")
@@ -147,3 +150,11 @@ def test_marker_localizer_node_publishes_the_base_pose(ros, launch_node):
     wait_until(lambda: "unsupported image encoding" in node.output() and "too small" in node.output(), 10,
                message="refusals logged")
     assert node.alive() and not poses.messages
+
+    # a marker map that does not parse is refused, the running one is kept
+    setp = ros.client(SetParameters, f"{ns}/marker_localizer/set_parameters")
+    bad = Parameter(name="marker_poses",
+                    value=ParameterValue(type=ParameterType.PARAMETER_DOUBLE_ARRAY, double_array_value=[1.0, 2.0]))
+    r = ros.call(setp, SetParameters.Request(parameters=[bad])).results[0]
+    assert not r.successful and "7 numbers per marker" in r.reason
+    wait_until(publish_and_check, 15, interval=0.2, message="marker_pose after the refused update")

@@ -1,7 +1,7 @@
 """``ara-replay``: publish a rosbag2 (mcap or sqlite3) with its original timing, like ``ros2 bag play``.
 
     ara-replay BAG [--rate R] [--loop] [--topics T ...] [--remap FROM:=TO ...] [--start-offset S]
-               [--wait S] [--keep-stamps] [--namespace NS]
+               [--wait S] [--settle S] [--keep-stamps] [--namespace NS]
 
 Before playing, it waits until every played topic has a subscriber (at most ``--wait`` s) so the
 first frames are not lost. A lab recording replays into the suite with one remap:
@@ -36,6 +36,8 @@ def parse_args(argv=None) -> argparse.Namespace:
     ap.add_argument("--start-offset", type=float, default=0.0, metavar="S", help="skip the first S seconds")
     ap.add_argument("--wait", type=float, default=10.0, metavar="S",
                     help="wait at most S seconds for a subscriber on every topic (0 = do not wait)")
+    ap.add_argument("--settle", type=float, default=0.5, metavar="S",
+                    help="after every topic has a subscriber, wait S more seconds before the first message")
     ap.add_argument("--keep-stamps", action="store_true", help="publish header stamps as recorded")
     ap.add_argument("--namespace", default="/", metavar="NS", help="relative target names resolve in NS")
     ap.add_argument("--quiet", action="store_true")
@@ -75,7 +77,8 @@ def main(argv=None) -> int:
         for topic in played:
             msgtype = info.topics[topic][0]
             target = map_topic(topic, remaps)
-            qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+            # deep history: a reliable reader that falls behind (a loaded machine) is repaired, not skipped
+            qos = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE)
             pubs[topic] = node.create_publisher(message_class(msgtype), target, qos)
             if not args.quiet:
                 print(f"[ara-replay] {topic} -> {pubs[topic].topic_name} ({msgtype})", flush=True)
@@ -91,6 +94,11 @@ def main(argv=None) -> int:
                 if lonely:
                     print(f"[ara-replay] no subscriber after {args.wait:.1f} s on {lonely}: playing anyway",
                           flush=True)
+            # DDS discovery is asymmetric: the publisher sees the subscriber a moment before the
+            # subscriber has matched the publisher, and a volatile reader drops what it receives
+            # before that. Without this pause the first frame is lost on a loaded machine.
+            if args.settle > 0:
+                time.sleep(args.settle)
 
         def publish(topic, msg, data):
             pubs[topic].publish(data)
@@ -103,6 +111,13 @@ def main(argv=None) -> int:
         stats = play(lambda: read_messages(args.bag, played, args.start_offset), publish, rate=args.rate,
                      loop=args.loop, restamp_headers=not args.keep_stamps, should_stop=lambda: not rclpy.ok(),
                      progress=progress)
+        # Reliable readers must have the last messages before this process (the writer) goes away.
+        from rclpy.duration import Duration
+
+        for pub in pubs.values():
+            if not pub.wait_for_all_acked(Duration(seconds=5.0)):
+                print(f"[ara-replay] {pub.topic_name}: not every subscriber acknowledged the last messages",
+                      flush=True)
         print(f"[ara-replay] done: {stats.published} messages, {stats.loops} loop(s), "
               f"max lateness {stats.max_lateness_s * 1e3:.1f} ms", flush=True)
     except KeyboardInterrupt:

@@ -37,8 +37,8 @@ def quat_matrix(q) -> np.ndarray:
     ])
 
 
-def render(height: float, rng: np.random.Generator, width: int = 160, rows: int = 120, fov_deg=(58.0, 45.0),
-           depth_range=(0.48, 0.75), noise: float = 0.001) -> np.ndarray:
+def render(height: float, rng: np.random.Generator, width: int = 220, rows: int = 165, fov_deg=(58.0, 45.0),
+           depth_range=(0.49, 0.73), noise: float = 0.001) -> np.ndarray:
     """Ray-cast a ``rows`` x ``width`` depth camera onto the plane z = ``height`` (base frame).
 
     Returns an organized (rows, width, 3) float32 array in the camera frame, NaN where a ray

@@ -104,7 +104,7 @@ def test_organized_xyzrgb_variant(tmp_path):
     out = make_sample_bag(tmp_path / "org", mobile_s=0.4, step_s=0.2, organized=True, rgb=True)
     ts = typestore()
     cloud = ts.deserialize_cdr(next(read_messages(out)).data, "sensor_msgs/msg/PointCloud2")
-    assert (cloud.height, cloud.width) == (120, 160) and not cloud.is_dense
+    assert (cloud.height, cloud.width) == (165, 220) and not cloud.is_dense
     assert [f.name for f in cloud.fields] == ["x", "y", "z", "rgb"] and cloud.point_step == 16
 
 

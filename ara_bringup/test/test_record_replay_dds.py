@@ -57,7 +57,7 @@ def test_lab_bag_organized_xyzrgb_replays_into_a_namespace_with_one_remap(ros, l
     launch_node("ara-replay", args=[str(bag), "--namespace", "/ara1", "--remap", f"{TOPIC}:=points"], wait=False)
     msgs = col.wait_for(4, timeout=30)
     m = msgs[0]
-    assert (m.height, m.width) == (120, 160) and [f.name for f in m.fields] == ["x", "y", "z", "rgb"]
+    assert (m.height, m.width) == (165, 220) and [f.name for f in m.fields] == ["x", "y", "z", "rgb"]
 
 
 def test_replay_refuses_bad_options(launch_node, tmp_path):

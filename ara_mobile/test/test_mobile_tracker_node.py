@@ -147,8 +147,12 @@ def test_stale_odometry_stops_then_cancel(ros, setup):
 def test_enable_disable_invalid_goals_and_parameters(ros, setup):
     ns, node, plant, client = setup
     enable = ros.client(SetBool, f"{ns}/enable")
-    handle = ros.send_goal_handle(client, _goal([[0, 0], [2.0, 0]]))
+    first = ros.send_goal_handle(client, _goal([[0, 0], [2.0, 0]]))
     wait_until(lambda: plant.last_cmd() is not None and plant.last_cmd()[1] > 0.05, 10, message="moving")
+    handle = ros.send_goal_handle(client, _goal([[0, 0], [2.0, 0]]))  # preempts the first
+    res = ros.wait(first.get_result_async(), 10, "preempted result")
+    assert res.status == GoalStatus.STATUS_ABORTED and "preempted" in res.result.message
+    wait_until(lambda: plant.last_cmd()[1] > 0.05, 10, message="moving on the second goal")
     assert ros.call(enable, SetBool.Request(data=False)).success
     res = ros.wait(handle.get_result_async(), 10, "result")
     assert res.status == GoalStatus.STATUS_ABORTED and "disabled" in res.result.message
@@ -158,6 +162,8 @@ def test_enable_disable_invalid_goals_and_parameters(ros, setup):
     assert ros.call(enable, SetBool.Request(data=True)).success
     ok, res = ros.send_goal(client, _goal([[0.5, 0.5]]))
     assert ok and res.status == GoalStatus.STATUS_ABORTED and "at least 2" in res.result.message
+    ok, res = ros.send_goal(client, _goal([[0, 0], [float("nan"), 1.0], [1, 0]]))
+    assert ok and not res.result.success and "not finite" in res.result.message
     ok, res = ros.send_goal(client, _goal([[0, 0], [1, 0]], speed=3.0))
     assert ok and not res.result.success and "speed" in res.result.message
     bad = _goal([[0, 0], [1, 0]])

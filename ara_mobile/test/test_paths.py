@@ -4,6 +4,8 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from ara_mobile.paths import (
     STANDARD_PATHS,
@@ -138,3 +140,21 @@ def test_boustrophedon_refuses_what_cannot_be_driven():
         boustrophedon([[0, 0], [1, 0], [2, 0]], 0.1, 0.0)
     with pytest.raises(CoverageError, match="swath"):
         boustrophedon([[0, 0], [1, 0], [1, 1]], 0.0, 0.0)
+
+
+_coord = st.floats(-5.0, 5.0, allow_nan=False)
+
+
+@settings(max_examples=60, deadline=None, database=None)  # no .hypothesis folder in the repo
+@given(pts=st.lists(st.tuples(_coord, _coord), min_size=2, max_size=8), q=st.tuples(_coord, _coord))
+def test_projection_is_the_closest_point(pts, q):
+    try:
+        p = Path(pts)
+    except PathError:
+        return  # all points coincide
+    pr = p.project(q)
+    dense = p.resampled(0.01).points
+    best = np.min(np.hypot(*(dense - np.array(q)).T))
+    assert abs(pr.cross_track) <= best + 1e-9
+    assert abs(pr.cross_track) == pytest.approx(p.distance(q), abs=1e-9)
+    assert p.point_at(pr.s) == pytest.approx((pr.x, pr.y), abs=1e-9)

@@ -4,6 +4,8 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from ara_mobile.diff_drive_sim import SimParams
 from ara_mobile.paths import STANDARD_PATHS, Path, standard_path
@@ -31,6 +33,15 @@ def test_mixer_keeps_curvature_when_a_wheel_saturates():
     assert w / v == pytest.approx(2.0 / 0.3)  # same arc, slower
     vl, vr, v, w, sat = mix(0.1, 0.5, 0.30, 0.3)
     assert not sat and (vl, vr) == pytest.approx((0.1 - 0.075, 0.1 + 0.075))
+
+
+@settings(database=None)  # no .hypothesis folder in the repo
+@given(v=st.floats(-2, 2), w=st.floats(-10, 10), lim=st.floats(0.05, 1.0))
+def test_mixer_never_exceeds_the_wheel_limit_and_keeps_the_arc(v, w, lim):
+    vl, vr, v2, w2, sat = mix(v, w, 0.30, lim)
+    assert max(abs(vl), abs(vr)) <= lim + 1e-12
+    assert v2 * w == pytest.approx(v * w2, abs=1e-9)  # same curvature omega / v
+    assert sat == (max(abs(v - 0.15 * w), abs(v + 0.15 * w)) > lim)
 
 
 def test_pid_anti_windup_recovers_immediately_after_saturation():

@@ -19,7 +19,6 @@ setup(
     maintainer_email='ara@example.org',
     description='ARA Arduino protocol, arduino_bridge node, fake Arduino and simavr runner',
     license='BSD-2-Clause',
-    tests_require=['pytest'],
     entry_points={
         'console_scripts': [
             'arduino_bridge = ara_magnet.arduino_bridge_node:main',

@@ -20,7 +20,7 @@ from ara_msgs.msg import MagnetState, SurfaceAssessment
 from ara_msgs.srv import SetMagnetMode
 from std_srvs.srv import Trigger
 
-from ara_harness import repo_root, wait_until
+from ara_harness import NodeProcess, repo_root, wait_until
 
 ROOT = repo_root()
 sys.path.insert(0, str(ROOT / "ara_switching" / "test"))
@@ -35,21 +35,39 @@ CONFIG = {
 }
 
 
+@pytest.fixture(scope="module")
+def shared(ros, tmp_path_factory):
+    """arduino_bridge and surface_assessor, shared by the tests of this module (both stateless
+    between tests: the bridge reconnects to each test's fresh fake Arduino on the same link)."""
+    link = tmp_path_factory.mktemp("arduino") / "link"
+    bridge = NodeProcess("arduino_bridge", params_file=CONFIG["arduino_bridge"],
+                         params={"port": str(link), "reconnect_backoff_max": 0.3})
+    assessor = NodeProcess("surface_assessor", params_file=CONFIG["surface_assessor"])
+    try:
+        ros.wait_for_node("arduino_bridge", timeout=30)
+        ros.wait_for_node("surface_assessor", timeout=30)
+        yield link
+    finally:
+        assessor.stop()
+        bridge.stop()
+
+
 @pytest.fixture
-def fake_arduino(tmp_path):
-    """Start ``ara-fake-arduino`` on a pty (not a ROS node); returns (process, link path)."""
+def fake_arduino(shared, ros, tmp_path):
+    """Start ``ara-fake-arduino`` on a pty at the bridge's link; returns (process, collector of
+    magnet_state) once the bridge streams its telemetry."""
     procs = []
 
     def start(*extra):
-        link = tmp_path / f"arduino{len(procs)}"
-        log = open(tmp_path / f"fake_arduino{len(procs)}.log", "wb")
+        log = open(tmp_path / "fake_arduino.log", "wb")
         exe = Path(sys.executable).parent / "ara-fake-arduino"
-        p = subprocess.Popen([str(exe), "--link", str(link), *extra], stdout=log, stderr=subprocess.STDOUT,
+        p = subprocess.Popen([str(exe), "--link", str(shared), *extra], stdout=log, stderr=subprocess.STDOUT,
                              stdin=subprocess.DEVNULL, start_new_session=True)
         procs.append(p)
-        wait_until(lambda: link.exists() or p.poll() is not None, 15, message="fake Arduino never served")
-        assert p.poll() is None, (tmp_path / f"fake_arduino{len(procs) - 1}.log").read_text()
-        return p, link
+        magnets = ros.collector(MagnetState, "/magnet_state", 50)
+        wait_until(lambda: p.poll() is None and len(magnets.messages) > 10, 20,
+                   message="no telemetry through the bridge from the fake Arduino")
+        return p, magnets
 
     yield start
     for p in procs:
@@ -71,9 +89,7 @@ def robot(ros):
         fake.close()
 
 
-def bring_up(launch_node, link, **controller_params):
-    launch_node("arduino_bridge", params_file=CONFIG["arduino_bridge"], params={"port": str(link)})
-    launch_node("surface_assessor", params_file=CONFIG["surface_assessor"])
+def bring_up(launch_node, **controller_params):
     params = {"server_wait_s": 5.0}
     params.update(controller_params)
     launch_node("switching_controller", params_file=CONFIG["switching_controller"], params=params)
@@ -98,12 +114,11 @@ def feet_modes(magnets) -> dict:
 
 
 def test_replayed_clouds_drive_the_mode_sequence(ros, launch_node, fake_arduino, robot):
-    _, link = fake_arduino()
+    _, magnets = fake_arduino()
     # a loaded 2-core CI box can delay one cloud past 0.5 s: the staleness rule itself is
     # tested below with the default
-    bring_up(launch_node, link, perception_timeout_s=1.0)
+    bring_up(launch_node, perception_timeout_s=1.0)
     assessments = ros.collector(SurfaceAssessment, "/surface_assessment", 50)
-    magnets = ros.collector(MagnetState, "/magnet_state", 50)
     robot.wait_state("IDLE")
     replay(launch_node, SAMPLE, listeners=(assessments, magnets, robot.modes))
     assessments.wait_for(1, lambda a: a.mode == SurfaceAssessment.MOBILE, timeout=20)
@@ -137,8 +152,8 @@ def test_stale_cloud_stream_holds(ros, launch_node, fake_arduino, robot, tmp_pat
     from ara_bringup.sample_bag import make_sample_bag
 
     flat = make_sample_bag(tmp_path / "flat", mobile_s=2.0, step_s=0.0)
-    _, link = fake_arduino()
-    bring_up(launch_node, link)  # the default 0.5 s perception timeout
+    fake_arduino()
+    bring_up(launch_node)  # the default 0.5 s perception timeout
     assessments = ros.collector(SurfaceAssessment, "/surface_assessment", 50)
     live = replay(launch_node, flat, "--loop", listeners=(assessments,))
     assessments.wait_for(2, timeout=20)
@@ -159,9 +174,8 @@ def test_refused_magnet_release_holds_with_nothing_released(ros, launch_node, fa
     from ara_bringup.sample_bag import make_sample_bag
 
     flat = make_sample_bag(tmp_path / "flat", mobile_s=2.0, step_s=0.0)
-    _, link = fake_arduino("--off-surface", "1")  # the rear foot hangs over nothing
-    bring_up(launch_node, link)
-    magnets = ros.collector(MagnetState, "/magnet_state", 50)
+    _, magnets = fake_arduino("--off-surface", "1")  # the rear foot hangs over nothing
+    bring_up(launch_node)
     assessments = ros.collector(SurfaceAssessment, "/surface_assessment", 50)
     replay(launch_node, flat, "--loop", listeners=(assessments, magnets))
     assessments.wait_for(2, timeout=20)
@@ -182,8 +196,8 @@ def test_refused_magnet_release_holds_with_nothing_released(ros, launch_node, fa
 
 
 def test_serial_link_dropped_mid_jump_holds(ros, launch_node, fake_arduino, robot):
-    ard, link = fake_arduino()
-    bring_up(launch_node, link, perception_timeout_s=1.0)
+    ard, _ = fake_arduino()
+    bring_up(launch_node, perception_timeout_s=1.0)
     robot.jump_delay_s = 60.0  # the arm is still moving when the link goes
     assessments = ros.collector(SurfaceAssessment, "/surface_assessment", 50)
     replay(launch_node, SAMPLE, listeners=(assessments, robot.modes))

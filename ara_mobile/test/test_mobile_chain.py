@@ -1,0 +1,91 @@
+"""The mobile chain over DDS, three processes: plant (this test) -> wheel_joint_states + imu ->
+odometry -> odom -> mobile_tracker -> cmd_vel -> plant."""
+
+import math
+import threading
+import time
+from pathlib import Path as FsPath
+
+from action_msgs.msg import GoalStatus
+from ara_msgs.action import TrackPath
+from geometry_msgs.msg import PoseStamped, Twist
+from nav_msgs.msg import Odometry
+from nav_msgs.msg import Path as PathMsg
+from sensor_msgs.msg import Imu, JointState
+
+from ara_mobile.diff_drive_sim import DiffDriveSim, SimParams
+
+CONFIG = FsPath(__file__).resolve().parents[1] / "config"
+NS = "/mobile_chain_test"
+
+
+class WheelPlant:
+    """Sim publishing what the arduino_bridge publishes (wheel angles by joint name, gyro)."""
+
+    def __init__(self, ros):
+        # the config's geometry (0.05 m wheels, 0.30 m track); 1 % slip the odometry cannot see
+        self.sim = DiffDriveSim(SimParams(slip_mean=0.01, slip_std=0.005, lateral_creep_std=0.0005), seed=4)
+        self.ros = ros
+        self.lock = threading.Lock()
+        self.js = ros.publisher(JointState, f"{NS}/wheel_joint_states")
+        self.imu = ros.publisher(Imu, f"{NS}/imu")
+        self.sub = ros.node.create_subscription(Twist, f"{NS}/cmd_vel", self._on_cmd, 10)
+        self._stop = threading.Event()
+        self.thread = threading.Thread(target=self._run, daemon=True)
+        self.thread.start()
+
+    def _on_cmd(self, msg):
+        with self.lock:
+            self.sim.command_twist(msg.linear.x, msg.angular.z)
+
+    def _run(self):
+        nxt = time.monotonic()
+        while not self._stop.is_set():
+            nxt += 0.02
+            with self.lock:
+                self.sim.step(0.02)
+                left, right = self.sim.encoders()
+                gyro = self.sim.gyro()
+            stamp = self.ros.node.get_clock().now().to_msg()
+            g = Imu()
+            g.header.stamp = stamp
+            g.angular_velocity.z = gyro
+            self.imu.publish(g)
+            js = JointState()
+            js.header.stamp = stamp
+            js.name = ["front_left_wheel", "front_right_wheel", "rear_left_wheel", "rear_right_wheel"]
+            js.position = [left, right, left, right]
+            self.js.publish(js)
+            time.sleep(max(0.0, nxt - time.monotonic()))
+
+    def close(self):
+        self._stop.set()
+        self.thread.join(2)
+        self.ros.node.destroy_subscription(self.sub)
+
+
+def test_drive_an_l_path_through_odometry_and_tracker(ros, launch_node):
+    launch_node("odometry", namespace=NS, params_file=CONFIG / "odometry.yaml")
+    launch_node("mobile_tracker", namespace=NS, params_file=CONFIG / "mobile_tracker.yaml")
+    odom = ros.collector(Odometry, f"{NS}/odom")
+    plant = WheelPlant(ros)
+    try:
+        ros.wait_for_subscribers(plant.js)
+        odom.wait_for(timeout=10)
+        goal = TrackPath.Goal()
+        goal.path = PathMsg()
+        goal.path.header.frame_id = "odom"
+        for x, y in ((0.0, 0.0), (0.4, 0.0), (0.4, 0.25)):
+            ps = PoseStamped()
+            ps.pose.position.x, ps.pose.position.y = x, y
+            goal.path.poses.append(ps)
+        goal.speed = 0.1
+        ok, res = ros.send_goal(ros.action_client(TrackPath, f"{NS}/track_path"), goal, timeout=40)
+        assert ok and res.status == GoalStatus.STATUS_SUCCEEDED, res.result.message
+        assert res.result.rms_cross_track_error < 0.005  # as the odometry sees it
+        x, y, _ = plant.sim.pose
+        # the truth: the gyro kept the heading, 1 % unseen slip shortens the distance a little
+        assert math.hypot(x - 0.4, y - 0.25) < 0.02
+        assert abs(x - 0.4) < 0.01  # the corner was driven to, then the turn on the spot
+    finally:
+        plant.close()

@@ -165,6 +165,9 @@ class ArduinoBridgeNode(Node):
         self.params = cand
         self.bridge.geom = self._geometry()
         self.bridge.stale_s = cand.telemetry_stale
+        self.link.cfg.heartbeat_period_s = cand.wheel_refresh_period
+        self._wheel_timer.timer_period_ns = int(cand.wheel_refresh_period * 1e9)
+        self._diag_timer.timer_period_ns = int(cand.diagnostics_period * 1e9)
         return SetParametersResult(successful=True)
 
     # ---- telemetry -> topics ---------------------------------------------------------------------

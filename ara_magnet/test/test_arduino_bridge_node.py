@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import time
 from pathlib import Path
 
 import pytest
@@ -135,6 +136,13 @@ def test_reconnect_and_parameter_refusal(ros, fake, bridge):
     assert not r.successful and r.reason
     r = set_param('track_width', 0.35)
     assert r.successful
+    # a faster diagnostics period takes effect at once
+    r = set_param('diagnostics_period', 0.2)
+    assert r.successful
+    diag.clear()
+    t0 = time.monotonic()
+    diag.wait_for(count=5, timeout=5)
+    assert time.monotonic() - t0 < 3.0
     assert bridge.alive()
 
 
@@ -144,7 +152,6 @@ def test_bridge_drives_the_real_firmware_in_simavr(ros, launch_node, tmp_path):
     import signal
     import subprocess
     import sys
-    import time
 
     from ara_magnet.simavr_arduino import default_elf
 

@@ -61,6 +61,8 @@ class PlannerConfig:
     yaw_tolerance: float = 0.05  # [rad] free yaw about the target normal when the exact yaw is out of reach
     attempt_time: float = 0.4  # [s] one RRTConnect call
     attempts: int = 5  # RRTConnect calls before giving up
+    goal_retries: int = 2  # extra, longer goal searches when every IK solution was blocked
+    attempt_growth: float = 0.5  # each retry gets (1 + k * growth) x attempt_time: 0.4, 0.6, ... 1.2 s
     range: float = 0.0  # [rad] RRTConnect step (0 = OMPL's default)
     padding: float = 0.005  # [m] inflation of the robot's shapes while planning
     check_resolution: float = 0.02  # [rad] motion checks while planning
@@ -156,7 +158,7 @@ class JumpPlanner:
 
     def find_goals(self, scene: Scene, target: np.ndarray, q_start, plan_checker: CollisionChecker,
                    contact_checker: CollisionChecker, rng: random.Random, count: int | None = None,
-                   timeout: float | None = None, check_approach: bool = True):
+                   timeout: float | None = None, check_approach: bool = True, patience: int = 8):
         """Pre-contact configurations (with their approaches) that pass the checks.
 
         Returns (list of (q_pre, approach list)), diagnostic dict.
@@ -187,12 +189,13 @@ class JumpPlanner:
             return True
 
         t0 = time.perf_counter()
-        self.ik.solve_many(pre, count, seed=q_start, yaw_tolerance=0.0, timeout=timeout * 0.5, rng=rng, accept=accept)
+        self.ik.solve_many(pre, count, seed=q_start, yaw_tolerance=0.0, timeout=timeout * 0.5, rng=rng, accept=accept,
+                           patience=patience)
         if not goals and c.yaw_tolerance > 0:
             diag["free_yaw"] = True
             left = max(timeout - (time.perf_counter() - t0), 0.02)
             self.ik.solve_many(pre, count, seed=q_start, yaw_tolerance=c.yaw_tolerance, timeout=left, rng=rng,
-                               accept=accept)
+                               accept=accept, patience=patience)
         return goals, diag
 
     # ---- the whole plan ---------------------------------------------------------------------------------
@@ -248,6 +251,17 @@ class JumpPlanner:
                         f"{np.linalg.norm(target[:3, 3] - base):.3f} m from J1, beyond the reach {reach:.3f} m")
         goals, diag = self.find_goals(scene, target, q_from, plan_checker, contact_checker, rng, count=goal_count,
                                       timeout=goal_timeout, check_approach=check_approach)
+        for k in range(c.goal_retries):
+            if goals or diag["ik_solutions"] == 0 or goal_count == 1:
+                break
+            # IK solutions exist but all were blocked: look harder for other branches before giving up.
+            more, d2 = self.find_goals(scene, target, q_from, plan_checker, contact_checker, rng, count=goal_count,
+                                       timeout=(goal_timeout or c.goal_ik_timeout) * 3 * (k + 1),
+                                       check_approach=check_approach, patience=40)
+            goals = more
+            for key in ("ik_solutions", "in_collision", "approach_blocked"):
+                diag[key] += d2[key]
+            diag["collision_pair"] = d2["collision_pair"] or diag["collision_pair"]
         if not goals:
             if diag["ik_solutions"] == 0:
                 return fail(REASON_NO_IK, "no IK solution for the pre-contact pose within the joint limits "
@@ -275,9 +289,18 @@ class JumpPlanner:
                     transit, used_goal, direct = [q_from, q_goal], (q_goal, app), True
                     break
         if transit is None:
-            for _ in range(max(1, attempts)):
+            for k_att in range(max(1, attempts)):
                 n_attempts += 1
-                path = self._rrt_connect(q_from, [g[0] for g in goals], plan_checker, attempt_time)
+                if k_att > 0 and check_approach:
+                    # A retry: more goals (new IK branches) and more time; a narrow passage to one goal family
+                    # (e.g. a wall) is often wide open to another.
+                    more, _ = self.find_goals(scene, target, q_from, plan_checker, contact_checker, rng,
+                                              count=c.goal_count, timeout=0.5 * c.goal_ik_timeout)
+                    for g in more:
+                        if all(np.linalg.norm(g[0] - h[0]) > 0.1 for h in goals):
+                            goals.append(g)
+                t_att = attempt_time * (1 + k_att * c.attempt_growth)
+                path = self._rrt_connect(q_from, [g[0] for g in goals], plan_checker, t_att)
                 if path is None:
                     continue
                 end = path[-1]

@@ -79,7 +79,7 @@ def test_drive_an_l_path_through_odometry_and_tracker(ros, launch_node):
             ps = PoseStamped()
             ps.pose.position.x, ps.pose.position.y = x, y
             goal.path.poses.append(ps)
-        goal.speed = 0.1
+        goal.speed = 0.2
         ok, res = ros.send_goal(ros.action_client(TrackPath, f"{NS}/track_path"), goal, timeout=40)
         assert ok and res.status == GoalStatus.STATUS_SUCCEEDED, res.result.message
         assert res.result.rms_cross_track_error < 0.005  # as the odometry sees it

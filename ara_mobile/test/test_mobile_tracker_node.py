@@ -108,7 +108,7 @@ def setup(ros, launch_node):
 def test_tracks_a_path_with_a_corner_over_dds(ros, setup):
     ns, node, plant, client = setup
     feedback = []
-    ok, res = ros.send_goal(client, _goal([[0, 0], [0.3, 0], [0.3, 0.2]]),
+    ok, res = ros.send_goal(client, _goal([[0, 0], [0.3, 0], [0.3, 0.2]], speed=0.2),
                             feedback_cb=lambda fb: feedback.append(fb.feedback), timeout=40)
     assert ok and res.status == GoalStatus.STATUS_SUCCEEDED, res.result.message
     r = res.result

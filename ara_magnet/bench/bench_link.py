@@ -74,6 +74,32 @@ def measure(dev_factory, link_path):
         dev.stop()
 
 
+def cli_start(tmp: str, extra: tuple[str, ...]) -> float:
+    """Seconds from spawning ``ara-fake-arduino`` to its link answering a HELLO."""
+    import signal
+    import subprocess
+
+    import serial
+
+    link = Path(tmp) / 'cli_link'
+    exe = Path(sys.executable).parent / 'ara-fake-arduino'
+    t0 = time.monotonic()
+    proc = subprocess.Popen([str(exe), '--link', str(link), *extra], stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL)
+    try:
+        while not link.exists():
+            time.sleep(0.002)
+        with serial.Serial(str(link), p.BAUD, timeout=0.01) as ser:
+            ser.write(p.encode_frame(1, p.MSG_HELLO, p.encode_hello()))
+            dec = p.FrameDecoder()
+            while not any(f.type == p.MSG_HELLO_REPLY for f in dec.feed(ser.read(256))):
+                pass
+        return time.monotonic() - t0
+    finally:
+        proc.send_signal(signal.SIGTERM)
+        proc.wait(timeout=10)
+
+
 def main() -> int:
     print(f'load average at start: {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores')
     with tempfile.TemporaryDirectory() as tmp:
@@ -83,8 +109,12 @@ def main() -> int:
             rows.append(('simavr', measure(lambda: SimavrArduino(lp, seed=1), lp)))
         else:
             print('firmware not built: simavr row left out (make -C firmware all)', file=sys.stderr)
+        rows[0][1]['cli_ms'] = 1000.0 * cli_start(tmp, ())
+        if len(rows) > 1:
+            rows[1][1]['cli_ms'] = 1000.0 * cli_start(tmp, ('--simavr', str(default_elf())))
     base = rows[0][1]
-    cols = [('connect_ms', 'connect [ms]', '.1f'), ('rtt_med', 'ack rtt med [ms]', '.2f'),
+    cols = [('cli_ms', 'CLI start -> HELLO [ms]', '.0f'), ('connect_ms', 'connect [ms]', '.1f'),
+             ('rtt_med', 'ack rtt med [ms]', '.2f'),
             ('rtt_p95', 'ack rtt p95 [ms]', '.2f'), ('rtt_max', 'ack rtt max [ms]', '.2f'),
             ('untouch_s', 'confirmed untouched [s]', '.3f'), ('touch_s', 'confirmed touched [s]', '.3f'),
             ('rate', 'telemetry [Hz]', '.1f'), ('jitter_p95', 'telemetry dt p95 [ms]', '.1f'),

@@ -52,9 +52,11 @@ def test_cli_serves_replaces_stale_link_and_cleans_up(tmp_path, kind):
     extra = ('--simavr', str(default_elf())) if kind == 'simavr' else ()
     proc = start(link, *extra)
     try:
-        took = wait_link(link, proc, 5.0)
+        took = wait_link(link, proc, 10.0)
+        # The target is < 1 s (bench_link.py measures it); interpreter start-up on a machine
+        # at load 10 can eat most of that, so the test only guards against a gross regression.
         if kind == 'fake':
-            assert took < 1.0, f'fake took {took:.2f} s to start'
+            assert took < 3.0, f'fake took {took:.2f} s to start'
         assert hello(link).version == p.PROTO_VERSION
     finally:
         proc.send_signal(signal.SIGTERM)

@@ -100,6 +100,12 @@ class OdometryNode(Node):
         return t if t > 0.0 else self.get_clock().now().nanoseconds * 1e-9
 
     def _on_imu(self, msg: Imu) -> None:
+        if msg.angular_velocity_covariance[0] < 0.0:
+            # REP-145: -1 marks the rate as invalid (the bridge's IMU fault); let the gyro time out
+            # so the heading comes from the encoders until the IMU recovers
+            self.get_logger().warning("imu reports an invalid angular velocity: encoder heading",
+                                      throttle_duration_sec=5.0)
+            return
         try:
             self.odo.update_gyro(self._now(msg.header.stamp), msg.angular_velocity.z)
         except OdometryError as exc:

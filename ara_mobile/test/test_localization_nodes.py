@@ -83,6 +83,20 @@ def test_odometry_node_integrates_wheels_imu_and_marker_fixes(ros, launch_node):
     yaw = 2 * math.atan2(m.pose.pose.orientation.z, m.pose.pose.orientation.w)
     assert abs(m.pose.pose.position.y - 1.0) < 1e-6 and abs(yaw - 0.5) < 1e-6
 
+    # a faulted IMU (REP-145 covariance -1) spinning wildly is not believed: the equal wheel
+    # angles (encoder heading) keep the yaw
+    for k in range(3):
+        g = stamp(t0 + 1.1 + 0.02 * k)
+        g.angular_velocity.z = 5.0
+        g.angular_velocity_covariance[0] = -1.0
+        imu.publish(g)
+    odom.clear()
+    msgs = wait_until(lambda: (js.publish(_joints(ros, t0 + 1.2, 0.1 / r, 0.1 / r)), odom.messages)[-1], 10,
+                      interval=0.1, message="odom after the IMU fault")
+    m = msgs[-1]
+    assert abs(2 * math.atan2(m.pose.pose.orientation.z, m.pose.pose.orientation.w) - 0.5) < 1e-6
+    assert "invalid angular velocity" in node.output()
+
     # bad input: missing joint names, NaN angles -> ignored, the node lives on
     odom.clear()
     js.publish(_joints(ros, t0 + 2.0, 0.0, 0.0, names=["front_left_wheel", "x"]))
@@ -142,14 +156,14 @@ def test_marker_localizer_node_publishes_the_base_pose(ros, launch_node):
     assert abs(yaw - base[2]) < math.radians(0.6)
 
     # garbage: an unsupported encoding and a truncated buffer are refused, the node lives on
-    poses.clear()
     junk = Image(width=640, height=480, encoding="yuv422", step=1280, data=b"\x00" * 100)
-    img_pub.publish(junk)
     short = Image(width=640, height=480, encoding="mono8", step=640, data=b"\x00" * 100)
-    img_pub.publish(short)
+    for bad_img in (junk, short):
+        bad_img.header.stamp.sec = 43
+        img_pub.publish(bad_img)
     wait_until(lambda: "unsupported image encoding" in node.output() and "too small" in node.output(), 10,
                message="refusals logged")
-    assert node.alive() and not poses.messages
+    assert node.alive() and not [m for m in poses.messages if m.header.stamp.sec == 43]
 
     # a marker map that does not parse is refused, the running one is kept
     setp = ros.client(SetParameters, f"{ns}/marker_localizer/set_parameters")

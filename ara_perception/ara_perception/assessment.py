@@ -163,8 +163,7 @@ def assess(points: np.ndarray, params: AssessorParams | None = None,
         tm.lap('voxel')
         planes = plane.extract_planes(down, p.ransac_distance_threshold, p.ransac_iterations,
                                       p.ransac_seed, p.plane_max_planes,
-                                      p.plane_min_remaining_ratio,
-                                      min(p.plane_min_inliers, max(3, down.shape[0])))
+                                      p.plane_min_remaining_ratio, p.plane_min_inliers)
         tm.lap('planes')
     except plane.PlaneError as exc:
         out.reason = f'no plane: {exc}'

@@ -91,7 +91,8 @@ def rasterize(uv: np.ndarray, cell: float, fill_cells: int = 2) -> Raster:
         raise FootholdError('plane coordinates contain NaN/inf')
     pad = 2
     lo = uv.min(axis=0) - pad * cell
-    cr = np.rint((uv - lo) / cell).astype(np.int64)
+    # all offsets are positive: truncation of x + 0.5 rounds (cheaper than np.rint)
+    cr = ((uv - lo) * (1.0 / cell) + 0.5).astype(np.int64)
     w, h = cr.max(axis=0) + pad + 1
     if w * h > 4e7:
         raise FootholdError(f'raster of {h} x {w} cells too large (cell {cell} m)')
@@ -256,8 +257,8 @@ def find_foothold(uv: np.ndarray, length: float, width: float, cell: float = 0.0
     tried: list[tuple[np.ndarray, float, float]] = []
     best: tuple[np.ndarray, float, float] | None = None
     for n, (_score, cuv, theta) in enumerate(cands[:max_verify]):
-        if best is not None and n >= 4:
-            break  # the best few coarse yaws decide; more only while none verified
+        if best is not None and n >= 2:
+            break  # the two best coarse yaws decide; more only while none verified
         if scell > r.cell:
             _, cuv = _refine(r, cuv, theta, length, width, 2 * scell)
         clr = rect_clearance(r, cuv, theta, length, width)

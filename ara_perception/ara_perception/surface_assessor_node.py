@@ -21,7 +21,7 @@ from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescr
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
-from rclpy.qos import qos_profile_sensor_data
+from rclpy.qos import QoSProfile, qos_profile_sensor_data
 from sensor_msgs.msg import PointCloud2, PointField
 from std_msgs.msg import ColorRGBA
 from visualization_msgs.msg import Marker, MarkerArray
@@ -190,8 +190,13 @@ class SurfaceAssessorNode(Node):
         self._last_cloud: tuple[np.ndarray, Any] | None = None
         self.pub = self.create_publisher(SurfaceAssessment, 'surface_assessment', 10)
         self.marker_pub = self.create_publisher(MarkerArray, 'surface_markers', 1)
-        self.sub = self.create_subscription(PointCloud2, 'points', self._on_points,
-                                            qos_profile_sensor_data)
+        # sensor-data QoS (best effort, volatile) with a queue of one: when an assessment
+        # takes longer than a camera frame, the next one starts from the newest cloud instead
+        # of working through stale ones
+        qos = QoSProfile(depth=1, reliability=qos_profile_sensor_data.reliability,
+                         durability=qos_profile_sensor_data.durability,
+                         history=qos_profile_sensor_data.history)
+        self.sub = self.create_subscription(PointCloud2, 'points', self._on_points, qos)
         self.srv = self.create_service(AssessSurface, 'assess_surface', self._on_assess)
         self.get_logger().info(
             f'surface_assessor ready: area.method={self.params.area_method}, foot '

@@ -16,7 +16,10 @@ P = AssessorParams()
 CAM = RigidTransform(P.camera_to_base_translation, P.camera_to_base_rotation)
 
 
-def frame(*surfaces, seed=0, **kw):
+def frame(*surfaces, seed=0, full=False, **kw):
+    """A rendered frame: 640 x 480 when ``full``, else 320 x 240 (same view, faster tests)."""
+    if not full:
+        kw = {'width': 320, 'height': 240, 'fx': 285.15, 'fy': 285.15} | kw
     return render_depth(list(surfaces), CAM, rng=np.random.default_rng(seed), **kw)
 
 
@@ -38,7 +41,7 @@ def _check_foot_on(a, z, params=P):
 
 
 def test_flat_standing_surface_is_mobile():
-    a = assess(frame(base_surface(Shape([(-0.5, -2, 3, 2)]))))
+    a = assess(frame(base_surface(Shape([(-0.5, -2, 3, 2)])), full=True))
     assert (a.plane_available, a.area_available, a.height_available) == (True, True, True)
     assert a.switch_value and a.mode == 'mobile'
     assert a.plane.height_difference == pytest.approx(0.0, abs=0.005)

@@ -37,10 +37,10 @@ STEP = _frame(base_surface(Shape([(-0.5, -2, 0.2, 2)])),
 
 
 class Rig:
-    def __init__(self, ros):
+    def __init__(self, ros, prefix=''):
         self.ros = ros
-        self.pub = ros.publisher(PointCloud2, 'points', qos_profile_sensor_data)
-        self.out = ros.collector(SurfaceAssessment, 'surface_assessment', 10)
+        self.pub = ros.publisher(PointCloud2, prefix + 'points', qos_profile_sensor_data)
+        self.out = ros.collector(SurfaceAssessment, prefix + 'surface_assessment', 10)
         ros.wait_for_subscribers(self.pub)
         self.out.wait_for_publishers()
 
@@ -62,9 +62,19 @@ class Rig:
         return found[0]
 
 
-@pytest.fixture
-def node(launch_node):
-    return launch_node('surface_assessor', params_file=CONFIG)
+@pytest.fixture(scope='module')
+def node(ros):
+    """One node process for the tests that share it (starting one costs seconds)."""
+    from ara_harness.process import NodeProcess
+
+    proc = NodeProcess('surface_assessor', params_file=CONFIG)
+    try:
+        wait_until(lambda: proc.alive() and ('surface_assessor', '/') in
+                   ros.node.get_node_names_and_namespaces(), 20, interval=0.05,
+                   message='surface_assessor did not come up')
+        yield proc
+    finally:
+        proc.stop()
 
 
 def test_floor_is_mobile_and_step_is_inchworm(ros, node):
@@ -87,8 +97,6 @@ def test_floor_is_mobile_and_step_is_inchworm(ros, node):
 
 def test_service_and_markers(ros, node):
     cli = ros.client(AssessSurface, 'assess_surface')
-    r = ros.call(cli, AssessSurface.Request())
-    assert not r.success and r.assessment.mode == SurfaceAssessment.HOLD  # nothing received
     markers = ros.collector(MarkerArray, 'surface_markers', 10)
     rig = Rig(ros)
     wait_until(lambda: markers.subscription.get_publisher_count() > 0, 10)
@@ -120,8 +128,8 @@ def test_bad_clouds_hold_and_the_node_survives(ros, node):
     assert node.alive()
 
 
-def _set(ros, name, value: ParameterValue):
-    cli = ros.client(SetParameters, '/surface_assessor/set_parameters')
+def _set(ros, name, value: ParameterValue, node='/surface_assessor'):
+    cli = ros.client(SetParameters, f'{node}/set_parameters')
     req = SetParameters.Request(parameters=[Parameter(name=name, value=value)])
     return ros.call(cli, req).results[0]
 
@@ -137,22 +145,30 @@ def test_parameters_refused_and_accepted(ros, node):
                                                      double_value=0.1))
     assert ok.successful
     rig = Rig(ros)
-    m = rig.send(pointcloud2_msg(STEP, 'camera_depth_optical_frame', height=240),
-                 lambda m: True)
-    assert m.mode == SurfaceAssessment.MOBILE  # the 7 cm step is now within tolerance
+    try:
+        m = rig.send(pointcloud2_msg(STEP, 'camera_depth_optical_frame', height=240),
+                     lambda m: m.mode == SurfaceAssessment.MOBILE)
+        assert m.height_difference == pytest.approx(-0.07, abs=0.006)  # now within tolerance
+    finally:  # the node is shared by the module's tests
+        _set(ros, 'height.tolerance', ParameterValue(type=ParameterType.PARAMETER_DOUBLE,
+                                                     double_value=P.height_tolerance))
 
 
 def test_absurd_params_file_holds_with_the_reason_then_recovers(ros, launch_node, tmp_path):
     bad = tmp_path / 'bad.yaml'
-    bad.write_text('surface_assessor:\n  ros__parameters:\n    foot:\n      length: -0.5\n')
-    proc = launch_node('surface_assessor', params_file=bad)
-    rig = Rig(ros)
+    bad.write_text('/**:\n  ros__parameters:\n    foot:\n      length: -0.5\n')
+    proc = launch_node('surface_assessor', name='bad_assessor', params_file=bad,
+                       remaps={'points': 'bad/points', 'surface_assessment': 'bad/surface_assessment',
+                               'assess_surface': 'bad/assess_surface'})
+    r = ros.call(ros.client(AssessSurface, 'bad/assess_surface'), AssessSurface.Request())
+    assert not r.success and r.assessment.mode == SurfaceAssessment.HOLD  # nothing received
+    rig = Rig(ros, prefix='bad/')
     m = rig.send(pointcloud2_msg(FLOOR, 'camera_depth_optical_frame', height=240),
                  lambda m: True)
     assert m.mode == SurfaceAssessment.HOLD and 'parameter error' in m.reason
     assert 'foot.length' in m.reason and proc.alive()
     ok = _set(ros, 'foot.length', ParameterValue(type=ParameterType.PARAMETER_DOUBLE,
-                                                double_value=0.24))
+                                                double_value=0.24), node='/bad_assessor')
     assert ok.successful
     m = rig.send(pointcloud2_msg(FLOOR, 'camera_depth_optical_frame', height=240),
                  lambda m: m.mode == SurfaceAssessment.MOBILE)

@@ -347,11 +347,11 @@ class FakeArduino:
         self._link_down_until = 0.0
         self.trace = trace
         self.links_opened = 0
+        self._dev_ms = 0
 
     # ---- lifecycle -------------------------------------------------------------------------
     def start(self) -> FakeArduino:
         self._open_pty()
-        self._t0 = time.monotonic()
         self._thread = threading.Thread(target=self._run, name='fake-arduino', daemon=True)
         self._thread.start()
         return self
@@ -479,7 +479,9 @@ class FakeArduino:
             tick += 1
 
     def _now_ms(self) -> int:
-        return int((time.monotonic() - self._t0) * 1000)
+        # Device time: the ticks actually run. When the machine starves this thread the fake
+        # skips ticks, and its clock (t_ms, the watchdog) slows with its control, as simavr's does.
+        return self._dev_ms
 
     def _read(self, now: float) -> None:
         if self._master < 0:
@@ -496,6 +498,7 @@ class FakeArduino:
     def _tick(self, tick: int, sub: int) -> None:
         fw, plant = self.fw, self.plant
         now_ms = tick * p.PID_PERIOD_US // 1000
+        self._dev_ms = now_ms
         # Sample the sensors as the firmware's ADC does, then run its PID, then the plant.
         for f, a in zip(fw.feet, plant.arrays):
             f.dist = [pl.counts_to_um(pl.adc_counts(a.sensor_mv(s, plant.rng))) for s in range(2)]

@@ -305,18 +305,22 @@ class Ack:
 
     @property
     def ok(self) -> bool:
+        """The command was accepted."""
         return self.status == ACK_OK
 
     @property
     def reason(self) -> str:
+        """The status in words (``'interlock'``, ``'fault'``, ...)."""
         return ACK_NAMES.get(self.status, f'status {self.status}')
 
 
 def encode_ack(a: Ack) -> bytes:
+    """Payload of ``MSG_ACK``."""
     return bytes((a.seq & 0xFF, a.msg_type & 0xFF, a.status & 0xFF, a.detail & 0xFF))
 
 
 def decode_ack(payload: bytes) -> Ack:
+    """Unpack an ``MSG_ACK`` payload; raises :class:`ProtocolError` on a wrong length."""
     if len(payload) != ACK_LEN:
         raise ProtocolError(f'ack payload of {len(payload)} bytes, expected {ACK_LEN}')
     return Ack(payload[0], payload[1], payload[2], payload[3])
@@ -324,22 +328,27 @@ def decode_ack(payload: bytes) -> Ack:
 
 @dataclass(frozen=True)
 class HelloReply:
+    """The firmware's answer to HELLO: its protocol version, watchdog and telemetry period."""
+
     version: int
     watchdog_ms: int
     telemetry_period_ms: int
 
 
 def encode_hello_reply(h: HelloReply) -> bytes:
+    """Payload of ``MSG_HELLO_REPLY``."""
     return struct.pack('<BHB', h.version, h.watchdog_ms, h.telemetry_period_ms)
 
 
 def decode_hello_reply(payload: bytes) -> HelloReply:
+    """Unpack a ``MSG_HELLO_REPLY`` payload; raises :class:`ProtocolError` on a wrong length."""
     if len(payload) != HELLO_REPLY_LEN:
         raise ProtocolError(f'hello reply of {len(payload)} bytes, expected {HELLO_REPLY_LEN}')
     return HelloReply(*struct.unpack('<BHB', payload))
 
 
 def encode_hello(version: int = PROTO_VERSION) -> bytes:
+    """Payload of ``MSG_HELLO``: the host's protocol version."""
     return bytes((version & 0xFF,))
 
 
@@ -355,6 +364,7 @@ def encode_set_magnet(foot: int, mode: int, setpoint_um: int = SETPOINT_DEFAULT)
 
 
 def decode_set_magnet(payload: bytes) -> tuple[int, int, int]:
+    """(foot, mode, setpoint_um) of a ``MSG_SET_MAGNET`` payload."""
     if len(payload) != 4:
         raise ProtocolError(f'set_magnet payload of {len(payload)} bytes, expected 4')
     return struct.unpack('<BBH', payload)
@@ -369,12 +379,14 @@ def encode_set_wheels(mrad_s: tuple[int, int, int, int]) -> bytes:
 
 
 def decode_set_wheels(payload: bytes) -> tuple[int, int, int, int]:
+    """FL FR RL RR wheel speeds [mrad/s] of a ``MSG_SET_WHEELS`` payload."""
     if len(payload) != 8:
         raise ProtocolError(f'set_wheels payload of {len(payload)} bytes, expected 8')
     return struct.unpack('<4h', payload)
 
 
 def encode_param_set(pid: int, value: float) -> bytes:
+    """Payload of ``MSG_PARAM_SET`` / ``MSG_PARAM_VALUE``: id and float32 value."""
     return struct.pack('<Bf', pid, value)
 
 
@@ -386,6 +398,7 @@ def decode_param(payload: bytes) -> tuple[int, float]:
 
 
 def encode_param_get(pid: int) -> bytes:
+    """Payload of ``MSG_PARAM_GET``."""
     return bytes((pid & 0xFF,))
 
 

@@ -189,6 +189,8 @@ def test_interlock_in_the_c_controller(lib):
         assert lib.host_foot_command(a, b, p.MODE_TOUCHED, p.SETPOINT_DEFAULT) == p.ACK_OK
         assert lib.host_foot_command(a, b, 7, p.SETPOINT_DEFAULT) == p.ACK_BAD_ARG
         assert lib.host_foot_command(a, b, p.MODE_UNTOUCHED, 9000) == p.ACK_BAD_ARG
+        lib.foot_set_dist(b, 0, p.DIST_INVALID)  # one sensor off the steel is not on a surface
+        assert lib.host_foot_command(a, b, p.MODE_UNTOUCHED, p.SETPOINT_DEFAULT) == p.ACK_INTERLOCK
         lib.foot_set_dist(b, 10, 5000)
         assert lib.host_foot_command(a, b, p.MODE_UNTOUCHED, p.SETPOINT_DEFAULT) == p.ACK_OK
         # an uncommanded array is never driven

@@ -183,3 +183,22 @@ def test_link_drop_and_return(device, client, make_client):
         assert t.feet[0].mode == p.MODE_TOUCHED
     finally:
         c2.close()
+
+
+def test_wheel_loops_encoders_and_imu(device, client):
+    client.hello()
+    rest = client.wait_telemetry(lambda t: True, 1.0)
+    assert abs(rest.accel_cm_s2[2] - 981) <= 20 and abs(rest.gyro_z_mrad_s) <= 30
+    assert not rest.faults & p.FAULT_IMU
+    # turn on the spot: left wheels backwards, right forwards, 3 rad/s
+    assert client.command(p.MSG_SET_WHEELS, p.encode_set_wheels((-3000, 3000, -3000, 3000))).ok
+    t0 = client.wait_telemetry(lambda t: t.t_ms >= rest.t_ms + 500, 2.0)
+    t1 = client.wait_telemetry(lambda t: t.t_ms >= t0.t_ms + 500, 2.0)
+    dt = (t1.t_ms - t0.t_ms) / 1000.0
+    rate = [(b - a) / dt for a, b in zip(t0.encoders, t1.encoders)]
+    expected = 3.0 * p.ENCODER_CPR / (2 * 3.141592653589793)  # counts/s at 3 rad/s
+    for k, sign in enumerate((-1, 1, -1, 1)):
+        assert abs(rate[k] - sign * expected) <= 0.1 * expected, rate  # the velocity loop holds 3 rad/s
+    # yaw rate = r (wR - wL) / track = 0.05 * 6 / 0.3 = 1 rad/s
+    assert abs(t1.gyro_z_mrad_s - 1000) <= 100, t1.gyro_z_mrad_s
+    assert client.command(p.MSG_SET_WHEELS, p.encode_set_wheels((0, 0, 0, 0))).ok

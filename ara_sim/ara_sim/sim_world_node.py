@@ -67,7 +67,7 @@ class SimWorldParams:
     camera__noise__rgb_noise: float = 2.0
     camera_to_base__translation: list[float] = field(default_factory=lambda: [0.25, 0.0, 0.40])
     camera_to_base__rotation: list[float] = field(
-        default_factory=lambda: [-0.6532815, 0.6532815, -0.2705981, 0.2705981])  # looking ahead, 45 deg down
+        default_factory=lambda: [-0.6272114, 0.6272114, -0.3265056, 0.3265056])  # looking ahead, 35 deg down
     base__rate_hz: float = 50.0
     base__track_width: float = 0.30
     base__wheel_radius: float = 0.05
@@ -299,17 +299,17 @@ class SimWorldNode(Node):
 
     def _on_set_parameters(self, params) -> SetParametersResult:
         candidate = replace(self.params)
-        for prm in params:
-            attr = _attr(prm.name)
-            if not hasattr(candidate, attr):
-                continue
-            value = prm.value
-            if isinstance(getattr(candidate, attr), list):
-                value = [float(v) for v in (value or [])]
-            setattr(candidate, attr, value)
         try:
+            for prm in params:
+                attr = _attr(prm.name)
+                if not hasattr(candidate, attr):
+                    continue
+                value = prm.value
+                if isinstance(getattr(candidate, attr), list):
+                    value = [float(v) for v in (value or [])]
+                setattr(candidate, attr, value)
             candidate.validate()
-        except (CameraError, DriveError, GeometryError, ValueError) as exc:
+        except (CameraError, DriveError, GeometryError, ValueError, TypeError) as exc:
             names = ", ".join(f"{p.name}={p.value!r}" for p in params)
             self.get_logger().warning(f"refused parameter update {names}: {exc}")
             return SetParametersResult(successful=False, reason=str(exc))

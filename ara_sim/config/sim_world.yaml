@@ -27,7 +27,7 @@ sim_world:
     # --- extrinsic: camera optical frame -> base_link, p_base = R p_cam + t (same names as perception)
     camera_to_base:
       translation: [0.25, 0.0, 0.40]                          # [m]
-      rotation: [-0.6532815, 0.6532815, -0.2705981, 0.2705981]  # [qx, qy, qz, qw]: ahead, 45 deg down
+      rotation: [-0.6272114, 0.6272114, -0.3265056, 0.3265056]  # [qx, qy, qz, qw]: ahead, 35 deg down
 
     # --- base: wheel plant --------------------------------------------------------------------
     base:

@@ -14,7 +14,7 @@ def test_check_markers_render_and_errors(tmp_path, capsys):
     assert main(["markers", "two_slabs"]) == 0
     doc = yaml.safe_load(capsys.readouterr().out)
     assert doc["frame"] == "world" and [m["id"] for m in doc["markers"]] == [0, 1, 2]
-    np.testing.assert_allclose(doc["markers"][2]["position"], [1.10, 0.0, 0.45])
+    np.testing.assert_allclose(doc["markers"][2]["position"], [1.30, 0.0, 0.45])
     png = tmp_path / "f.png"
     assert main(["render", "ibeam", "-o", str(png), "--seed", "1"]) == 0
     rgb = cv2.imread(str(png))

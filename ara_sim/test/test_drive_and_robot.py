@@ -63,9 +63,9 @@ def test_bad_commands_refused_without_changing_state(vl, vr, dt):
 def test_robot_drives_and_stalls_at_the_edge():
     world = load_world(resolve_world("step_down"))
     robot = SimRobot(world, IDEAL)
-    results = [robot.drive(0.2, 0.2, 0.02) for _ in range(300)]  # 1.2 m asked, the edge is 0.43 m away
+    results = [robot.drive(0.2, 0.2, 0.02) for _ in range(300)]  # 1.2 m asked, the edge is 0.73 m away
     x = robot.T_world_base[0, 3]
-    assert 0.40 < x <= 0.43  # front wheels (0.17 m ahead) stop on the steel
+    assert 0.70 < x <= 0.73  # front wheels (0.17 m ahead) stop on the steel
     assert results[-1].blocked.startswith("edge") and not results[-1].moved
     assert robot.base.v_left == 0.0 and robot.wheels_on_steel().all()
     assert robot.T_world_base[2, 3] == pytest.approx(0.0)
@@ -90,21 +90,21 @@ def test_teleport_onto_the_wall_snaps_and_refuses_the_air():
     # Foot on the wall: base z = wall normal (-x), x up the wall; 1 cm off the plane, slightly tilted.
     R = np.stack([[0, 0, 1], [0, -1, 0], [-1, 0, 0]], axis=1).astype(float)
     tilt = quat_to_matrix([0, 0, math.sin(math.radians(4) / 2), math.cos(math.radians(4) / 2)])
-    s = robot.teleport(make_transform(tilt @ R, [1.09, 0.0, 0.35]))
+    s = robot.teleport(make_transform(tilt @ R, [1.29, 0.0, 0.35]))
     assert s.name == "wall" and robot.surface.name == "wall"
     np.testing.assert_allclose(robot.T_world_base[:3, 2], [-1, 0, 0], atol=1e-12)
-    assert robot.T_world_base[0, 3] == pytest.approx(1.10)
+    assert robot.T_world_base[0, 3] == pytest.approx(1.30)
     before = robot.T_world_base.copy()
-    for bad, msg in ((make_transform(R, [0.8, 0.0, 0.5]), "no surface plane"),  # in the air
-                     (make_transform(R, [1.10, 0.0, 0.65]), "not over its steel"),  # the cut-out
-                     (make_transform(np.eye(3), [1.10, 0.0, 0.35]), "deg off its normal"),
+    for bad, msg in ((make_transform(R, [1.0, 0.0, 0.5]), "no surface plane"),  # in the air
+                     (make_transform(R, [1.30, 0.0, 0.65]), "not over its steel"),  # the cut-out
+                     (make_transform(np.eye(3), [1.30, 0.0, 0.35]), "deg off its normal"),
                      (np.full((4, 4), np.nan), "finite")):
         with pytest.raises(OffSurfaceError, match=msg):
             robot.teleport(bad)
         np.testing.assert_array_equal(robot.T_world_base, before)
     # Driving on the wall now integrates in the wall's plane: "forward" is up.
     robot.drive(0.1, 0.1, 1.0)
-    assert robot.T_world_base[2, 3] == pytest.approx(0.45) and robot.T_world_base[0, 3] == pytest.approx(1.10)
+    assert robot.T_world_base[2, 3] == pytest.approx(0.45) and robot.T_world_base[0, 3] == pytest.approx(1.30)
 
 
 def test_extrinsic_maps_camera_points_to_base():

@@ -48,17 +48,17 @@ def test_publishes_an_organized_cloud_consistent_with_the_world(ros, launch_node
     info = infos.wait_for(1)[0]
     assert info.k[0] == pytest.approx(570.3) and info.k[2] == pytest.approx(319.5) and info.width == 640
     # Into the world through the ground truth and the extrinsic: every point lies on the floor
-    # (z = 0) or the wall (x = 1.10) within the depth noise.
+    # (z = 0) or the wall (x = 1.30) within the depth noise.
     T_world_base = pose_T(poses.wait_for(1)[0])
     assert poses.messages[0].header.frame_id == "world"
     p = SimWorldParams()
     T = T_world_base @ extrinsic_transform(p.camera_to_base__translation, p.camera_to_base__rotation)
     pts = xyz[finite].astype(float)
     world = pts @ T[:3, :3].T + T[:3, 3]
-    off = np.minimum(np.abs(world[:, 2]), np.abs(world[:, 0] - 1.10))
+    off = np.minimum(np.abs(world[:, 2]), np.abs(world[:, 0] - 1.30))
     sigma = 1.425e-3 * pts[:, 2] ** 2
     assert np.mean(off < 5 * sigma + 1e-4) > 0.999
-    assert np.sum(np.abs(world[:, 0] - 1.10) < 5 * sigma) > 1000  # the wall is in view
+    assert np.sum(np.abs(world[:, 0] - 1.30) < 5 * sigma) > 1000  # the wall is in view
 
 
 def test_drives_on_cmd_vel_teleports_and_refuses_bad_updates(ros, launch_node):
@@ -70,12 +70,12 @@ def test_drives_on_cmd_vel_teleports_and_refuses_bad_updates(ros, launch_node):
     cmd = ros.publisher(Twist, "cmd_vel")
     ros.wait_for_subscribers(cmd)
     twist = Twist()
-    twist.linear.x = 0.2
+    twist.linear.x = 0.5
 
     def x_now():
         return poses.messages[-1].pose.position.x
 
-    # Drive forward: the base moves along +x, then stalls at the step's edge (front wheels at 0.60 m).
+    # Drive forward: the base moves along +x, then stalls at the step's edge (front wheels at 0.90 m).
     def drive_until(pred, timeout):
         def step():
             cmd.publish(twist)
@@ -85,7 +85,7 @@ def test_drives_on_cmd_vel_teleports_and_refuses_bad_updates(ros, launch_node):
     drive_until(lambda: x_now() > 0.15, 10)
     drive_until(lambda: any(s.values and "edge" in dict((v.key, v.value) for v in s.values)["blocked"]
                             for d in diags.messages for s in d.status), 15)
-    assert 0.40 < x_now() <= 0.431 and abs(poses.messages[-1].pose.position.z) < 1e-9
+    assert 0.70 < x_now() <= 0.731 and abs(poses.messages[-1].pose.position.z) < 1e-9
     # A stale command stops the wheels (cmd_timeout 0.5 s): the pose settles.
     x_stop = x_now()
     twist.linear.x = -0.2
@@ -103,11 +103,11 @@ def test_drives_on_cmd_vel_teleports_and_refuses_bad_updates(ros, launch_node):
     ros.wait_for_subscribers(setp)
     target = PoseStamped()
     target.header.frame_id = "world"
-    target.pose.position.x, target.pose.position.z = 1.0, -0.05
+    target.pose.position.x, target.pose.position.z = 1.3, -0.05
     target.pose.orientation.w = 1.0
     setp.publish(target)
     wait_until(lambda: abs(poses.messages[-1].pose.position.z + 0.07) < 1e-9, 5)
-    assert poses.messages[-1].pose.position.x == pytest.approx(1.0)
+    assert poses.messages[-1].pose.position.x == pytest.approx(1.3)
     # In the air: refused, the pose stays.
     target.pose.position.z = 0.5
     setp.publish(target)

@@ -9,35 +9,36 @@ seed: 11
 surfaces:
   - name: deck
     normal: [0, 0, 1]
-    vertices: [[-0.45, -0.50, 0.0], [0.55, -0.50, 0.0], [0.55, 0.50, 0.0], [-0.45, 0.50, 0.0]]
+    vertices: [[-0.45, -0.50, 0.0], [0.85, -0.50, 0.0], [0.85, 0.50, 0.0], [-0.45, 0.50, 0.0]]
     rust:
-      - circle: {center: [0.25, 0.20, 0.0], radius: 0.04}
+      - circle: {center: [0.40, 0.20, 0.0], radius: 0.04}
+      - polygon: [[0.62, -0.12, 0.0], [0.74, -0.16, 0.0], [0.78, -0.05, 0.0], [0.66, -0.02, 0.0]]
   - name: flange_top
     normal: [0, 0, 1]
-    vertices: [[0.65, -0.80, -0.05], [1.01, -0.80, -0.05], [1.01, 0.80, -0.05], [0.65, 0.80, -0.05]]
+    vertices: [[0.95, -0.80, -0.05], [1.31, -0.80, -0.05], [1.31, 0.80, -0.05], [0.95, 0.80, -0.05]]
     holes:
-      - circle: {center: [0.675, -0.45, -0.05], radius: 0.011, segments: 20}
-      - circle: {center: [0.675, -0.15, -0.05], radius: 0.011, segments: 20}
-      - circle: {center: [0.675, 0.15, -0.05], radius: 0.011, segments: 20}
-      - circle: {center: [0.675, 0.45, -0.05], radius: 0.011, segments: 20}
-      - circle: {center: [0.985, -0.45, -0.05], radius: 0.011, segments: 20}
-      - circle: {center: [0.985, -0.15, -0.05], radius: 0.011, segments: 20}
-      - circle: {center: [0.985, 0.15, -0.05], radius: 0.011, segments: 20}
-      - circle: {center: [0.985, 0.45, -0.05], radius: 0.011, segments: 20}
+      - circle: {center: [0.975, -0.45, -0.05], radius: 0.011, segments: 20}
+      - circle: {center: [0.975, -0.15, -0.05], radius: 0.011, segments: 20}
+      - circle: {center: [0.975, 0.15, -0.05], radius: 0.011, segments: 20}
+      - circle: {center: [0.975, 0.45, -0.05], radius: 0.011, segments: 20}
+      - circle: {center: [1.285, -0.45, -0.05], radius: 0.011, segments: 20}
+      - circle: {center: [1.285, -0.15, -0.05], radius: 0.011, segments: 20}
+      - circle: {center: [1.285, 0.15, -0.05], radius: 0.011, segments: 20}
+      - circle: {center: [1.285, 0.45, -0.05], radius: 0.011, segments: 20}
     rust:
-      - polygon: [[0.72, -0.30, -0.05], [0.90, -0.34, -0.05], [0.94, -0.22, -0.05], [0.76, -0.18, -0.05]]
-      - circle: {center: [0.85, 0.30, -0.05], radius: 0.05}
+      - polygon: [[1.02, -0.30, -0.05], [1.20, -0.34, -0.05], [1.24, -0.22, -0.05], [1.06, -0.18, -0.05]]
+      - circle: {center: [1.15, 0.30, -0.05], radius: 0.05}
   - name: flange_edge          # the flange's front edge face (15 mm thick plate)
     normal: [-1, 0, 0]
-    vertices: [[0.65, -0.80, -0.065], [0.65, 0.80, -0.065], [0.65, 0.80, -0.05], [0.65, -0.80, -0.05]]
+    vertices: [[0.95, -0.80, -0.065], [0.95, 0.80, -0.065], [0.95, 0.80, -0.05], [0.95, -0.80, -0.05]]
   - name: web_front
     normal: [-1, 0, 0]
-    vertices: [[0.824, -0.80, -0.435], [0.824, 0.80, -0.435], [0.824, 0.80, -0.065], [0.824, -0.80, -0.065]]
+    vertices: [[1.124, -0.80, -0.435], [1.124, 0.80, -0.435], [1.124, 0.80, -0.065], [1.124, -0.80, -0.065]]
     rust:
-      - circle: {center: [0.824, 0.0, -0.30], radius: 0.06}
+      - circle: {center: [1.124, 0.0, -0.30], radius: 0.06}
   - name: flange_bottom
     normal: [0, 0, 1]
-    vertices: [[0.65, -0.80, -0.435], [0.824, -0.80, -0.435], [0.824, 0.80, -0.435], [0.65, 0.80, -0.435]]
+    vertices: [[0.95, -0.80, -0.435], [1.124, -0.80, -0.435], [1.124, 0.80, -0.435], [0.95, 0.80, -0.435]]
 markers:
   - {id: 5, surface: deck, center: [0.48, 0.15, 0.0], size: 0.08}
   - {id: 6, surface: deck, center: [0.48, -0.15, 0.0], size: 0.08}

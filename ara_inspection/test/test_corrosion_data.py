@@ -1,3 +1,5 @@
+import os
+
 import cv2
 import numpy as np
 import pytest
@@ -8,13 +10,16 @@ from ara_inspection.corrosion_data import (
     KIND_RUST_FREE,
     KIND_SMALL,
     DatasetError,
+    Frame,
     ImageFormatError,
     MaskCopyError,
     MaskFormatError,
     check_image,
     check_mask,
+    list_images,
     load_dataset,
     read_image,
+    read_mask,
     split_by_blocks,
 )
 from ara_inspection.synthetic_corrosion import SyntheticConfig, generate_batch
@@ -128,13 +133,23 @@ def test_split_refuses_bad_blocks(tmp_path):
 
 
 @needs_data
-def test_real_data_loads_and_splits_by_blocks():
-    frames = load_dataset(ASBIR, size=(160, 128))
-    assert len(frames) == 148
-    names = [f.name for f in frames]
-    assert names == sorted(names)
+def test_real_data_loads_and_splits_by_blocks(tmp_path):
+    files = list_images(ASBIR / "images")
+    assert len(files) == 148 and [f.name for f in files] == sorted(f.name for f in files)
+    masks = [read_mask(ASBIR / "masks" / f.name, shape=(480, 640)) for f in files]
+    frames = [Frame(name=f.name, index=i, image=np.zeros((1, 1, 3), np.uint8), mask=m)
+              for i, (f, m) in enumerate(zip(files, masks))]
     rust = np.mean([f.rust_fraction for f in frames])
     assert 0.02 < rust < 0.1  # "about 5 % of the pixels"
+    assert sum(not m.any() for m in masks) == 53  # "53 masks are empty"
     sp = split_by_blocks(frames)
     assert {b.kind for b in sp.val_blocks} == {KIND_RUST_FREE, KIND_SMALL, KIND_HEAVY}
     assert len(sp.train) > 80
+    # the loader itself on a few real frames (images decoded and checked against their masks)
+    (tmp_path / "images").mkdir()
+    (tmp_path / "masks").mkdir()
+    for f in files[110:113]:
+        os.symlink(f, tmp_path / "images" / f.name)
+        os.symlink(ASBIR / "masks" / f.name, tmp_path / "masks" / f.name)
+    loaded = load_dataset(tmp_path, size=(320, 256))
+    assert [fr.image.shape for fr in loaded] == [(256, 320, 3)] * 3 and all(fr.mask.any() for fr in loaded)

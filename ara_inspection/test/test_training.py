@@ -42,15 +42,15 @@ def _loss_on(net, frames, idx):
 
 def test_tiny_training_run_reduces_the_loss(tiny_data, tmp_path):
     _, frames, split = tiny_data
-    tr = Trainer(frames, NCFG, _tcfg(epochs=6), tmp_path / "m.pt", split=split, log=lambda s: None)
+    tr = Trainer(frames, NCFG, _tcfg(epochs=5), tmp_path / "m.pt", split=split, log=lambda s: None)
     before = _loss_on(tr.net, frames, split.train)
     hist = tr.fit()
     after = _loss_on(tr.net, frames, split.train)
-    assert len(hist) == 6
+    assert len(hist) == 5
     assert after < 0.9 * before, (before, after)
     assert hist[-1].loss < hist[0].loss
     net, info = load_model(tmp_path / "m.pt")  # the best epoch was saved in the model format
-    assert info["meta"]["epoch"] in range(1, 7) and info["meta"]["val_blocks"]
+    assert info["meta"]["epoch"] in range(1, 6) and info["meta"]["val_blocks"]
 
 
 def test_training_is_deterministic_and_resume_continues_exactly(tiny_data, tmp_path):

@@ -92,11 +92,13 @@ class IKSolver:
         max_iterations: iterations per seed before a restart. 12 measured best on 1500 random poses:
             converging seeds need a median of 8, and slow seeds are better restarted than continued
             (99.9th percentile of total iterations 550 at 12, 1360 at 30, 2660 at 60).
-        timeout: [s] default wall-clock budget of one ``solve``.
+        timeout: [s] default budget of one ``solve``.
+        clock: the clock of the budget: wall time (default) or e.g. ``time.process_time`` (CPU time, for
+            benchmarks on a shared machine).
     """
 
     def __init__(self, model: ArmModel, position_tolerance: float = 1e-4, rotation_tolerance: float = 1e-3,
-                 max_iterations: int = 12, timeout: float = 0.05):
+                 max_iterations: int = 12, timeout: float = 0.05, clock=time.perf_counter):
         if position_tolerance <= 0 or rotation_tolerance <= 0 or max_iterations < 1 or timeout <= 0:
             raise ValueError("IK tolerances, iterations and timeout must be positive")
         self.model = model
@@ -105,6 +107,7 @@ class IKSolver:
         self.rotation_tolerance = rotation_tolerance
         self.max_iterations = max_iterations
         self.timeout = timeout
+        self.clock = clock
         self._lo = list(self.chain.lower)
         self._hi = list(self.chain.upper)
         self._mid = [0.5 * (a + b) for a, b in zip(self._lo, self._hi)]
@@ -164,7 +167,7 @@ class IKSolver:
             raise ValueError(f"yaw_tolerance {yaw_tolerance} < 0")
         rng = rng or random.Random()
         budget = self.timeout if timeout is None else timeout
-        t0 = time.perf_counter()
+        t0 = self.clock()
         targets = [target, _flip_target(target)] if accept_flip else [target]
         q0 = list(self._mid) if seed is None else [float(v) for v in self.model.clamp(np.asarray(seed, float))]
         restarts = 0
@@ -179,8 +182,8 @@ class IKSolver:
             iters += n
             if ok:
                 return IKResult(np.array(q), perr, rerr, yaw if yaw_tolerance > 0 else 0.0, iters, restarts,
-                                time.perf_counter() - t0, k == 1)
-            if time.perf_counter() - t0 > budget:
+                                self.clock() - t0, k == 1)
+            if self.clock() - t0 > budget:
                 raise IKError(
                     f"no IK solution in {budget * 1e3:.0f} ms ({restarts + 1} seeds; best position error "
                     f"{perr * 1e3:.1f} mm, rotation error {math.degrees(rerr):.1f} deg)"
@@ -199,13 +202,13 @@ class IKSolver:
         them again). Returns the solutions found (possibly none).
         """
         rng = rng or random.Random()
-        t0 = time.perf_counter()
+        t0 = self.clock()
         out: list[IKResult] = []
         seen: list[np.ndarray] = []  # every distinct solution, accepted or not
         first = True
         idle = 0
         while len(out) < count and idle < patience:
-            left = timeout - (time.perf_counter() - t0)
+            left = timeout - (self.clock() - t0)
             if left <= 0:
                 break
             idle += 1

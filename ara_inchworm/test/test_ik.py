@@ -14,7 +14,8 @@ M = default_model()
 
 
 def test_restarting_solver_solves_random_reachable_poses_better_than_newton():
-    ik = IKSolver(M)
+    # A generous budget: this asserts the solve rate; time is the benchmark's business (the machine is shared).
+    ik = IKSolver(M, timeout=0.5)
     newton = NewtonIK(M)
     rng = np.random.default_rng(11)
     r = random.Random(11)
@@ -35,7 +36,7 @@ def test_restarting_solver_solves_random_reachable_poses_better_than_newton():
             newton_ok += 1
         except IKError:
             pass
-    assert ok >= 297  # >= 99 %
+    assert ok >= 299  # >= 99.6 %
     assert newton_ok < ok - 30  # the single-seed baseline fails far more often on this chain
 
 

@@ -50,7 +50,7 @@ def test_inspect_cli_scores_heavy_rust_frames(tmp_path, capsys):
 
 @needs_data
 def test_inspect_cli_rust_free_frames_call_almost_nothing_rust(tmp_path, capsys):
-    img_dir, mask_dir = _link_subset(tmp_path, range(78, 83))  # rust-free validation block
+    img_dir, mask_dir = _link_subset(tmp_path, range(74, 83))  # the rust-free validation block
     rc, res = _run(capsys, [str(img_dir), "--masks", str(mask_dir), "--json"])
     assert rc == 0
     assert res["defect_fraction"] < 0.001  # the must: <= 0.1 % of a rust-free surface called rust

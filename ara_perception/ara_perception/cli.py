@@ -49,32 +49,48 @@ def _print(a: Assessment, as_json: bool) -> None:
     print('timing [ms]: ' + ', '.join(f'{k} {v:.1f}' for k, v in j['timing_ms'].items()))
 
 
+def _plane_frame(a: Assessment):
+    """2-D axes on the target plane (u: base x projected onto it) so tilted planes and walls
+    are drawn undistorted."""
+    import numpy as np
+
+    n = np.asarray(a.plane.normal, dtype=float)
+    ref = np.array([1.0, 0, 0]) if abs(n[0]) < 0.9 else np.array([0, 0, 1.0])
+    u = ref - (ref @ n) * n
+    u /= np.linalg.norm(u)
+    v = np.cross(n, u)
+    c = np.asarray(a.plane.centroid, dtype=float)
+    return lambda p: np.stack([(np.asarray(p) - c) @ u, (np.asarray(p) - c) @ v], axis=-1)
+
+
 def plot(a: Assessment, path: str) -> None:
-    """Top view (base_link x-y) of the target plane, boundary, rectangles and foot."""
+    """The target plane seen along its normal: inliers, boundary, rectangles tried, foot."""
     import matplotlib
 
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(figsize=(7, 6))
-    if a.inlier_points is not None:
-        p = a.inlier_points
-        ax.scatter(p[:, 0], p[:, 1], s=0.3, c='0.6', label='plane inliers')
-    if a.boundary_points is not None and len(a.boundary_points):
-        b = a.boundary_points
-        ax.scatter(b[:, 0], b[:, 1], s=6, c='tab:blue', label='boundary (Alg. 1)')
-    for r in a.candidate_rects:
-        c = r[:4]
-        ax.plot(*zip(*[*c[:, :2], c[0, :2]]), lw=0.8, c='tab:orange')
-    if a.foot_corners is not None:
-        c = a.foot_corners
-        ax.plot(*zip(*[*c[:, :2], c[0, :2]]), lw=2.0, c='tab:red', label='foot')
-        ax.plot(*a.foot_position[:2], 'r+', ms=12)
+    if a.plane is not None:
+        to2d = _plane_frame(a)
+        if a.inlier_points is not None:
+            p = to2d(a.inlier_points)
+            ax.scatter(p[:, 0], p[:, 1], s=0.3, c='0.6', label='plane inliers')
+        if a.boundary_points is not None and len(a.boundary_points):
+            b = to2d(a.boundary_points)
+            ax.scatter(b[:, 0], b[:, 1], s=6, c='tab:blue', label='boundary (Alg. 1)')
+        for r in a.candidate_rects:
+            c = to2d(r[:4])
+            ax.plot(*zip(*[*c, c[0]]), lw=0.8, c='tab:orange')
+        if a.foot_corners is not None:
+            c = to2d(a.foot_corners)
+            ax.plot(*zip(*[*c, c[0]]), lw=2.0, c='tab:red', label='foot')
+            ax.plot(*to2d(a.foot_position), 'r+', ms=12)
+        ax.legend(loc='best', fontsize=7)
     ax.set_aspect('equal')
-    ax.set_xlabel('base x [m]')
-    ax.set_ylabel('base y [m]')
+    ax.set_xlabel('plane u [m] (base x projected)')
+    ax.set_ylabel('plane v [m]')
     ax.set_title(f'{a.mode}: {a.reason}'[:90], fontsize=8)
-    ax.legend(loc='best', fontsize=7)
     fig.savefig(path, dpi=120)
     plt.close(fig)
 

@@ -16,7 +16,7 @@ def _plate(rng, n, lx=0.5, ly=0.4, noise=0.002):
     return np.c_[uv, rng.normal(0, noise, n)]
 
 
-@settings(max_examples=25, deadline=None)
+@settings(max_examples=25, deadline=None, database=None)
 @given(st.integers(0, 10_000), st.integers(50, 1500), st.floats(0.01, 0.08))
 def test_matches_the_literal_algorithm(seed, n, alpha):
     rng = np.random.default_rng(seed)

@@ -14,6 +14,7 @@ setup(
         ("share/" + package_name + "/config", glob("config/*.yaml")),
         ("share/" + package_name + "/config/sim", glob("config/sim/*.yaml")),
         ("share/" + package_name + "/launch", glob("launch/*.launch.py")),
+        ("share/" + package_name + "/data/sample_bag", glob("data/sample_bag/*")),
     ],
     install_requires=["setuptools"],
     zip_safe=True,

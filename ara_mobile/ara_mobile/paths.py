@@ -79,6 +79,7 @@ class Path:
         self._u_list = self._u.tolist()
         self._heading_list = self._heading.tolist()
         self._nseg = len(self._len)
+        self._kd = None  # lazily built sample tree for distance()
         self._ax = np.ascontiguousarray(self._a[:, 0])
         self._ay = np.ascontiguousarray(self._a[:, 1])
         self._ux = np.ascontiguousarray(self._u[:, 0])
@@ -160,19 +161,53 @@ class Path:
         )
 
     def distance(self, xy) -> np.ndarray | float:
-        """Unsigned distance of one point (or an (M, 2) array of points) to the whole path."""
+        """Unsigned distance of one point (or an (M, 2) array of points) to the whole path.
+
+        Exact, and fast for long trajectories: a KD-tree over samples every ``h`` along the path
+        gives an upper bound u; the nearest path point lies within h / 2 of a sample of its own
+        segment, so only segments with a sample within u + h / 2 need the exact test.
+        """
+        from scipy.spatial import cKDTree
+
         q = np.asarray(xy, dtype=float)
         single = q.ndim == 1
         q = np.atleast_2d(q)
-        out = np.empty(len(q))
-        # chunked so that long paths times many points stay within a few MB
-        for j in range(0, len(q), 256):
-            qq = q[j:j + 256]
-            r = qq[:, None, :] - self._a[None, :, :]
-            t = np.clip(np.einsum("mnk,nk->mn", r, self._u), 0.0, self._len[None, :])
-            p = self._a[None, :, :] + t[:, :, None] * self._u[None, :, :]
-            out[j:j + 256] = np.sqrt(np.min(np.sum((qq[:, None, :] - p) ** 2, axis=2), axis=1))
+        if self._kd is None:
+            h = max(self.length / 20000.0, 0.01)
+            pts, ids = [], []
+            for i in range(self._nseg):
+                n = int(math.ceil(self._len[i] / h)) + 1
+                f = np.linspace(0.0, 1.0, n)
+                pts.append(self._a[i] + f[:, None] * self._d[i])
+                ids.append(np.full(n, i))
+            self._kd = (cKDTree(np.vstack(pts)), np.concatenate(ids), h)
+        tree, ids, h = self._kd
+        u, _ = tree.query(q)
+        out = np.full(len(q), np.inf)
+        close = np.flatnonzero(u < 10.0 * h)  # trajectories: nearly all; a handful of candidates each
+        if len(close):
+            near = tree.query_ball_point(q[close], u[close] + 0.5 * h + 1e-12)
+            rows = np.concatenate([np.full(len(n), k) for k, n in zip(close, near)])
+            segs = ids[np.concatenate([np.asarray(n, dtype=int) for n in near])]
+            pair = np.unique(rows * self._nseg + segs)
+            rows, segs = pair // self._nseg, pair % self._nseg
+            out_close = self._seg_distance(q[rows], segs)
+            np.minimum.at(out, rows, out_close)
+        far = np.flatnonzero(u >= 10.0 * h)
+        for j in range(0, len(far), 128):  # brute force, chunked, per coordinate
+            k = far[j:j + 128]
+            rx = q[k, 0][:, None] - self._ax[None, :]
+            ry = q[k, 1][:, None] - self._ay[None, :]
+            t = np.clip(rx * self._ux + ry * self._uy, 0.0, self._len)
+            ex, ey = rx - t * self._ux, ry - t * self._uy
+            out[k] = np.sqrt(np.min(ex * ex + ey * ey, axis=1))
         return float(out[0]) if single else out
+
+    def _seg_distance(self, q: np.ndarray, segs: np.ndarray) -> np.ndarray:
+        r = q - self._a[segs]
+        t = np.clip(np.sum(r * self._u[segs], axis=1), 0.0, self._len[segs])
+        e = r - t[:, None] * self._u[segs]
+        return np.sqrt(np.sum(e * e, axis=1))
 
     def corners(self, min_turn: float) -> list[float]:
         """Arc lengths of the vertices where the direction turns by more than ``min_turn`` [rad]."""

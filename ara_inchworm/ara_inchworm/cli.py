@@ -16,6 +16,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import random
 import sys
 import time
@@ -79,6 +80,7 @@ def _stats(rows, key) -> dict:
     solv = [r for r in rows if r["solvable"]]
     ok = [r for r in solv if r[key]["success"]]
     times = [r[key]["time"] for r in solv]
+    cpu = [r[key]["cpu"] for r in solv]
     lengths = [r[key]["length"] for r in ok]
     return {
         "scenarios": len(rows),
@@ -87,6 +89,9 @@ def _stats(rows, key) -> dict:
         "median_time_s": float(np.median(times)) if times else None,
         "p95_time_s": float(np.percentile(times, 95)) if times else None,
         "mean_path_length_rad": float(np.mean(lengths)) if lengths else None,
+        # The machine is shared: CPU time next to the wall-clock planning time.
+        "median_cpu_time_s": float(np.median(cpu)) if cpu else None,
+        "p95_cpu_time_s": float(np.percentile(cpu, 95)) if cpu else None,
         "invalid_trajectories": sum(1 for r in rows if r[key]["invalid"]),
     }
 
@@ -106,15 +111,17 @@ def run_benchmark(n: int, seed: int, progress=None) -> dict:
         for key, kwargs in (("full", {}),
                             ("rrtconnect_once", dict(goal_count=1, attempts=1, try_direct=False, check_approach=False,
                                                      attempt_time=1.0))):
+            c0 = time.process_time()
             res = full.plan(scene, start, target, seed=rng.randrange(1 << 30), **kwargs)
+            cpu = time.process_time() - c0
             invalid = False
             length = 0.0
             if res.success:
                 errs = validate_jump(model, scene, res.trajectory, target, start)
                 invalid = bool(errs)
                 length = res.trajectory.path_length()
-            row[key] = {"success": res.success and not invalid, "time": res.planning_time_s, "length": length,
-                        "invalid": invalid, "reason": res.reason}
+            row[key] = {"success": res.success and not invalid, "time": res.planning_time_s, "cpu": cpu,
+                        "length": length, "invalid": invalid, "reason": res.reason}
         solvable = row["full"]["success"] or row["rrtconnect_once"]["success"]
         if not solvable:  # a path found by either is proof; otherwise the long reference run decides
             ref = full.plan(scene, start, target, seed=rng.randrange(1 << 30), **_ref_kwargs(full))
@@ -131,6 +138,7 @@ def run_benchmark(n: int, seed: int, progress=None) -> dict:
         out[key] = s
     out["kinds"] = {k: sum(1 for r in rows if r["kind"] == k) for k in sorted({r["kind"] for r in rows})}
     out["seed"] = seed
+    out["load_average"] = os.getloadavg()[0]
     return out
 
 

@@ -84,7 +84,7 @@ class PlannerParams:
     magnet_timeout_s: float = 10.0
     arm_timeout_margin_s: float = 5.0
     arm_goal_tolerance: float = 0.02
-    joint_states_timeout_s: float = 2.0
+    joint_states_timeout_s: float = 3.0
 
     def validate(self) -> PlannerParams:
         if self.sequence not in ("two_step", "full"):
@@ -243,11 +243,17 @@ class InchwormPlannerNode(Node):
                                 else int(msg.level), msg.message)
 
     def _current_physical(self) -> np.ndarray:
-        with self._lock:
-            q, t = self._joints, self._joints_time
-        if q is None or time.monotonic() - t > self.params.joint_states_timeout_s:
-            raise GoalError("no recent joint_states from the arm driver")
-        return q.copy()
+        """The latest joints; waits up to joint_states_timeout_s for a fresh message (a goal may arrive
+        before the driver is discovered)."""
+        deadline = time.monotonic() + self.params.joint_states_timeout_s
+        while True:
+            with self._lock:
+                q, t = self._joints, self._joints_time
+            if q is not None and time.monotonic() - t <= self.params.joint_states_timeout_s:
+                return q.copy()
+            if time.monotonic() > deadline:
+                raise GoalError("no recent joint_states from the arm driver")
+            time.sleep(0.02)
 
     # ---- frames ---------------------------------------------------------------------------------------
     def _to_model(self, q_phys, standing: int) -> np.ndarray:

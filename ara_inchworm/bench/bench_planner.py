@@ -16,13 +16,15 @@ def main() -> None:
     seed = int(sys.argv[2]) if len(sys.argv) > 2 else 0
     res = run_benchmark(n, seed)
     print(f"{n} random jump scenarios, seed {seed}: {res['kinds']}")
-    print(f"{'method':16s} {'success':>8s} {'hard':>8s} {'median':>8s} {'p95':>8s} {'path':>7s} {'invalid':>7s}")
+    print(f"load average at the end: {res['load_average']:.1f} (2 cores, shared)")
+    print(f"{'method':16s} {'success':>8s} {'hard':>8s} {'median':>8s} {'p95':>8s} {'medCPU':>8s} {'p95CPU':>8s} "
+          f"{'path':>7s} {'invalid':>7s}")
     for key in ("full", "rrtconnect_once"):
         s = res[key]
         h = s["hard"]
         print(f"{key:16s} {100 * (s['success_rate'] or 0):7.1f}% {100 * (h['success_rate'] or 0):7.1f}% "
-              f"{s['median_time_s']:7.3f}s {s['p95_time_s']:7.3f}s {s['mean_path_length_rad'] or 0:6.2f} "
-              f"{s['invalid_trajectories']:7d}")
+              f"{s['median_time_s']:7.3f}s {s['p95_time_s']:7.3f}s {s['median_cpu_time_s']:7.3f}s "
+              f"{s['p95_cpu_time_s']:7.3f}s {s['mean_path_length_rad'] or 0:6.2f} {s['invalid_trajectories']:7d}")
     f, o = res["full"], res["rrtconnect_once"]
     print(f"solvable {f['solvable']} of {f['scenarios']}, hard {f['hard']['solvable']}")
     print(f"ratio success full/once: {(f['success_rate'] or 0) / max(o['success_rate'] or 0, 1e-9):.3f}x; "

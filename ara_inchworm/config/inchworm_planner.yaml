@@ -21,4 +21,4 @@ inchworm_planner:
     magnet_timeout_s: 10.0           # [s] one set_magnet_mode call
     arm_timeout_margin_s: 5.0        # [s] beyond a trajectory's duration
     arm_goal_tolerance: 0.02         # [rad] joint_states this close to the end = done
-    joint_states_timeout_s: 2.0      # [s] joint_states older than this = unknown joints
+    joint_states_timeout_s: 3.0      # [s] joint_states older than this = unknown joints (waited for once)

@@ -62,7 +62,7 @@ def test_worm_bench_json_keys():
     for key in ("full", "rrtconnect_once"):
         s = out[key]
         for k in ("success_rate", "median_time_s", "p95_time_s", "mean_path_length_rad", "scenarios", "solvable",
-                  "hard"):
+                  "median_cpu_time_s", "hard"):
             assert k in s
         assert s["scenarios"] == 2
         for k in ("success_rate", "median_time_s", "p95_time_s", "mean_path_length_rad", "scenarios", "solvable"):

@@ -87,6 +87,16 @@ def test_converges_from_lateral_and_heading_offsets(offset, heading):
     assert r.final_error_m < 0.012
 
 
+def test_picks_the_path_up_where_the_robot_is_not_where_it_was():
+    # the robot starts (or is pushed) 0.8 m along a 2 m line, beyond the projection window: the
+    # window slides forward each step (in order: a coverage path is never skipped across a loop)
+    path = Path([[0, 0], [2.0, 0]])
+    r = run_tracking(path, "mixed_pid", RunConfig(seed=1), start_pose=(0.8, 0.03, 0.0))
+    assert r.completed
+    assert np.min(r.trajectory[:, 0]) > 0.79  # never drove back to the start
+    assert r.time_s < 1.2 * 1.2 / 0.1 + 2.0
+
+
 def test_target_behind_turns_on_the_spot_or_reverses():
     path = Path([[0, 0], [1.0, 0]])
     tr = MixedPidTracker()

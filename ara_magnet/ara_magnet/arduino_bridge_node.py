@@ -47,6 +47,10 @@ class BridgeParams:
     reconnect_backoff_max: float = 2.0
     diagnostics_period: float = 1.0
     imu_frame_id: str = 'base_link'
+    magnet_kp: float = 40.0
+    magnet_ki: float = 10.0
+    magnet_kd: float = 0.0
+    magnet_tilt_kp: float = 60.0
 
 
 _RANGES = {
@@ -61,7 +65,14 @@ _RANGES = {
     'reconnect_backoff_min': (0.01, 10.0),
     'reconnect_backoff_max': (0.01, 60.0),
     'diagnostics_period': (0.1, 60.0),
+    'magnet_kp': (0.0, 1000.0),          # the firmware accepts 0..1000
+    'magnet_ki': (0.0, 1000.0),
+    'magnet_kd': (0.0, 1000.0),
+    'magnet_tilt_kp': (0.0, 1000.0),
 }
+# Node parameter -> firmware parameter id: pushed on every (re)connect and on change.
+_FW_PARAMS = {'magnet_kp': p.PARAM_KP, 'magnet_ki': p.PARAM_KI, 'magnet_kd': p.PARAM_KD,
+              'magnet_tilt_kp': p.PARAM_TILT_KP}
 _DESCRIPTIONS = {
     'port': 'serial device or symlink (e.g. the link of ara-fake-arduino)',
     'baud': 'serial baud rate',
@@ -76,6 +87,10 @@ _DESCRIPTIONS = {
     'reconnect_backoff_max': '[s] longest reconnect delay (doubling backoff)',
     'diagnostics_period': '[s] diagnostics publication period',
     'imu_frame_id': 'frame of the imu message',
+    'magnet_kp': '[PWM/mm] array distance PID proportional gain (lab: 40)',
+    'magnet_ki': '[PWM/(mm s)] integral gain (lab: 10)',
+    'magnet_kd': '[PWM/(mm/s)] derivative gain, on the measurement (lab: 0)',
+    'magnet_tilt_kp': '[PWM/mm] tilt correction from the two side sensors',
 }
 _READ_ONLY = {'port', 'baud', 'reconnect_backoff_min', 'reconnect_backoff_max'}
 
@@ -132,6 +147,7 @@ class ArduinoBridgeNode(Node):
         self._twist_time = 0.0
         self._link_event = ''
         self._lock = threading.Lock()
+        self._gains_pending = True   # pushed from an executor thread, never the link's reader
 
         self.create_subscription(Twist, 'cmd_vel', self._on_cmd_vel, 10)
         self.create_service(SetMagnetMode, 'set_magnet_mode', self._on_set_magnet,
@@ -166,6 +182,8 @@ class ArduinoBridgeNode(Node):
         self.bridge.geom = self._geometry()
         self.bridge.stale_s = cand.telemetry_stale
         self.link.cfg.heartbeat_period_s = cand.wheel_refresh_period
+        if any(prm.name in _FW_PARAMS for prm in plist):
+            self._gains_pending = True
         self._wheel_timer.timer_period_ns = int(cand.wheel_refresh_period * 1e9)
         self._diag_timer.timer_period_ns = int(cand.diagnostics_period * 1e9)
         return SetParametersResult(successful=True)
@@ -175,6 +193,7 @@ class ArduinoBridgeNode(Node):
         with self._lock:
             self._link_event = why
         if up:
+            self._gains_pending = True  # a rebooted or replaced board has its own defaults
             self.get_logger().info(f'link up: {why}')
         else:
             self.get_logger().warning(f'link down: {why} (reconnecting with backoff)')
@@ -234,7 +253,23 @@ class ArduinoBridgeNode(Node):
         self._send_wheels()
 
     def _refresh_wheels(self) -> None:
+        if self._gains_pending and self.link.connected:
+            self._push_gains()
         self._send_wheels()
+
+    def _push_gains(self) -> None:
+        """Send the magnet PID gains to the firmware and read them back."""
+        self._gains_pending = False
+        for name, pid in _FW_PARAMS.items():
+            value = float(getattr(self.params, name))
+            try:
+                self.link.set_param(pid, value)
+            except LinkError as exc:
+                self.get_logger().warning(f'could not set firmware {name}={value}: {exc}; retrying')
+                self._gains_pending = True
+                return
+        self.get_logger().info('firmware gains set: ' + ', '.join(
+            f'{n}={getattr(self.params, n):g}' for n in _FW_PARAMS))
 
     def _send_wheels(self) -> None:
         if not self.link.connected:

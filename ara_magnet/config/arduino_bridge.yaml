@@ -15,6 +15,10 @@ arduino_bridge:
     # --- magnets ---
     magnet_timeout: 5.0             # [s] default wait for a mode to be reached
     telemetry_stale: 0.5            # [s] older telemetry -> the host interlock refuses releases
+    magnet_kp: 40.0                 # [PWM/mm] distance PID, pushed to the firmware on connect (lab: 40)
+    magnet_ki: 10.0                 # [PWM/(mm s)] (lab: 10)
+    magnet_kd: 0.0                  # [PWM/(mm/s)] derivative on the measurement (lab: 0)
+    magnet_tilt_kp: 60.0            # [PWM/mm] tilt correction from the side sensors' difference
     # --- outputs ---
     diagnostics_period: 1.0         # [s]
     imu_frame_id: base_link

@@ -138,6 +138,11 @@ def test_reconnect_and_parameter_refusal(ros, fake, bridge):
     assert not r.successful and r.reason
     r = set_param('track_width', 0.35)
     assert r.successful
+    # magnet gains reach the firmware (PARAM_SET) on change; an out-of-range one is refused
+    assert not set_param('magnet_kp', -5.0).successful
+    assert set_param('magnet_kp', 55.0).successful
+    wait_until(lambda: fake.fw.gains.kp == 55.0, 5.0, message='gain never reached the firmware')
+    assert fake.fw.gains.ki == 10.0
     # a faster diagnostics period takes effect at once
     r = set_param('diagnostics_period', 0.2)
     assert r.successful

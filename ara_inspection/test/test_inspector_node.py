@@ -167,3 +167,10 @@ def test_drops_frames_when_behind_and_says_so(ros, launch_node, io):
     stamps = [_stamp(m.header) for m in cols["summary"].messages]
     assert stamps == sorted(stamps)  # no stale frame inspected after a newer one
     assert proc.alive()
+
+
+def test_missing_model_stops_the_node_with_a_clear_error(launch_node, tmp_path):
+    proc = launch_node("inspector", params={"model_path": str(tmp_path / "missing.pt"), "log_dir": ""}, wait=False)
+    wait_until(lambda: not proc.alive(), 30, message="the node kept running without a model")
+    assert proc.proc.returncode == 2
+    assert "cannot start" in proc.output() and "no such model file" in proc.output()

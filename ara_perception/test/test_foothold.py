@@ -8,6 +8,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from ara_perception.area import paper_area_check
 from ara_perception.boundary import boundary_indices
@@ -129,3 +131,24 @@ def test_bad_input():
         find_foothold(np.zeros((5, 2)), -1, W)
     fh, _ = find_foothold(np.zeros((50, 2)), L, W)   # all points in one spot
     assert fh is None
+
+
+
+@settings(max_examples=15, deadline=None, database=None)
+@given(st.integers(0, 2**31 - 1))
+def test_random_shapes_never_give_an_unsafe_foot(seed):
+    """Random plates with holes and a slot, turned at random: a returned foot lies wholly on
+    the shape (checked against the analytic shape at 1 mm)."""
+    rng = np.random.default_rng(seed)
+    s, t = rng.uniform(0.3, 0.7), rng.uniform(0.3, 0.7)
+    holes = [(rng.uniform(0, s), rng.uniform(0, t), rng.uniform(0.01, 0.08))
+             for _ in range(int(rng.integers(0, 4)))]
+    g = rng.uniform(0.3 * s, 0.7 * s)
+    cut = [(g, -0.1, g + rng.uniform(0.008, 0.05), rng.uniform(0.05, t + 0.1))]
+    shape = Shape([(0, 0, s, t)], circles=holes, cutouts=cut)
+    yaw = rng.uniform(0, math.pi)
+    uv = sample_uv(shape, rng, spacing=rng.uniform(0.0015, 0.003), yaw=yaw)
+    fh, _ = find_foothold(uv, L, W)
+    if fh is not None:
+        local = unrotate(fh.center_uv, yaw)[0]
+        assert _off_surface(GroundTruth(shape), local, fh.yaw - yaw) == 0.0

@@ -25,7 +25,8 @@ What the paper leaves out and a robot needs (each a comment where it is done):
 - Anti-windup: each integrator is clamped and frozen while its loop (or a wheel) is saturated.
 - Output limits that keep the commanded curvature: when a wheel would exceed its speed limit both
   wheel speeds are scaled by the same factor, so the robot slows down on the same arc instead of
-  leaving it (clipping one wheel alone changes omega / v and throws the robot off the path).
+  leaving it (clipping one wheel alone changes omega / v and throws the robot off the path); the
+  yaw-rate limit likewise scales v and omega together.
 - Arrival tolerance on the path end (and an overshoot test so a robot that passes the end point
   by a few millimetres does not turn round to reach it).
 """
@@ -188,7 +189,8 @@ class MixedPidTracker:
         self.path: Path | None = None
         self.speed = 0.0
         self._dist_pid = Pid(self.p.distance_gains, 0.0, self.p.max_speed)
-        self._head_pid = Pid(self.p.heading_gains, -self.p.max_yaw_rate, self.p.max_yaw_rate)
+        # unbounded here: the yaw-rate limit is applied with v, keeping the curvature (step)
+        self._head_pid = Pid(self.p.heading_gains, -math.inf, math.inf)
         self._stops: list[float] = []
         self.reset()
 
@@ -295,8 +297,15 @@ class MixedPidTracker:
         # --- loop 2: heading error -> yaw rate
         # (integrator frozen while the mixer saturated a wheel last step: anti-windup on the actuator)
         omega, _ = self._head_pid.step(alpha, dt, freeze_integral=self._wheel_saturated or self._turning)
+        # yaw-rate limit on the same arc: scale v with omega (clipping omega alone would widen it)
+        yaw_sat = abs(omega) > p.max_yaw_rate
+        if yaw_sat:
+            k = p.max_yaw_rate / abs(omega)
+            v *= k
+            omega *= k
         # --- mixer
         vl, vr, v_out, w_out, sat = mix(direction * v, omega, p.track_width, p.max_wheel_speed)
+        sat = sat or yaw_sat
         self._wheel_saturated = sat
         out.v, out.omega, out.v_left, out.v_right, out.saturated = v_out, w_out, vl, vr, sat
         out.mode = "turn" if self._turning else "track"

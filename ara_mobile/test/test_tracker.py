@@ -135,6 +135,15 @@ def test_speed_and_wheel_limits_hold():
     assert v.max() <= 0.12 + 1e-9
     # at the wheel limit the robot slows down on the same arc: still on the circle
     assert r.rms_cross_track_m < 0.005
+    # a yaw-rate limit keeps the arc too: omega / v unchanged, both scaled
+    tr = MixedPidTracker(TrackerParams(max_yaw_rate=0.2))
+    tr.set_path(Path([[0, 0], [0.5, 0], [0.5, 0.01], [1.0, 0.3]]), 0.1)
+    out = tr.step(0.0, 0.005, 0.3, 0.02)
+    free = MixedPidTracker()
+    free.set_path(Path([[0, 0], [0.5, 0], [0.5, 0.01], [1.0, 0.3]]), 0.1)
+    ref = free.step(0.0, 0.005, 0.3, 0.02)
+    assert abs(ref.omega) > 0.2 and abs(out.omega) == pytest.approx(0.2)
+    assert out.omega / out.v == pytest.approx(ref.omega / ref.v)
 
 
 def test_ideal_plant_tracks_a_circle_exactly():

@@ -153,6 +153,21 @@ def test_plan_only_returns_a_trajectory_and_markers(ros, stack, magnets):
     bad = InchwormJump.Goal(moving_foot=FRONT, target_foot_pose=target("camera_link", 0.3))
     accepted, res = ros.send_goal(client, bad)
     assert accepted and not res.result.success and "camera_link" in res.result.message
+    accepted, _ = ros.send_goal(client, InchwormJump.Goal(moving_foot=7, target_foot_pose=target("foot_rear", 0.3)))
+    assert not accepted
+    # Parameter updates are checked: a bogus sequence and an out-of-range offset are refused.
+    params = ros.client(SetParameters, "/inchworm_planner/set_parameters")
+    req = SetParameters.Request(parameters=[Parameter(
+        name="sequence", value=ParameterValue(type=ParameterType.PARAMETER_STRING, string_value="bogus"))])
+    r1 = ros.call(params, req).results[0]
+    assert not r1.successful and "sequence" in r1.reason
+    seven = ParameterValue(type=ParameterType.PARAMETER_DOUBLE_ARRAY, double_array_value=[1.0] * 7)
+    req = SetParameters.Request(parameters=[Parameter(name="obstacles", value=seven)])
+    r2 = ros.call(params, req).results[0]
+    assert not r2.successful and "10 numbers" in r2.reason
+    req = SetParameters.Request(parameters=[Parameter(
+        name="attempt_time", value=ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=1.0))])
+    assert ros.call(params, req).results[0].successful
 
 
 def test_lead_and_follow_steps_move_the_feet_and_sequence_the_magnets(ros, stack, magnets):

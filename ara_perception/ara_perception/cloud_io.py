@@ -108,13 +108,35 @@ def cloud_from_pointcloud2(fields: Any, data: bytes | bytearray | memoryview | n
     else:  # padded rows: drop the padding of every row first
         rows = buf[: height * row_step].reshape(height, row_step)[:, : width * point_step]
         rec = np.frombuffer(np.ascontiguousarray(rows).tobytes(), dtype=dt, count=n)
-    pts = np.empty((n, 3), dtype=np.float64)
+    return Cloud(structured_to_xyz(rec), width, height)
+
+
+#: PointCloud2-compatible record of one point (float32 x, y, z, 4 bytes padding: point_step 16)
+XYZ_DTYPE = np.dtype({'names': ['x', 'y', 'z'], 'formats': ['<f4'] * 3, 'offsets': [0, 4, 8],
+                      'itemsize': 16})
+
+
+def xyz_to_structured(points: np.ndarray) -> np.ndarray:
+    """``(N, 3)`` -> structured array of :data:`XYZ_DTYPE` (the PointCloud2 memory layout)."""
+    pts = np.asarray(points)
+    if pts.ndim != 2 or pts.shape[1] != 3:
+        raise CloudFormatError(f'points must be (N, 3), got shape {pts.shape}')
+    rec = np.zeros(pts.shape[0], dtype=XYZ_DTYPE)
+    rec['x'], rec['y'], rec['z'] = pts[:, 0], pts[:, 1], pts[:, 2]
+    return rec
+
+
+def structured_to_xyz(rec: np.ndarray) -> np.ndarray:
+    """Any structured array with x, y, z fields (any numeric types) -> ``(N, 3)`` float64."""
+    names = rec.dtype.names or ()
+    for axis in 'xyz':
+        if axis not in names:
+            raise CloudFormatError(f'structured array has no {axis!r} field (fields: {names})')
+    out = np.empty((rec.shape[0], 3), dtype=np.float64)
     for i, axis in enumerate('xyz'):
         col = rec[axis]
-        if col.ndim > 1:
-            col = col[:, 0]
-        pts[:, i] = col
-    return Cloud(pts, width, height)
+        out[:, i] = col[:, 0] if col.ndim > 1 else col
+    return out
 
 
 def cloud_from_msg(msg: Any) -> Cloud:
@@ -139,9 +161,7 @@ def pointcloud2_fields(points: np.ndarray, height: int = 1,
         width = n // max(height, 1) if n else 0
     if width * height != n:
         raise CloudFormatError(f'{n} points do not make a {height} x {width} cloud')
-    rec = np.zeros(n, dtype=np.dtype({'names': ['x', 'y', 'z'], 'formats': ['<f4'] * 3,
-                                      'offsets': [0, 4, 8], 'itemsize': 16}))
-    rec['x'], rec['y'], rec['z'] = pts[:, 0], pts[:, 1], pts[:, 2]
+    rec = xyz_to_structured(pts)
     return {
         'fields': [Field('x', 0, FLOAT32, 1), Field('y', 4, FLOAT32, 1),
                    Field('z', 8, FLOAT32, 1)],

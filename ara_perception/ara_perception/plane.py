@@ -86,7 +86,13 @@ def voxel_downsample(points: np.ndarray, voxel_size: float) -> np.ndarray:
     """Open3D voxel-grid downsample (centroid per voxel); ``voxel_size <= 0`` returns a copy."""
     if voxel_size <= 0 or points.shape[0] == 0:
         return np.array(points, dtype=np.float64)
-    return np.asarray(to_o3d(points).voxel_down_sample(float(voxel_size)).points)
+    extent = float(np.ptp(points, axis=0).max())
+    if extent / voxel_size > 2**30:  # Open3D's voxel index would overflow
+        raise PlaneError(f'cloud spans {extent:.3g} m: too large for a {voxel_size} m voxel grid')
+    try:
+        return np.asarray(to_o3d(points).voxel_down_sample(float(voxel_size)).points)
+    except RuntimeError as exc:  # Open3D reports its errors as RuntimeError
+        raise PlaneError(f'voxel grid failed: {exc}') from exc
 
 
 def fit_plane(points: np.ndarray, sensor_origin=(0.0, 0.0, 0.0)) -> Plane:
@@ -127,7 +133,10 @@ def extract_planes(points: np.ndarray, distance_threshold: float, iterations: in
         if planes and rest.shape[0] <= min_remaining_ratio * n0:
             break
         o3d.utility.random.seed(int(seed))  # reproducible RANSAC
-        _, idx = to_o3d(rest).segment_plane(float(distance_threshold), 3, int(iterations))
+        try:
+            _, idx = to_o3d(rest).segment_plane(float(distance_threshold), 3, int(iterations))
+        except RuntimeError as exc:  # Open3D reports its errors as RuntimeError
+            raise PlaneError(f'RANSAC failed: {exc}') from exc
         idx = np.asarray(idx, dtype=np.int64)
         if idx.size < max(3, min_inliers):
             break

@@ -143,6 +143,18 @@ def test_bad_clouds_hold_with_a_reason(pts, why):
     assert a.foot_position is None and 'total' in a.timing_ms
 
 
+@pytest.mark.parametrize('kind', ['huge', 'tiny', 'plane_huge', 'int'])
+def test_absurd_geometry_holds_with_a_reason(kind):
+    rng = np.random.default_rng(0)
+    pts = {'huge': rng.uniform(-1e8, 1e8, (5000, 3)),
+           'tiny': rng.normal(0, 1e-9, (5000, 3)) + [0, 0, 0.6],
+           'plane_huge': np.c_[rng.uniform(-1e4, 1e4, (5000, 2)), np.zeros(5000)],
+           'int': np.ones((100, 3), dtype=int)}[kind]
+    wide = from_dict({'passthrough.min': [-1e9] * 3, 'passthrough.max': [1e9] * 3})
+    a = assess(pts, wide)
+    assert a.mode == 'hold' and a.reason and a.foot_position is None
+
+
 def test_nan_and_inf_are_dropped_and_counted_not_used():
     pts = frame(base_surface(Shape([(-0.5, -2, 3, 2)])), dropout=0.0)
     pts[::7] = np.nan

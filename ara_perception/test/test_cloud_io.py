@@ -11,7 +11,7 @@ import pytest
 from ara_perception.cloud_io import (FLOAT32, FLOAT64, UINT8, CloudFormatError, Field,
                                      cloud_from_msg, cloud_from_pointcloud2, finite_points,
                                      load_cloud, lzf_decompress, pointcloud2_fields, read_pcd,
-                                     write_pcd)
+                                     structured_to_xyz, write_pcd, xyz_to_structured)
 
 DATA = Path(__file__).resolve().parents[2].parent / 'shared' / 'data'
 needs_data = pytest.mark.skipif(not DATA.is_dir(), reason='../shared/data not present')
@@ -158,3 +158,16 @@ def test_npy_wrong_shape(tmp_path):
     np.save(tmp_path / 'w.npy', np.zeros((5, 4)))
     with pytest.raises(CloudFormatError, match='N x 3'):
         load_cloud(tmp_path / 'w.npy')
+
+
+def test_structured_roundtrip_and_foreign_layouts():
+    pts = _cloud(20)
+    rec = xyz_to_structured(pts)
+    assert rec.dtype.itemsize == 16 and rec.dtype.names == ('x', 'y', 'z')
+    np.testing.assert_array_equal(structured_to_xyz(rec).astype(np.float32), pts)
+    other = np.zeros(5, dtype=[('intensity', 'u2'), ('z', 'f8'), ('y', 'f8'), ('x', 'f8')])
+    other['x'] = 1
+    other['z'] = 3
+    np.testing.assert_array_equal(structured_to_xyz(other)[0], [1, 0, 3])
+    with pytest.raises(CloudFormatError):
+        structured_to_xyz(np.zeros(3, dtype=[('x', 'f4'), ('y', 'f4')]))

@@ -118,7 +118,8 @@ def test_tracks_a_path_with_a_corner_over_dds(ros, setup):
     x, y, _ = plant.sim.pose
     assert math.hypot(x - 0.3, y - 0.2) < 0.012  # the plant really went there
     assert len(feedback) > 10 and feedback[-1].progress > 0.8
-    assert plant.last_cmd()[1:] == (0.0, 0.0)  # wheels stopped at the end
+    # wheels stopped at the end (the zero twist may arrive just after the result)
+    wait_until(lambda: plant.last_cmd()[1:] == (0.0, 0.0), 2, message="zero twist at the end")
 
 
 def test_stale_odometry_stops_then_cancel(ros, setup):
@@ -156,7 +157,7 @@ def test_enable_disable_invalid_goals_and_parameters(ros, setup):
     assert ros.call(enable, SetBool.Request(data=False)).success
     res = ros.wait(handle.get_result_async(), 10, "result")
     assert res.status == GoalStatus.STATUS_ABORTED and "disabled" in res.result.message
-    assert plant.last_cmd()[1:] == (0.0, 0.0)
+    wait_until(lambda: plant.last_cmd()[1:] == (0.0, 0.0), 2, message="zero twist after disable")
     ok, _ = ros.send_goal(client, _goal([[0, 0], [1, 0]]))
     assert not ok  # rejected while disabled
     assert ros.call(enable, SetBool.Request(data=True)).success

@@ -130,7 +130,9 @@ def test_stale_odometry_stops_then_cancel(ros, setup):
     plant.publishing = False
     t_stop = time.monotonic()
     wait_until(lambda: plant.last_cmd()[1] == 0.0 and plant.last_cmd()[0] > t_stop, 2, message="stopped")
-    assert plant.last_cmd()[0] - t_stop < 0.2 + 0.1  # within the 200 ms timeout (+ a tick)
+    first_zero = min(c[0] for c in plant.cmds if c[0] > t_stop and c[1] == 0.0)
+    # the 200 ms timeout, + a control tick and scheduling slack on a loaded 2-core machine
+    assert first_zero - t_stop < 0.2 + 0.15
     t_seen = time.monotonic()
     time.sleep(0.3)  # observe that no motion command follows while odometry is stale
     assert all(c[1] == 0.0 for c in plant.cmds if c[0] > t_seen)

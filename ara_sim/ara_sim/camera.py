@@ -133,6 +133,26 @@ class VirtualRgbdCamera:
         self._ray_y = np.broadcast_to(self._yn[:, None], (k.height, k.width))
         self._inv_norm = (1.0 / np.sqrt(self._ray_x ** 2 + self._ray_y ** 2 + 1.0)).astype(np.float32)
         self._rgb_noise = None
+        # All textures in one flat table (texel 0 = the background, flags 0), colours packed in
+        # a uint32: the final colour and flag lookups are then one np.take each for the whole
+        # image, instead of a masked gather per surface.
+        self._offsets = []
+        packed, flags = [np.array([0], np.uint32)], [np.zeros(1, np.uint8)]
+        bg = np.zeros(4, np.uint8)
+        bg[:3] = world.background
+        packed[0][:] = bg.view(np.uint32)
+        offset = 1
+        for tex in self.textures:
+            rgba = np.zeros(tex.flags.shape + (4,), np.uint8)
+            rgba[..., :3] = tex.rgb
+            packed.append(rgba.reshape(-1, 4).view(np.uint32).ravel())
+            flags.append(tex.flags.ravel())
+            self._offsets.append(offset)
+            offset += tex.flags.size
+        if offset >= 2**31:
+            raise CameraError(f"{offset} texels do not fit a 32-bit index: use a larger texel_size")
+        self._packed = np.concatenate(packed)
+        self._flags = np.concatenate(flags)
         self._cache = None  # (pose bytes, geometry of that pose)
         self._rings32 = [[r.astype(np.float64) for r in s.rings] for s in world.surfaces]
 
@@ -184,10 +204,11 @@ class VirtualRgbdCamera:
 
         depth = np.full((H, W), np.inf, dtype=np.float32)
         sid = np.full((H, W), -1, dtype=np.int16)
-        shade = np.zeros((H, W), dtype=np.float32)  # |cos| of the incidence angle
-        texel = np.zeros((H, W), dtype=np.int32)  # flat texel index of the visible surface
+        den = np.zeros((H, W), dtype=np.float32)  # n . ray of the visible surface (shading)
+        texel = np.zeros((H, W), dtype=np.int32)  # index into the texel table (0 = background)
+        f32 = np.float32
 
-        for s, tex, rings in zip(self.world.surfaces, self.textures, self._rings32):
+        for s, tex, rings, offset in zip(self.world.surfaces, self.textures, self._rings32, self._offsets):
             box = self._pixel_box((s.to_world(s.outer) @ Rcw.T) + tcw)
             if box is None:
                 continue
@@ -200,50 +221,62 @@ class VirtualRgbdCamera:
             if abs(num) < 1e-9:
                 continue  # the camera lies in the plane: the surface is seen edge-on
             xn, yn = self._xn[c0:c1][None, :], self._yn[r0:r1][:, None]
-            au, av = Rcw @ s.R[:, 0], Rcw @ s.R[:, 1]
+            rows, cols = tex.flags.shape
+            inv = 1.0 / tex.texel
+            # Texel coordinates straight from the ray parameter: fu = ((p - o).u - u0) / texel
+            # with p = t * ray, i.e. t * (ray . u / texel) - (o . u + u0) / texel (and v alike).
+            u_cam, v_cam = Rcw @ s.R[:, 0], Rcw @ s.R[:, 1]  # the surface's axes in the camera frame
+            au, av = u_cam * inv, v_cam * inv
+            ku, kv = f32((o @ u_cam + tex.u0) * inv), f32((o @ v_cam + tex.v0) * inv)
             with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
                 # Rays have d_z = 1, so the ray parameter t is the depth z itself.
-                denom = xn * np.float32(n[0]) + yn * np.float32(n[1]) + np.float32(n[2])
-                t = np.float32(num) / denom
+                denom = (xn * f32(n[0]) + f32(n[2])) + yn * f32(n[1])
+                t = f32(num) / denom
                 d_region = depth[r0:r1, c0:c1]
-                cand = (t > NEAR) & (t < d_region)
+                cand = t > NEAR
+                cand &= t < d_region
                 if not cand.any():
                     continue
-                u = t * (xn * np.float32(au[0]) + yn * np.float32(au[1]) + np.float32(au[2])) - np.float32(o @ au)
-                v = t * (xn * np.float32(av[0]) + yn * np.float32(av[1]) + np.float32(av[2])) - np.float32(o @ av)
-                rows, cols = tex.flags.shape
-                fu = (u - np.float32(tex.u0)) * np.float32(1.0 / tex.texel)
-                fv = (v - np.float32(tex.v0)) * np.float32(1.0 / tex.texel)
-                cand &= (fu >= 0) & (fu < cols) & (fv >= 0) & (fv < rows)
-                # Non-negative here, so truncation is floor; the clip only guards the masked-out NaNs.
-                idx = np.clip(fv.astype(np.int32), 0, rows - 1) * np.int32(cols) + np.clip(
-                    fu.astype(np.int32), 0, cols - 1)
-            f = np.take(tex.flags.ravel(), idx)
-            on = cand & ((f & STEEL) != 0)
-            band = cand & ((f & BAND) != 0)
+                fu = (xn * f32(au[0]) + f32(au[2])) + yn * f32(au[1])
+                fu *= t
+                fu -= ku
+                fv = (xn * f32(av[0]) + f32(av[2])) + yn * f32(av[1])
+                fv *= t
+                fv -= kv
+                # Truncation is floor for the in-range (non-negative) values; negative, NaN and
+                # huge ones become huge as unsigned and fall out of range. The raster has a
+                # one-texel off-steel margin, so (-1, 0) landing in column 0 is harmless.
+                iu = fu.astype(np.int32)
+                iv = fv.astype(np.int32)
+                cand &= iu.view(np.uint32) < cols
+                cand &= iv.view(np.uint32) < rows
+                idx = iv * np.int32(cols)
+                idx += iu
+            f = np.take(tex.flags.ravel(), idx, mode="clip")
+            on = (f & STEEL).view(np.bool_)
+            on &= cand
+            band = (f & BAND) != 0
+            band &= cand
             if band.any():
                 # The boundary crosses these texels: decide them by the exact polygon test.
                 br, bc = np.nonzero(band)
-                uv = np.stack([u[br, bc], v[br, bc]], axis=1).astype(np.float64)
+                uv = np.stack([fu[br, bc].astype(np.float64) * tex.texel + tex.u0,
+                               fv[br, bc].astype(np.float64) * tex.texel + tex.v0], axis=1)
                 on[br, bc] = points_in_rings(uv, rings)
             if not on.any():
                 continue
             np.copyto(d_region, t, where=on)
             sid[r0:r1, c0:c1][on] = s.index
-            np.copyto(shade[r0:r1, c0:c1], np.abs(denom) * self._inv_norm[r0:r1, c0:c1], where=on)
+            np.copyto(den[r0:r1, c0:c1], denom, where=on)
+            idx += np.int32(offset)
             np.copyto(texel[r0:r1, c0:c1], idx, where=on)
 
+        shade = np.abs(den)
+        shade *= self._inv_norm  # |cos| of the incidence angle, 0 where nothing is hit
         hit = sid >= 0
         true_depth = np.where(hit, depth, np.float32(np.nan))
-        rgb = np.empty((H, W, 3), dtype=np.uint8)
-        rgb[:] = self.world.background
-        flags = np.zeros((H, W), dtype=np.uint8)
-        for s, tex in zip(self.world.surfaces, self.textures):
-            mine = sid == s.index
-            if mine.any():
-                ti = texel[mine]
-                rgb[mine] = tex.rgb.reshape(-1, 3)[ti]
-                flags[mine] = tex.flags.ravel()[ti]
+        rgb = np.take(self._packed, texel, mode="clip").view(np.uint8).reshape(H, W, 4)[..., :3]
+        flags = np.take(self._flags, texel, mode="clip")
         # Headlight shading in 8.8 fixed point: ambient + (1 - ambient) |cos|.
         lit = np.where(hit, np.float32(self.ambient) + np.float32(1.0 - self.ambient) * shade, np.float32(1.0))
         rgb16 = ((rgb.astype(np.uint16) * (lit * 256.0).astype(np.uint16)[..., None]) >> 8).astype(np.int16)

@@ -177,29 +177,36 @@ def test_drives_on_measured_wheel_speeds_and_magnet_state(ros, launch_node):
     def state(foot, mode, gap):
         return MagnetState(foot=foot, mode=mode, distance_mm=[gap, gap], on_surface=True)
 
-    def spin(omega, pred, timeout):  # 2 rad/s x 0.05 m = 0.1 m/s
+    front = [MagnetState.TOUCHED, 0.0]
+
+    def spin(velocity, pred, timeout):  # like the bridge: wheel speeds and magnet states keep coming
         def step():
-            wheels.publish(JointState(name=names, position=[0.0] * 4, velocity=[omega] * 4))
+            wheels.publish(JointState(name=names, position=[0.0] * 4, velocity=velocity))
+            mags.publish(state(MagnetState.FRONT, *front))
+            mags.publish(state(MagnetState.REAR, MagnetState.UNTOUCHED, 1.0))
             return pred()
         wait_until(step, timeout, interval=0.05)
 
-    mags.publish(state(MagnetState.FRONT, MagnetState.TOUCHED, 0.0))
-    mags.publish(state(MagnetState.REAR, MagnetState.UNTOUCHED, 1.0))
+    def x_now():
+        return poses.messages[-1].pose.position.x
+
+    def settled():  # the last 5 poses (0.25 s) are the same
+        last = [m.pose.position.x for m in poses.messages[-5:]]
+        return len(last) == 5 and max(last) - min(last) < 1e-9
+
+    spin([0.0] * 4, lambda: len(poses.messages) > 5, 5)  # the lock is in place before the wheels turn
     poses.clear()
-    spin(2.0, lambda: len(poses.messages) >= 20, 5)  # 1 s of wheel speed, front array touched
-    assert abs(poses.messages[-1].pose.position.x) < 1e-9
-    mags.publish(state(MagnetState.FRONT, MagnetState.UNTOUCHED, 1.0))
-    spin(2.0, lambda: poses.messages[-1].pose.position.x > 0.05, 10)
+    spin([2.0] * 4, lambda: len(poses.messages) >= 20, 5)  # 1 s at 2 rad/s x 0.05 m, front array touched
+    assert abs(x_now()) < 1e-9
+    front[:] = [MagnetState.UNTOUCHED, 1.0]
+    spin([2.0] * 4, lambda: x_now() > 0.05, 10)
     # Turning on the spot: left wheels back, right forward.
-    x = poses.messages[-1].pose.position.x
+    spin([0.0] * 4, settled, 5)
+    x = x_now()
 
     def yaw():
         q = poses.messages[-1].pose.orientation
         return 2.0 * math.atan2(q.z, q.w)
 
-    def turn():
-        wheels.publish(JointState(name=names, position=[0.0] * 4, velocity=[-2.0, 2.0, -2.0, 2.0]))
-        return yaw() > 0.2
-
-    wait_until(turn, 10, interval=0.05)
-    assert poses.messages[-1].pose.position.x == pytest.approx(x, abs=0.01)
+    spin([-2.0, 2.0, -2.0, 2.0], lambda: yaw() > 0.2, 10)
+    assert x_now() == pytest.approx(x, abs=1e-6)

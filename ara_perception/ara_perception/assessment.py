@@ -258,7 +258,7 @@ def _area(ev: _Eval, box: np.ndarray, p: AssessorParams, tm: _Timer,
     # cells); evenly thinned to a few points per raster cell for speed
     step = max(1, box.shape[0] // _OCCUPANCY_POINTS)
     sub = box[::step]
-    near = sub[pl.distance(sub) <= p.ransac_distance_threshold]
+    near = np.take(sub, np.flatnonzero(pl.distance(sub) <= p.ransac_distance_threshold), axis=0)
     uv = pl.to_plane_coords(near if near.shape[0] >= pl.inlier_count else pl.points)
     try:
         fh, _ = foothold.find_foothold(uv, p.foot_length, p.foot_width, p.foothold_cell_size,

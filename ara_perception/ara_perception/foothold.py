@@ -90,14 +90,17 @@ def rasterize(uv: np.ndarray, cell: float, fill_cells: int = 2) -> Raster:
     if not np.isfinite(uv).all():
         raise FootholdError('plane coordinates contain NaN/inf')
     pad = 2
-    lo = uv.min(axis=0) - pad * cell
+    u, v = uv[:, 0], uv[:, 1]
+    # column-wise: axis-0 reductions of an (N, 2) array are strided and much slower
+    lo = np.array([u.min(), v.min()]) - pad * cell
     # all offsets are positive: truncation of x + 0.5 rounds (cheaper than np.rint)
-    cr = ((uv - lo) * (1.0 / cell) + 0.5).astype(np.int64)
-    w, h = cr.max(axis=0) + pad + 1
+    cu = ((u - lo[0]) * (1.0 / cell) + 0.5).astype(np.int64)
+    cv = ((v - lo[1]) * (1.0 / cell) + 0.5).astype(np.int64)
+    w, h = int(cu.max()) + pad + 1, int(cv.max()) + pad + 1
     if w * h > 4e7:
         raise FootholdError(f'raster of {h} x {w} cells too large (cell {cell} m)')
     occ = np.zeros((h, w), dtype=bool)
-    occ[cr[:, 1], cr[:, 0]] = True
+    occ[cv, cu] = True
     if fill_cells > 0:
         lab, _ = ndimage.label(~occ, structure=np.ones((3, 3), dtype=bool))
         sizes = np.bincount(lab.ravel())
@@ -118,7 +121,7 @@ def _rotated(edt: np.ndarray, theta: float) -> tuple[np.ndarray, dict]:
     ri0, ci0 = (h - 1) / 2, (w - 1) / 2
     mat = np.array([[c, s], [-s, c]])
     off = np.array([ri0 - c * rc0 - s * cc0, ci0 + s * rc0 - c * cc0])
-    out = ndimage.affine_transform(edt, mat, offset=off, output_shape=(d, d), order=1,
+    out = ndimage.affine_transform(edt, mat, offset=off, output_shape=(d, d), order=0,
                                    mode='constant', cval=0.0)
     return out, {'c': c, 's': s, 'rc0': rc0, 'cc0': cc0, 'ri0': ri0, 'ci0': ci0}
 

@@ -5,8 +5,8 @@ Paper ("The inspection framework"): five encoder layers of 7x7 convolution + bat
 ReLU. The paper gives neither the widths nor the decoder's kernel size nor the output layer; here:
 
 - widths are configurable (``NetConfig.widths``, one per encoder layer; the decoder mirrors them);
-- the decoder kernel is configurable and defaults to 3x3: a 7x7 decoder at full resolution costs
-  about 2.5x the inference time for no measured gain on this data;
+- the decoder kernel is configurable and defaults to 3x3: with a 7x7 decoder the default skip net
+  takes 1.8x the inference time (38 vs 21 ms at 320x256 on an idle core); it was not trained here;
 - a 1x1 convolution turns the last decoder features into one logit per pixel (a segmentation net
   needs a linear output; a ReLU output could never say "healthy" with confidence);
 - ``skip=True`` concatenates each encoder layer's (pre-pooling) features into the decoder layer

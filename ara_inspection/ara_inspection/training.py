@@ -3,10 +3,10 @@
 - Data: real frames (contiguous-block split, see :mod:`corrosion_data`) plus synthetic samples
   (:mod:`synthetic_corrosion`) mixed into every epoch, with flips, scale/crop, colour and blur
   augmentation. Hue is barely jittered: it is the main cue that tells rust from yellow paint.
-- Loss: binary cross-entropy + soft Dice. Rust is ~5 % of the pixels; BCE alone settles on
-  "everything healthy" for many epochs, Dice rewards overlap directly (what IoU measures).
-- Learning rate: the paper's 1e-4 was for 150 epochs on 3000 images (on a GPU); on 2 CPU cores the
-  budget is minutes, and 1e-3 with cosine decay reaches the same loss in far fewer epochs.
+- Loss: binary cross-entropy + soft Dice. Rust is ~5 % of the pixels, so per-pixel BCE is
+  dominated by healthy pixels; Dice rewards overlap directly (what IoU measures).
+- Learning rate: the paper's fixed 1e-4 was for 150 epochs on 3000 images; on 2 shared CPU cores
+  the budget is minutes, so 1e-3 with cosine decay to 1e-5 (the paper's value was not tried here).
 - Model selection: per epoch the validation blocks are scored one by one; the kept checkpoint
   maximises the mean IoU over the rust blocks, penalised when a rust-free block gets more than
   0.1 % of its pixels called rust. (A single validation block of thin streaks picks bad

@@ -61,6 +61,22 @@ def tracking_table(seeds, speed) -> None:
               f"{sweep[best_L] / pid['rms']:.2f} |")
 
 
+def speed_table(speeds=(0.05, 0.2, 0.25), seed=1) -> None:
+    print(f"\n## Other speeds (seed {seed}): RMS cross-track [mm] mixed_pid / pure_pursuit L=0.15 (ratio)\n")
+    print("| speed [m/s] | " + " | ".join(STANDARD_PATHS) + " |")
+    print("|---|" + "---:|" * len(STANDARD_PATHS))
+    for v in speeds:
+        cells = []
+        for name in STANDARD_PATHS:
+            path = standard_path(name)
+            a = run_tracking(path, "mixed_pid", RunConfig(speed=v, seed=seed))
+            b = run_tracking(path, "pure_pursuit", RunConfig(speed=v, seed=seed))
+            flag = "" if a.completed and b.completed else " (!)"
+            cells.append(f"{a.rms_cross_track_m * 1e3:.2f} / {b.rms_cross_track_m * 1e3:.2f} "
+                         f"({b.rms_cross_track_m / a.rms_cross_track_m:.1f}x){flag}")
+        print(f"| {v} | " + " | ".join(cells) + " |")
+
+
 def step_times(n=4000) -> None:
     print("\n## Control step time (lemniscate, robot on the path; mean of", n, "steps)\n")
     path = standard_path("lemniscate")
@@ -114,6 +130,7 @@ def main() -> None:
     a = ap.parse_args()
     t0 = time.perf_counter()
     tracking_table(range(a.seeds), a.speed)
+    speed_table()
     step_times()
     marker_time()
     print(f"\n(bench wall time {time.perf_counter() - t0:.0f} s)")

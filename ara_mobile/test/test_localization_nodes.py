@@ -83,6 +83,22 @@ def test_odometry_node_integrates_wheels_imu_and_marker_fixes(ros, launch_node):
     yaw = 2 * math.atan2(m.pose.pose.orientation.z, m.pose.pose.orientation.w)
     assert abs(m.pose.pose.position.y - 1.0) < 1e-6 and abs(yaw - 0.5) < 1e-6
 
+    # later fixes are corrections: half of a 2 cm innovation (marker_gain 0.5) is applied, a
+    # fix 3 m away (a mis-mapped marker) is refused by the gate
+    def fix_then_odom(x, t_fix, t_js):
+        fix.header.stamp.sec, fix.header.stamp.nanosec = int(t_fix), int(round((t_fix % 1) * 1e9))
+        fix.pose.position.x = x
+        marker.publish(fix)
+        odom.clear()
+        return wait_until(lambda: (js.publish(_joints(ros, t_js, 0.1 / r, 0.1 / r)), odom.messages)[-1], 10,
+                          interval=0.1, message="odom after a fix")[-1]
+
+    m = wait_until(lambda: (lambda o: o if abs(o.pose.pose.position.x - 2.01) < 1e-6 else None)(
+        fix_then_odom(2.02, t0 + 1.02, t0 + 1.03)), 10, interval=0.2, message="corrected odom")
+    m = fix_then_odom(5.0, t0 + 1.03, t0 + 1.05)
+    assert abs(m.pose.pose.position.x - 2.01) < 1e-6
+    wait_until(lambda: "marker fix refused" in node.output(), 5, message="refusal logged")
+
     # a faulted IMU (REP-145 covariance -1) spinning wildly is not believed: the equal wheel
     # angles (encoder heading) keep the yaw
     for k in range(3):
@@ -104,7 +120,7 @@ def test_odometry_node_integrates_wheels_imu_and_marker_fixes(ros, launch_node):
     js.publish(bad)
     msgs = wait_until(lambda: (js.publish(_joints(ros, t0 + 2.2, 0.1 / r, 0.1 / r)), odom.messages)[-1], 10,
                       interval=0.1, message="odom after bad samples")
-    assert abs(msgs[-1].pose.pose.position.x - 2.0) < 1e-6  # nothing moved, nothing lost
+    assert abs(msgs[-1].pose.pose.position.x - 2.01) < 1e-6  # nothing moved, nothing lost
     assert node.alive()
     assert "lacks the configured joints" in node.output() and "non-finite" in node.output()
 

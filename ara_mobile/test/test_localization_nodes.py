@@ -85,18 +85,17 @@ def test_odometry_node_integrates_wheels_imu_and_marker_fixes(ros, launch_node):
 
     # later fixes are corrections: half of a 2 cm innovation (marker_gain 0.5) is applied, a
     # fix 3 m away (a mis-mapped marker) is refused by the gate
-    def fix_then_odom(x, t_fix, t_js):
+    def fix_then_odom(x, t_fix, t_js, expect):
         fix.header.stamp.sec, fix.header.stamp.nanosec = int(t_fix), int(round((t_fix % 1) * 1e9))
         fix.pose.position.x = x
-        marker.publish(fix)
-        odom.clear()
-        return wait_until(lambda: (js.publish(_joints(ros, t_js, 0.1 / r, 0.1 / r)), odom.messages)[-1], 10,
-                          interval=0.1, message="odom after a fix")[-1]
+        marker.publish(fix)  # once: each fix received is applied
+        return wait_until(lambda: (js.publish(_joints(ros, t_js, 0.1 / r, 0.1 / r)),
+                                   [o for o in odom.messages if abs(o.pose.pose.position.x - expect) < 1e-6])[-1],
+                          10, interval=0.1, message=f"odom at x = {expect} after the fix x = {x}")
 
-    m = wait_until(lambda: (lambda o: o if abs(o.pose.pose.position.x - 2.01) < 1e-6 else None)(
-        fix_then_odom(2.02, t0 + 1.02, t0 + 1.03)), 10, interval=0.2, message="corrected odom")
-    m = fix_then_odom(5.0, t0 + 1.03, t0 + 1.05)
-    assert abs(m.pose.pose.position.x - 2.01) < 1e-6
+    fix_then_odom(2.02, t0 + 1.02, t0 + 1.03, expect=2.01)
+    odom.clear()
+    fix_then_odom(5.0, t0 + 1.03, t0 + 1.05, expect=2.01)  # refused: stays
     wait_until(lambda: "marker fix refused" in node.output(), 5, message="refusal logged")
 
     # a faulted IMU (REP-145 covariance -1) spinning wildly is not believed: the equal wheel

@@ -5,8 +5,9 @@ tagging a defect with the *latest* odometry would misplace it by speed x latency
 keeps the last few seconds of (stamp, pose) and answers the pose at a given stamp: interpolated
 between the two odometry samples around it when they are close together (position linearly,
 orientation by normalised linear interpolation of the quaternions), or the nearest sample when
-the stamp is just outside the history or inside a gap in the odometry. Nothing is returned when no sample lies within ``tolerance`` of the stamp: a defect with
-no position is reported as such (``robot_pose_valid = false``), never with a stale one.
+the stamp is just outside the history or inside a gap in the odometry. Nothing is returned when
+no sample lies within ``tolerance`` of the stamp: a defect with no position is reported as such
+(``robot_pose_valid = false``), never with a stale one.
 """
 
 from __future__ import annotations

@@ -143,6 +143,22 @@ class SimRobot:
         self.base.stop()
         return s
 
+    def pose_after_jump(self, T_base_foot: np.ndarray, foot_offset: float = 0.17,
+                        moving_foot: str = "front") -> np.ndarray:
+        """Where base_link ends up when the moving foot's sole is put at ``T_base_foot`` (in the
+        current base frame, as InchwormJump's target) and the other foot follows it onto the same
+        surface, in line: the new base lies ``foot_offset`` behind a front foot (ahead of a rear one)
+        along the foot's x. Returns T_world_base (4x4) to publish on ``set_base_pose``; nothing moves.
+        """
+        if moving_foot not in ("front", "rear"):
+            raise ValueError(f"moving_foot must be 'front' or 'rear', got {moving_foot!r}")
+        T_base_foot = np.asarray(T_base_foot, dtype=float)
+        if T_base_foot.shape != (4, 4) or not np.all(np.isfinite(T_base_foot)):
+            raise OffSurfaceError("the target foot pose must be a finite 4x4 transform")
+        back = np.eye(4)
+        back[0, 3] = -foot_offset if moving_foot == "front" else foot_offset
+        return self.T_world_base @ T_base_foot @ back
+
     def camera_pose(self, T_base_cam: np.ndarray) -> np.ndarray:
         """T_world_cam of a camera fixed on the base (``T_base_cam`` from the extrinsic)."""
         return self.T_world_base @ T_base_cam

@@ -117,3 +117,19 @@ def test_extrinsic_maps_camera_points_to_base():
         extrinsic_transform([0, 0, 0], [0.7, 0.7, 0.2, 0.2])
     with pytest.raises(GeometryError, match="finite"):
         extrinsic_transform([0, float("nan"), 0], [0, 0, 0, 1])
+
+
+def test_pose_after_a_jump_onto_the_lower_slab_is_accepted_by_teleport():
+    world = load_world(resolve_world("step_down"))
+    robot = SimRobot(world, IDEAL)
+    for _ in range(100):
+        robot.drive(0.3, 0.3, 0.05)  # to the step's edge (x = 0.73)
+    x0 = robot.T_world_base[0, 3]
+    # The front foot goes 0.55 m ahead and 7 cm down, flat (as perception's foot pose would say).
+    target = make_transform(np.eye(3), [0.55, 0.0, -0.07])
+    T = robot.pose_after_jump(target, foot_offset=0.17)
+    np.testing.assert_allclose(T[:3, 3], [x0 + 0.38, 0.0, -0.07], atol=1e-9)
+    assert robot.teleport(T).name == "lower"
+    assert robot.wheels_on_steel().all() and robot.drive(0.1, 0.1, 0.5).moved
+    with pytest.raises(ValueError, match="moving_foot"):
+        robot.pose_after_jump(target, moving_foot="middle")

@@ -14,7 +14,7 @@ def star_ring(rng, n, centre, rmin, rmax):
     return np.stack([centre[0] + r * np.cos(ang), centre[1] + r * np.sin(ang)], axis=1)
 
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=60, deadline=None, database=None)  # no .hypothesis folder in the tree
 @given(seed=st.integers(0, 2**32 - 1), n=st.integers(3, 24))
 def test_even_odd_matches_matplotlib_with_holes(seed, n):
     rng = np.random.default_rng(seed)

@@ -3,12 +3,14 @@
 #   make test     ruff + every package's tests + tests/ (runs setup first; idempotent)
 #   make bench    every benchmark (<pkg>/bench/bench_*.py); `make bench PKG=ara_perception` for one
 #   make colcon   builds the workspace with colcon into a temp dir, as on a ROS Jazzy robot
+#   make demo     the mission in simulation (WORLD=two_slabs|step_down|ibeam or a world YAML path)
 SHELL := /bin/bash
 VENV := .venv
 PY := $(VENV)/bin/python
 PKG ?=
+WORLD ?= two_slabs
 
-.PHONY: setup test lint pytest bench colcon firmware clean
+.PHONY: setup test lint pytest bench colcon firmware clean demo
 
 setup:
 	@scripts/setup.sh
@@ -24,6 +26,9 @@ bench: setup
 
 colcon: setup
 	@scripts/colcon_check.sh
+
+demo: setup
+	@$(VENV)/bin/ara-demo --world $(WORLD) --out demo_output
 
 firmware:
 	@$(MAKE) -s -C firmware all

@@ -4,4 +4,4 @@ surface_assessor:
   ros__parameters:
     camera_to_base:
       translation: [0.25, 0.0, 0.40]                           # [m]
-      rotation: [-0.6532815, 0.6532815, -0.2705981, 0.2705981]  # [qx, qy, qz, qw]
+      rotation: [-0.6272114, 0.6272114, -0.3265056, 0.3265056]  # [qx, qy, qz, qw]: ahead, 35 deg down

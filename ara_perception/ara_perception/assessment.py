@@ -64,6 +64,7 @@ class Assessment:
     input_points: int = 0
     dropped_points: int = 0
     timing_ms: dict[str, float] = field(default_factory=dict)
+    cpu_ms: dict[str, float] = field(default_factory=dict)   # process CPU time per stage
     # for markers / plots (base_link)
     inlier_points: np.ndarray | None = None
     boundary_points: np.ndarray | None = None
@@ -113,14 +114,20 @@ class _Eval:
 
 
 class _Timer:
+    """Wall time per stage (reported) and this process's CPU time per stage (benchmarks: on a
+    shared machine wall time includes waiting for a core)."""
+
     def __init__(self) -> None:
         self.t = time.perf_counter()
+        self.c = time.process_time()
         self.ms: dict[str, float] = {}
+        self.cpu: dict[str, float] = {}
 
     def lap(self, name: str) -> None:
-        now = time.perf_counter()
+        now, cnow = time.perf_counter(), time.process_time()
         self.ms[name] = self.ms.get(name, 0.0) + (now - self.t) * 1e3
-        self.t = now
+        self.cpu[name] = self.cpu.get(name, 0.0) + (cnow - self.c) * 1e3
+        self.t, self.c = now, cnow
 
 
 def _boundary(pl: plane.Plane, p: AssessorParams, naive: bool = False) -> np.ndarray:
@@ -225,6 +232,7 @@ def assess(points: np.ndarray, params: AssessorParams | None = None,
         out.boundary_points = cam.points(target.boundary)
     out.candidate_rects = [cam.points(r) for r in target.rects]
     out.timing_ms = tm.ms | {'total': (time.perf_counter() - t0) * 1e3}
+    out.cpu_ms = tm.cpu | {'total': sum(tm.cpu.values())}
     return out
 
 
@@ -256,9 +264,8 @@ def _area(ev: _Eval, box: np.ndarray, p: AssessorParams, tm: _Timer,
     # footprint: the full-resolution points on this plane are the measured surface (denser
     # than the voxel centroids, whose spacing on an oblique plane leaves spurious empty
     # cells); evenly thinned to a few points per raster cell for speed
-    step = max(1, box.shape[0] // _OCCUPANCY_POINTS)
-    sub = box[::step]
-    near = np.take(sub, np.flatnonzero(pl.distance(sub) <= p.ransac_distance_threshold), axis=0)
+    idx = np.flatnonzero(pl.distance(box) <= p.ransac_distance_threshold)
+    near = np.take(box, idx[::max(1, idx.size // _OCCUPANCY_POINTS)], axis=0)
     uv = pl.to_plane_coords(near if near.shape[0] >= pl.inlier_count else pl.points)
     try:
         fh, _ = foothold.find_foothold(uv, p.foot_length, p.foot_width, p.foothold_cell_size,

@@ -47,6 +47,7 @@ def scene(width: int, height: int, seed: int = 0) -> np.ndarray:
 def run(points, params, reps, **kw):
     assess(points, params, **kw)  # warm-up
     rows = {s: [] for s in (*STAGES, 'cpu')}
+    cpu_rows = {s: [] for s in STAGES}
     modes = set()
     for _ in range(reps):
         c0 = time.process_time()
@@ -57,7 +58,10 @@ def run(points, params, reps, **kw):
         modes.add(a.mode)
         for s in STAGES:
             rows[s].append(a.timing_ms.get(s, 0.0) if s != 'total' else wall)
-    return {s: statistics.median(v) for s, v in rows.items()}, modes
+            cpu_rows[s].append(a.cpu_ms.get(s, 0.0))
+    med = {s: statistics.median(v) for s, v in rows.items()}
+    med |= {f'cpu_{s}': statistics.median(v) for s, v in cpu_rows.items()}
+    return med, modes
 
 
 def main() -> int:
@@ -74,18 +78,19 @@ def main() -> int:
     for name, (params, kw) in variants.items():
         reps = REPS if name != 'paper+naive' else max(3, REPS // 5)
         res[name] = run(pts, params, reps, **kw)
-    print(f'{"stage [ms]":<12}' + ''.join(f'{n:>14}' for n in variants))
-    for s in (*STAGES, 'cpu'):
-        label = 'total cpu' if s == 'cpu' else s
-        print(f'{label:<12}' + ''.join(f'{res[n][0][s]:>14.2f}' for n in variants))
-    print(f'{"mode":<12}' + ''.join(f'{"/".join(sorted(res[n][1])):>14}' for n in variants))
-    base_b = res['paper+naive'][0]['boundary']
-    fast_b = res['paper+fast'][0]['boundary']
-    print(f'\nAlgorithm 1 speed-up (naive all-pairs / hull): {base_b / max(fast_b, 1e-9):.1f}x '
-          f'({base_b:.1f} ms -> {fast_b:.2f} ms)')
+    print(f'{"stage [ms]":<12}' + ''.join(f'{n + " wall":>16}{"cpu":>8}' for n in variants))
+    for s in STAGES:
+        print(f'{s:<12}' + ''.join(f'{res[n][0][s]:>16.2f}{res[n][0]["cpu_" + s]:>8.2f}'
+                                    for n in variants))
+    print(f'{"mode":<12}' + ''.join(f'{"/".join(sorted(res[n][1])):>24}' for n in variants))
+    for key, what in (('boundary', 'wall'), ('cpu_boundary', 'cpu')):
+        base_b, fast_b = res['paper+naive'][0][key], res['paper+fast'][0][key]
+        print(f'{"" if what == "cpu" else chr(10)}Algorithm 1 speed-up ({what}, naive all-pairs '
+              f'/ hull): {base_b / max(fast_b, 1e-9):.1f}x ({base_b:.1f} ms -> {fast_b:.2f} ms)')
     for n in ('footprint', 'paper+fast'):
-        print(f'total speed-up {n} vs paper+naive: '
-              f'{res["paper+naive"][0]["total"] / res[n][0]["total"]:.1f}x')
+        print(f'total speed-up {n} vs paper+naive: wall '
+              f'{res["paper+naive"][0]["total"] / res[n][0]["total"]:.1f}x, cpu '
+              f'{res["paper+naive"][0]["cpu"] / res[n][0]["cpu"]:.1f}x')
     goal, cpu = res['footprint'][0]['total'], res['footprint'][0]['cpu']
     print(f'default pipeline: {goal:.1f} ms wall, {cpu:.1f} ms CPU (one thread; wall includes '
           f'waiting for a core on a shared machine; goal <= 30 ms: '

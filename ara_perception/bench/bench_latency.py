@@ -78,11 +78,11 @@ def main() -> int:
     for name, (params, kw) in variants.items():
         reps = REPS if name != 'paper+naive' else max(3, REPS // 5)
         res[name] = run(pts, params, reps, **kw)
-    print(f'{"stage [ms]":<12}' + ''.join(f'{n + " wall":>16}{"cpu":>8}' for n in variants))
+    print(f'{"stage [ms]":<12}' + ''.join(f'{n + " wall":>20}{"cpu":>8}' for n in variants))
     for s in STAGES:
-        print(f'{s:<12}' + ''.join(f'{res[n][0][s]:>16.2f}{res[n][0]["cpu_" + s]:>8.2f}'
+        print(f'{s:<12}' + ''.join(f'{res[n][0][s]:>20.2f}{res[n][0]["cpu_" + s]:>8.2f}'
                                     for n in variants))
-    print(f'{"mode":<12}' + ''.join(f'{"/".join(sorted(res[n][1])):>24}' for n in variants))
+    print(f'{"mode":<12}' + ''.join(f'{"/".join(sorted(res[n][1])):>28}' for n in variants))
     for key, what in (('boundary', 'wall'), ('cpu_boundary', 'cpu')):
         base_b, fast_b = res['paper+naive'][0][key], res['paper+fast'][0][key]
         print(f'{"" if what == "cpu" else chr(10)}Algorithm 1 speed-up ({what}, naive all-pairs '

@@ -36,35 +36,33 @@ CONFIG = {
 
 
 @pytest.fixture(scope="module")
-def shared(ros, tmp_path_factory):
-    """arduino_bridge and surface_assessor, shared by the tests of this module (both stateless
-    between tests: the bridge reconnects to each test's fresh fake Arduino on the same link)."""
-    link = tmp_path_factory.mktemp("arduino") / "link"
-    bridge = NodeProcess("arduino_bridge", params_file=CONFIG["arduino_bridge"],
-                         params={"port": str(link), "reconnect_backoff_max": 0.3})
-    assessor = NodeProcess("surface_assessor", params_file=CONFIG["surface_assessor"])
+def assessor(ros):
+    """surface_assessor, shared by the tests of this module (it keeps no state between clouds)."""
+    proc = NodeProcess("surface_assessor", params_file=CONFIG["surface_assessor"])
     try:
-        ros.wait_for_node("arduino_bridge", timeout=30)
         ros.wait_for_node("surface_assessor", timeout=30)
-        yield link
+        yield proc
     finally:
-        assessor.stop()
-        bridge.stop()
+        proc.stop()
 
 
 @pytest.fixture
-def fake_arduino(shared, ros, tmp_path):
-    """Start ``ara-fake-arduino`` on a pty at the bridge's link; returns (process, collector of
-    magnet_state) once the bridge streams its telemetry."""
+def fake_arduino(assessor, ros, launch_node, tmp_path):
+    """Start ``ara-fake-arduino`` on a pty and an arduino_bridge on it (each test its own: a bridge
+    is the one owner of its link); returns (fake Arduino process, collector of magnet_state) once
+    the bridge streams the firmware's telemetry."""
     procs = []
 
     def start(*extra):
+        link = tmp_path / "arduino"
         log = open(tmp_path / "fake_arduino.log", "wb")
         exe = Path(sys.executable).parent / "ara-fake-arduino"
-        p = subprocess.Popen([str(exe), "--link", str(shared), *extra], stdout=log, stderr=subprocess.STDOUT,
+        p = subprocess.Popen([str(exe), "--link", str(link), *extra], stdout=log, stderr=subprocess.STDOUT,
                              stdin=subprocess.DEVNULL, start_new_session=True)
         procs.append(p)
+        wait_until(lambda: link.exists() or p.poll() is not None, 15, message="fake Arduino never served")
         magnets = ros.collector(MagnetState, "/magnet_state", 50)
+        launch_node("arduino_bridge", params_file=CONFIG["arduino_bridge"], params={"port": str(link)})
         wait_until(lambda: p.poll() is None and len(magnets.messages) > 10, 20,
                    message="no telemetry through the bridge from the fake Arduino")
         return p, magnets
@@ -127,8 +125,11 @@ def test_replayed_clouds_drive_the_mode_sequence(ros, launch_node, fake_arduino,
     robot.wait_state("MOBILE")
     # the mission released both magnets through the bridge and the firmware before driving
     wait_until(lambda: robot.path_goals, 10, message="no track_path goal")
-    modes = feet_modes(magnets)
-    assert {f: m.mode for f, m in modes.items()} == {0: MagnetState.UNTOUCHED, 1: MagnetState.UNTOUCHED}
+    # (the 1 mm gap is a PID setpoint: the firmware reports MOVING while it corrects a drift, so
+    # the check is the requested mode, and that each foot did reach UNTOUCHED)
+    assert {f: m.requested_mode for f, m in feet_modes(magnets).items()} == {0: MagnetState.UNTOUCHED,
+                                                                            1: MagnetState.UNTOUCHED}
+    assert {m.foot for m in magnets.messages if m.mode == MagnetState.UNTOUCHED} == {0, 1}
     # the bag's second part: the plate ahead is 7 cm lower -> stop, assess, worm onto it
     robot.wait_state("ASSESS", timeout=15)
     robot.wait_state("INCHWORM", timeout=10)
@@ -180,7 +181,9 @@ def test_refused_magnet_release_holds_with_nothing_released(ros, launch_node, fa
     replay(launch_node, flat, "--loop", listeners=(assessments, magnets))
     assessments.wait_for(2, timeout=20)
     magnets.wait_for(10, timeout=10)
-    res = wait_until(lambda: (r := trigger(ros, "start_mission")).message != "" and r, 5, interval=0.1)
+    # (until the controller itself has fresh perception, start is refused with "cannot start: ...")
+    res = wait_until(lambda: "cannot start" not in (r := trigger(ros, "start_mission")).message and r, 10,
+                     interval=0.1)
     assert not res.success and "not confirmed on a surface" in res.message
     hold = robot.wait_state("HOLD")
     assert hold.event == "magnet_refused"

@@ -105,7 +105,12 @@ def run_benchmark(n: int, seed: int, progress=None) -> dict:
     full = JumpPlanner(model)
     rows = []
     for i in range(n):
-        sc = random_scenario(model, rng)
+        sc = None
+        while sc is None:  # a kind whose draws all missed (IK budgets on a loaded machine): draw another
+            try:
+                sc = random_scenario(model, rng)
+            except RuntimeError:
+                continue
         scene, target, start = sc.scene, sc.scene.target_foot_pose, sc.scene.start_joints
         row = {"kind": sc.kind}
         for key, kwargs in (("full", {}),

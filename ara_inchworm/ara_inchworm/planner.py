@@ -60,7 +60,7 @@ class PlannerConfig:
     goal_ik_timeout: float = 0.25  # [s] budget to collect the goals
     yaw_tolerance: float = 0.05  # [rad] free yaw about the target normal when the exact yaw is out of reach
     attempt_time: float = 0.4  # [s] one RRTConnect call
-    attempts: int = 5  # RRTConnect calls before giving up
+    attempts: int = 6  # RRTConnect calls before giving up
     goal_retries: int = 2  # extra, longer goal searches when every IK solution was blocked
     attempt_growth: float = 0.5  # each retry gets (1 + k * growth) x attempt_time: 0.4, 0.6, ... 1.2 s
     range: float = 0.0  # [rad] RRTConnect step (0 = OMPL's default)
@@ -147,18 +147,21 @@ class JumpPlanner:
             qs.append(res.q)
         return qs
 
-    def approach_from(self, q_pre, target: np.ndarray, contact_checker: CollisionChecker):
-        """The approach from a pre-contact configuration down to contact, or None."""
+    def approach_from(self, q_pre, target: np.ndarray, contact_checker: CollisionChecker,
+                      offset: float | None = None):
+        """The approach from a pre-contact configuration (``offset`` [m] above the target) to contact, or None."""
+        offset = self.config.precontact_offset if offset is None else offset
         pre = self.model.fk(np.asarray(q_pre, float))
         end = pre.copy()
         # Keep the orientation reached at the pre-contact pose (its yaw may be freed), go to the target point
         # lifted by nothing along the same normal.
-        end[:3, 3] = target[:3, 3] + (pre[:3, 3] - offset_along_normal(target, self.config.precontact_offset)[:3, 3])
+        end[:3, 3] = target[:3, 3] + (pre[:3, 3] - offset_along_normal(target, offset)[:3, 3])
         return self.straight_line(q_pre, pre, end, contact_checker.is_valid)
 
     def find_goals(self, scene: Scene, target: np.ndarray, q_start, plan_checker: CollisionChecker,
                    contact_checker: CollisionChecker, rng: random.Random, count: int | None = None,
-                   timeout: float | None = None, check_approach: bool = True, patience: int = 8):
+                   timeout: float | None = None, check_approach: bool = True, patience: int = 8,
+                   offset: float | None = None):
         """Pre-contact configurations (with their approaches) that pass the checks.
 
         Returns (list of (q_pre, approach list)), diagnostic dict.
@@ -166,7 +169,8 @@ class JumpPlanner:
         c = self.config
         count = c.goal_count if count is None else count
         timeout = c.goal_ik_timeout if timeout is None else timeout
-        pre = offset_along_normal(target, c.precontact_offset)
+        offset = c.precontact_offset if offset is None else offset
+        pre = offset_along_normal(target, offset)
         diag = {"ik_solutions": 0, "in_collision": 0, "approach_blocked": 0, "collision_pair": None,
                 "free_yaw": False}
         goals = []
@@ -179,7 +183,7 @@ class JumpPlanner:
                 diag["collision_pair"] = hit
                 return False
             if check_approach:
-                app = self.approach_from(q, target, contact_checker)
+                app = self.approach_from(q, target, contact_checker, offset)
                 if app is None:
                     diag["approach_blocked"] += 1
                     return False
@@ -252,9 +256,10 @@ class JumpPlanner:
         goals, diag = self.find_goals(scene, target, q_from, plan_checker, contact_checker, rng, count=goal_count,
                                       timeout=goal_timeout, check_approach=check_approach)
         for k in range(c.goal_retries):
-            if goals or diag["ik_solutions"] == 0 or goal_count == 1:
+            if goals or goal_count == 1:
                 break
-            # IK solutions exist but all were blocked: look harder for other branches before giving up.
+            # No goal yet (IK budget spent on a loaded machine, or every branch blocked): look harder for
+            # other branches before giving up.
             more, d2 = self.find_goals(scene, target, q_from, plan_checker, contact_checker, rng, count=goal_count,
                                        timeout=(goal_timeout or c.goal_ik_timeout) * 3 * (k + 1),
                                        check_approach=check_approach, patience=40)
@@ -294,8 +299,10 @@ class JumpPlanner:
                 if k_att > 0 and check_approach:
                     # A retry: more goals (new IK branches) and more time; a narrow passage to one goal family
                     # (e.g. a wall) is often wide open to another.
+                    # Every other retry lifts the pre-contact pose twice as far: more room next to a wall.
+                    off = c.precontact_offset * (2.0 if k_att % 2 == 0 else 1.0)
                     more, _ = self.find_goals(scene, target, q_from, plan_checker, contact_checker, rng,
-                                              count=c.goal_count, timeout=0.5 * c.goal_ik_timeout)
+                                              count=c.goal_count, timeout=0.5 * c.goal_ik_timeout, offset=off)
                     for g in more:
                         if all(np.linalg.norm(g[0] - h[0]) > 0.1 for h in goals):
                             goals.append(g)

@@ -185,6 +185,7 @@ class InchwormPlannerNode(Node):
         self._magnets: dict[int, MagnetState] = {}
         self._arm_status: tuple[str, int, str] | None = None  # (stamp, level, message)
         self._busy = False
+        self._handle = None
         self.create_subscription(JointState, "joint_states", self._on_joint_states, 10, callback_group=self._cb)
         self.create_subscription(MagnetState, "magnet_state", self._on_magnet_state, 10, callback_group=self._cb)
         self.create_subscription(DiagnosticStatus, "arm_status", self._on_arm_status, 10, callback_group=self._cb)
@@ -321,9 +322,11 @@ class InchwormPlannerNode(Node):
         return GoalResponse.ACCEPT
 
     def _execute(self, handle):
+        self._handle = handle
         try:
             return self._run(handle)
         finally:
+            self._handle = None
             with self._lock:
                 self._busy = False
 
@@ -385,6 +388,10 @@ class InchwormPlannerNode(Node):
         if seq.phase == Phase.DONE:
             result.success, result.message = True, f"{kind} jump of foot {moving} done"
             handle.succeed()
+        elif handle.is_cancel_requested:
+            result.success = False
+            result.message = f"cancelled: {seq.failure}; nothing released"
+            handle.canceled()
         else:
             held = ", ".join(("FRONT", "REAR")[f] for f in seq.holding_feet()) or "none confirmed"
             result.success = False
@@ -466,6 +473,9 @@ class InchwormPlannerNode(Node):
         self.pub_traj.publish(msg)
         deadline = time.monotonic() + duration + self.params.arm_timeout_margin_s
         while time.monotonic() < deadline:
+            if self._handle is not None and self._handle.is_cancel_requested:
+                self.pub_traj.publish(JointTrajectory())  # stop where it is; the magnets keep their state
+                return False, "cancelled during the motion"
             with self._lock:
                 status = self._arm_status
                 q = self._joints

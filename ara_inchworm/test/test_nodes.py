@@ -217,3 +217,26 @@ def test_full_sequence_in_one_goal_ends_in_the_mobile_configuration(ros, launch_
     # The rear foot landed beside the front one: the mobile configuration with the front foot as the base.
     q_front_base = swap_base(M, latest_joints(js))
     np.testing.assert_allclose(M.fk(q_front_base)[:3, 3], M.fk(np.array(MOBILE))[:3, 3], atol=0.01)
+
+
+def test_cancel_mid_motion_stops_the_arm_and_releases_nothing(ros, launch_node, magnets):
+    launch_node("arm_driver", params_file=DRIVER_CFG, params={"sim_speed": 1.0})
+    launch_node("inchworm_planner", params_file=PLANNER_CFG)
+    js = ros.collector(JointState, "joint_states")
+    client = ros.action_client(InchwormJump, "inchworm_jump")
+    phases = []
+    goal = InchwormJump.Goal(moving_foot=FRONT, target_foot_pose=target("foot_rear", 0.36))
+    handle = ros.send_goal_handle(client, goal, feedback_cb=lambda f: phases.append(f.feedback.phase))
+    assert handle.accepted
+    wait_until(lambda: "p_conv" in phases, 20)
+    js.clear()
+    js.wait_for(5)  # moving
+    ros.wait(handle.cancel_goal_async(), 10)
+    res = ros.wait(handle.get_result_async(), 20)
+    assert not res.result.success and "cancel" in res.result.message
+    assert magnets.calls == [(REAR, MagnetState.TOUCHED)]
+    # The arm holds still after the cancel.
+    q1 = latest_joints(js)
+    js.clear()
+    js.wait_for(10)
+    np.testing.assert_allclose(latest_joints(js), q1, atol=1e-6)

@@ -42,7 +42,7 @@ class OdometryParams:
     marker_gate: float = 0.25          # [m] innovations larger than this are refused (after the first fix)
     marker_yaw_gate: float = 0.5       # [rad]
     history: float = 2.0               # [s] pose history for latency-compensated fixes
-    max_dt: float = 0.5                # [s] a longer gap between wheel samples is not integrated
+    max_dt: float = 0.5                # [s] a longer gap between wheel samples: gyro not trusted over it
     distance_variance: float = 1e-4    # [m^2 / m] position variance growth per metre travelled
     yaw_variance: float = 1e-4         # [rad^2 / rad] heading variance growth per radian turned
 
@@ -90,6 +90,7 @@ class WheelImuOdometry:
         self.var_xy = 0.0
         self.var_yaw = 0.0
         self.localized = False
+        self.gaps = 0  # wheel gaps longer than max_dt integrated so far (diagnostics)
         if not hasattr(self, "gyro_bias"):
             self.gyro_bias = 0.0
 
@@ -121,16 +122,17 @@ class WheelImuOdometry:
         dl = (left - self._wheels[0]) * p.wheel_radius
         dr = (right - self._wheels[1]) * p.wheel_radius
         self._t, self._wheels = float(t), (float(left), float(right))
-        if dt > p.max_dt:
-            # a dropped link: the motion in the gap is unknown, do not integrate it as one step
-            self.v = self.omega = 0.0
-            self._remember()
-            return
         ds = 0.5 * (dl + dr)
         dyaw_enc = (dr - dl) / p.track_width
         dyaw = dyaw_enc
         g = self._gyro
-        if g is not None and t - g[0] <= p.gyro_timeout and p.gyro_weight > 0.0:
+        # a gap (dropped link, stalled bridge): the wheel angles are cumulative, so the distance is
+        # still known and is integrated; one gyro sample cannot stand for the whole gap, so the
+        # heading change comes from the encoders and the variance grows
+        self.gaps += dt > p.max_dt
+        if dt > p.max_dt:
+            self.var_yaw += p.yaw_variance * 10.0 * abs(dyaw_enc)
+        elif g is not None and t - g[0] <= p.gyro_timeout and p.gyro_weight > 0.0:
             if dl == 0.0 and dr == 0.0:
                 # standstill by the encoders: the gyro reads its bias (and noise)
                 self.gyro_bias += p.bias_rate * (g[1] - self.gyro_bias)
@@ -139,8 +141,10 @@ class WheelImuOdometry:
             if dl == 0.0 and dr == 0.0:
                 dyaw = 0.0  # wheels still: do not integrate gyro noise into heading
         mid = self.yaw + 0.5 * dyaw
-        self.x += ds * math.cos(mid)
-        self.y += ds * math.sin(mid)
+        # exact for a constant-curvature step: the chord of the arc, along the mid heading
+        chord = ds * (math.sin(0.5 * dyaw) / (0.5 * dyaw) if abs(dyaw) > 1e-9 else 1.0)
+        self.x += chord * math.cos(mid)
+        self.y += chord * math.sin(mid)
         self.yaw = wrap_angle(self.yaw + dyaw)
         self.v = ds / dt
         self.omega = dyaw / dt

@@ -132,6 +132,7 @@ class OdometryNode(Node):
                                       throttle_duration_sec=5.0)
             return
         t = self._now(msg.header.stamp)
+        gaps, last = self.odo.gaps, self.odo.stamp
         try:
             self.odo.update_wheels(t, left, right)
         except OdometryError as exc:
@@ -144,6 +145,9 @@ class OdometryNode(Node):
                 self.odo.reset(x, y, yaw)
                 self.odo.localized = localized
             return
+        if self.odo.gaps > gaps:
+            self.get_logger().warning(f"wheel samples {t - last:.2f} s apart: integrated with the encoder heading",
+                                      throttle_duration_sec=5.0)
         self._publish(msg.header.stamp if _stamp_s(msg.header.stamp) > 0 else self.get_clock().now().to_msg())
 
     def _on_marker(self, msg: PoseStamped) -> None:

@@ -64,7 +64,8 @@ class Plant:
     def close(self, ros):
         self._stop.set()
         self.thread.join(2)
-        ros.node.destroy_subscription(self.sub)
+        # the subscription stays: destroying entities while the harness's executor thread waits
+        # on them races in rclpy (InvalidHandle in the spin thread); the module's node goes soon
 
     def last_cmd(self):
         with self.lock:
@@ -101,8 +102,7 @@ def setup(ros, launch_node):
     ros.wait_for_subscribers(plant.pub)
     client = ros.action_client(TrackPath, f"{ns}/track_path")
     yield ns, node, plant, client
-    plant.close(ros)
-    client.destroy()
+    plant.close(ros)  # the action client stays, as the subscription (see Plant.close)
 
 
 def test_tracks_a_path_with_a_corner_over_dds(ros, setup):

@@ -86,11 +86,15 @@ def test_first_fix_is_taken_whole_and_bad_samples_are_refused():
         odo.update_wheels(-1.0, 0.0, 0.0)
     with pytest.raises(OdometryError, match="non-finite"):
         odo.update_wheels(1.0, float("nan"), 0.0)
-    # a dropped link (2 s gap): the jump in wheel angle is not integrated as one step
-    odo.update_wheels(2.0, 10.0, 10.0)
-    assert (odo.x, odo.y) == (3.0, -2.0)
-    odo.update_wheels(2.02, 10.0 + 0.02 / 0.05, 10.0 + 0.02 / 0.05)
-    assert math.hypot(odo.x - 3.0, odo.y + 2.0) == pytest.approx(0.02, abs=1e-9)
+    # a dropped link (2 s gap, the gyro says nothing about it): the cumulative wheel angles
+    # still tell the distance, and their difference the turn (an arc of 0.5 m, 0.2 rad)
+    odo.update_gyro(1.9, 3.0)  # a stale spinning gyro must not be integrated over the gap
+    dl, dr = 0.5 - 0.15 * 0.2, 0.5 + 0.15 * 0.2
+    odo.update_wheels(2.0, dl / 0.05, dr / 0.05)
+    assert odo.gaps == 1
+    assert odo.yaw == pytest.approx(1.2)
+    chord = 2 * (0.5 / 0.2) * math.sin(0.1)
+    assert math.hypot(odo.x - 3.0, odo.y + 2.0) == pytest.approx(chord, rel=1e-3)
     with pytest.raises(OdometryError):
         OdometryParams(marker_gain=2.0).validate()
 

@@ -62,7 +62,8 @@ class Supervisor:
         self.respawn = respawn
         self.start_timeout = start_timeout
         self.max_restarts = max_restarts
-        self.env = env
+        # Unbuffered child output: the "last log lines" of a node that dies must be its last words.
+        self.env = dict(os.environ if env is None else env, PYTHONUNBUFFERED="1", RCUTILS_LOGGING_BUFFERED_STREAM="0")
         self.running: list[Running] = []
         self.failed: Running | None = None
 

@@ -112,7 +112,11 @@ if [ ${#pkgs[@]} -gt 0 ]; then
     say "installing packages (editable): $(for d in "${pkgs[@]}"; do basename "$d"; done | tr '\n' ' ')"
     args=()
     for d in "${pkgs[@]}"; do args+=(-e "$d"); done
-    pip_quiet "$PY" -m pip install -q --no-deps --no-build-isolation "${args[@]}" || die "editable install failed (see above)"
+    # setuptools talks a lot about editable installs: keep it in a log, show it on failure.
+    if ! "$PY" -m pip install -q --no-deps --no-build-isolation "${args[@]}" >"$VENV/.ara_editable.log" 2>&1; then
+      grep -v "^WARNING: Location 'file:" "$VENV/.ara_editable.log" | tail -40
+      die "editable install failed (log: $VENV/.ara_editable.log)"
+    fi
     stamp_set packages "$pk_hash"
   else
     say "packages up to date"

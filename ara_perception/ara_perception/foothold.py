@@ -194,18 +194,27 @@ def _pooled_edt(r: Raster, target: int = 110) -> tuple[np.ndarray, float, np.nda
 
 
 def _best_at_yaw(edt: np.ndarray, cell: float, origin: np.ndarray, theta: float,
-                 length: float, width: float) -> tuple[float, np.ndarray]:
-    """Best (largest min-EDT) rectangle centre at one yaw: ``(score [m], centre uv)``."""
+                 length: float, width: float,
+                 also_turned: bool = False) -> list[tuple[float, np.ndarray, float]]:
+    """Best (largest min-EDT) rectangle centre at one yaw: ``[(score [m], centre uv, yaw)]``.
+
+    With ``also_turned`` the same resampled image also gives yaw + 90 deg (the footprint with
+    length and width swapped), so a search over [0, 180) needs only [0, 90) resamplings.
+    """
     img, g = _rotated(edt, theta)
     nl = int(math.ceil(length / cell)) + 1
     nw = int(math.ceil(width / cell)) + 1
-    mf = ndimage.minimum_filter(img, size=(nw, nl), mode='constant', cval=0.0)
-    k = int(np.argmax(mf))
-    ro, co = divmod(k, mf.shape[1])
-    xo, yo = co - g['cc0'], ro - g['rc0']
-    col = g['ci0'] + g['c'] * xo - g['s'] * yo
-    row = g['ri0'] + g['s'] * xo + g['c'] * yo
-    return float(mf.flat[k]), origin + np.array([col, row]) * cell
+    out = []
+    for size, yaw in (((nw, nl), theta), ((nl, nw), theta + math.pi / 2))[:2 if also_turned
+                                                                           else 1]:
+        mf = ndimage.minimum_filter(img, size=size, mode='constant', cval=0.0)
+        k = int(np.argmax(mf))
+        ro, co = divmod(k, mf.shape[1])
+        xo, yo = co - g['cc0'], ro - g['rc0']
+        col = g['ci0'] + g['c'] * xo - g['s'] * yo
+        row = g['ri0'] + g['s'] * xo + g['c'] * yo
+        out.append((float(mf.flat[k]), origin + np.array([col, row]) * cell, yaw))
+    return out
 
 
 def _refine(r: Raster, center_uv: np.ndarray, theta: float, length: float, width: float,
@@ -220,8 +229,9 @@ def _refine(r: Raster, center_uv: np.ndarray, theta: float, length: float, width
     sub = r.edt[r0:r1, c0:c1]
     if sub.size == 0:
         return 0.0, center_uv
-    return _best_at_yaw(sub, r.cell, r.origin + np.array([c0, r0]) * r.cell, theta, length,
-                        width)
+    score, uv, _ = _best_at_yaw(sub, r.cell, r.origin + np.array([c0, r0]) * r.cell, theta,
+                                length, width)[0]
+    return score, uv
 
 
 def find_foothold(uv: np.ndarray, length: float, width: float, cell: float = 0.005,
@@ -251,11 +261,13 @@ def find_foothold(uv: np.ndarray, length: float, width: float, cell: float = 0.0
         return None, r
     edt, scell, sorigin = _pooled_edt(r)
     cands: list[tuple[float, np.ndarray, float]] = []
-    for yaw in np.arange(0.0, 180.0, yaw_step_deg):
-        theta = math.radians(float(yaw))
-        score, cuv = _best_at_yaw(edt, scell, sorigin, theta, length, width)
-        if score > 0:
-            cands.append((score, cuv, theta))
+    yaws = np.arange(0.0, 180.0, yaw_step_deg)
+    # when the yaw grid holds yaw + 90 deg for every yaw below 90, one resampling serves both
+    paired = bool(np.isclose(90.0 / yaw_step_deg, round(90.0 / yaw_step_deg)))
+    for yaw in (yaws[yaws < 90.0 - 1e-9] if paired else yaws):
+        found = _best_at_yaw(edt, scell, sorigin, math.radians(float(yaw)), length, width,
+                             also_turned=paired)
+        cands.extend(c for c in found if c[0] > 0)
     cands.sort(key=lambda t: -t[0])
     tried: list[tuple[np.ndarray, float, float]] = []
     best: tuple[np.ndarray, float, float] | None = None

@@ -75,8 +75,20 @@ def test_drive_an_l_path_through_odometry_and_tracker(ros, launch_node):
         ros.wait_for_subscribers(plant.js)
         ros.wait_for_subscribers(plant.imu)
         odom.wait_for(timeout=10)
-        # the tracker must have discovered the odometry publisher before the goal goes
-        wait_until(lambda: ros.node.count_subscribers(f"{NS}/odom") >= 2, 15, message="tracker subscribed to odom")
+        client = ros.action_client(TrackPath, f"{NS}/track_path")
+        # readiness: the tracker must receive the odometry (its discovery of the odometry node can
+        # take seconds on a loaded machine); a 3 mm goal succeeds at once when it does, and is
+        # aborted as "odometry stale" after 2 s when it does not yet
+        probe = TrackPath.Goal()
+        probe.path = PathMsg()
+        probe.path.header.frame_id = "odom"
+        for x in (0.0, 0.003):
+            ps = PoseStamped()
+            ps.pose.position.x = x
+            probe.path.poses.append(ps)
+        probe.speed = 0.1
+        wait_until(lambda: ros.send_goal(client, probe, timeout=10)[1].result.success, 30, interval=0.0,
+                   message="tracker receives odometry")
         goal = TrackPath.Goal()
         goal.path = PathMsg()
         goal.path.header.frame_id = "odom"
@@ -85,7 +97,7 @@ def test_drive_an_l_path_through_odometry_and_tracker(ros, launch_node):
             ps.pose.position.x, ps.pose.position.y = x, y
             goal.path.poses.append(ps)
         goal.speed = 0.2
-        ok, res = ros.send_goal(ros.action_client(TrackPath, f"{NS}/track_path"), goal, timeout=40)
+        ok, res = ros.send_goal(client, goal, timeout=40)
         assert ok and res.status == GoalStatus.STATUS_SUCCEEDED, res.result.message
         assert res.result.rms_cross_track_error < 0.005  # as the odometry sees it
         x, y, _ = plant.sim.pose

@@ -110,11 +110,11 @@ NODES = ("--only", "surface_assessor", "switching_controller")
 
 def test_respawn_restarts_a_killed_node_and_ctrl_c_stops_all(ros, bringups):
     modes = ros.collector(RobotMode, "/robot_mode", LATCHED)
-    b = bringups("--respawn", *NODES)
+    b = bringups("--respawn", "--only", "odometry", "switching_controller")
     b.wait_line(r"all 2 up", 90)
-    assert re.search(r"up\s+ara_perception/surface_assessor\s+/surface_assessor", b.text)
+    assert re.search(r"up\s+ara_mobile/odometry\s+/odometry", b.text)
     first = b.pid_of("ara_switching/switching_controller")
-    other = b.pid_of("ara_perception/surface_assessor")
+    other = b.pid_of("ara_mobile/odometry")
     modes.wait_for(1, lambda m: m.event == "startup", timeout=20)
     modes.clear()
     os.kill(first, signal.SIGKILL)  # a crash

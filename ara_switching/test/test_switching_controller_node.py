@@ -103,7 +103,7 @@ def test_refused_release_holds_with_nothing_released(ros, launch_node, robot):
     assert not robot.path_goals  # never drove
 
 
-def test_failed_jump_and_magnet_fault_hold(ros, launch_node, robot):
+def test_failed_jump_fault_and_parameters(ros, launch_node, robot):
     launch_node("switching_controller", params_file=CONFIG, params=FAST)
     robot.jump_success = False
     start(ros, robot)
@@ -113,10 +113,7 @@ def test_failed_jump_and_magnet_fault_hold(ros, launch_node, robot):
     # a fault report while held keeps HOLD; resume is refused while it lasts
     robot.feet[1][2] = "stalled motor"
     wait_until(lambda: "stalled motor" in call(ros, "resume_mission").message, 5, interval=0.1)
-
-
-def test_bad_parameter_update_is_refused(ros, launch_node, robot):
-    launch_node("switching_controller", params_file=CONFIG, params=FAST)
+    # parameters: a bad update is refused with the reason, a good one taken
     client = ros.client(SetParameters, "/switching_controller/set_parameters")
 
     def set_param(name, kind, **value):
@@ -127,4 +124,5 @@ def test_bad_parameter_update_is_refused(ros, launch_node, robot):
     bad = set_param("coverage.step", ParameterType.PARAMETER_DOUBLE, double_value=5.0)  # > length 1.0
     assert not bad.successful and "step" in bad.reason
     assert not set_param("tick_rate_hz", ParameterType.PARAMETER_DOUBLE, double_value=5.0).successful
+    assert not set_param("debounce", ParameterType.PARAMETER_INTEGER, integer_value=0).successful
     assert set_param("debounce", ParameterType.PARAMETER_INTEGER, integer_value=2).successful

@@ -25,6 +25,7 @@ setup(
         "console_scripts": [
             "sim_world = ara_sim.sim_world_node:main",
             "ara-sim = ara_sim.cli:main",
+            "ara-demo = ara_sim.mission_demo:main",
         ],
     },
 )

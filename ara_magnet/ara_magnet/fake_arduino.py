@@ -521,7 +521,12 @@ class FakeArduino:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """``ara-fake-arduino --link PATH [--simavr FIRMWARE.elf] [--seed S]``: serve until stopped."""
+    """``ara-fake-arduino --link PATH [--simavr FIRMWARE.elf] [--seed S]``: serve until stopped.
+
+    Fault hooks for integration runs (``ara-demo --fault``), by signal so that a supervised
+    process needs no extra channel: SIGUSR1 drops the link for ``--drop-duration`` s, SIGUSR2
+    toggles refusing the magnet commands of ``--refuse-foot``.
+    """
     ap = argparse.ArgumentParser(prog='ara-fake-arduino', description=(
         'Serve a fake ARA Arduino (Python firmware model) or the real firmware in simavr on a '
         'pty, symlinked at --link.'))
@@ -531,14 +536,24 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument('--seed', type=int, default=0, help='sensor-noise seed')
     ap.add_argument('--off-surface', type=int, action='append', default=[], metavar='FOOT',
                     help='start with this foot (0 front, 1 rear) off the steel')
+    ap.add_argument('--drop-duration', type=float, default=2.0, metavar='S',
+                    help='[s] SIGUSR1 drops the serial link (the pty vanishes) for this long')
+    ap.add_argument('--refuse-foot', type=int, default=1, choices=(0, 1), metavar='FOOT',
+                    help='SIGUSR2 toggles refusing every magnet command of this foot (default 1, rear)')
     args = ap.parse_args(argv)
     stop = threading.Event()
+    pending: list[int] = []  # fault signals, acted on in the loop below (not inside the handler)
 
     def _on_signal(signum, frame):  # noqa: ARG001
         stop.set()
 
+    def _on_fault(signum, frame):  # noqa: ARG001
+        pending.append(signum)
+
     signal.signal(signal.SIGINT, _on_signal)
     signal.signal(signal.SIGTERM, _on_signal)
+    signal.signal(signal.SIGUSR1, _on_fault)
+    signal.signal(signal.SIGUSR2, _on_fault)
     from .simavr_arduino import SimavrArduino, SimavrError
     try:
         if args.simavr:
@@ -552,9 +567,21 @@ def main(argv: list[str] | None = None) -> int:
     for foot in args.off_surface:
         dev.set_surface(foot, False)
     print(f'ara-fake-arduino: serving on {args.link}', flush=True)
+    refusing = False
     try:
-        while not stop.wait(0.2):
-            pass
+        while not stop.wait(0.05):
+            while pending:
+                sig = pending.pop(0)
+                if sig == signal.SIGUSR1 and hasattr(dev, 'drop_link'):
+                    dev.drop_link(args.drop_duration)
+                    print(f'ara-fake-arduino: link dropped for {args.drop_duration:.1f} s (SIGUSR1)', flush=True)
+                elif sig == signal.SIGUSR2 and hasattr(dev, 'set_refuse'):
+                    refusing = not refusing
+                    dev.set_refuse(args.refuse_foot, refusing)
+                    print(f'ara-fake-arduino: foot {args.refuse_foot} magnet commands '
+                          f'{"refused" if refusing else "accepted"} (SIGUSR2)', flush=True)
+                else:
+                    print(f'ara-fake-arduino: signal {sig} has no fault hook on this device', flush=True)
     finally:
         dev.stop()
     return 0

@@ -20,7 +20,7 @@ from typing import Callable
 import numpy as np
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from ara_msgs.msg import MagnetState
+from ara_msgs.msg import MagnetState, RobotMode, SurfaceAssessment
 from geometry_msgs.msg import PoseStamped, Twist
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
@@ -28,7 +28,7 @@ from rclpy.exceptions import InvalidParameterValueException
 from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
-from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import CameraInfo, Image, JointState, PointCloud2, PointField
 from std_srvs.srv import SetBool, Trigger
 
@@ -85,6 +85,8 @@ class SimWorldParams:
     arm__home_positions: list[float] = field(default_factory=list)
     arm__home_tolerance: float = 0.05
     ground_truth_rate_hz: float = 20.0
+    jump__follow: bool = True
+    jump__base_behind_front: float = 0.15
 
     def intrinsics(self) -> CameraIntrinsics:
         return CameraIntrinsics(self.camera__width, self.camera__height, self.camera__fx, self.camera__fy,
@@ -168,6 +170,10 @@ _DESCRIPTIONS: dict[str, tuple[str, tuple[float, float] | None, bool]] = {
     "arm.home_positions": ("[rad] folded arm (joint_states order); empty = never lock the wheels", None, False),
     "arm.home_tolerance": ("[rad] joint deviation from home that locks the wheels", (0.0, 10.0), False),
     "ground_truth_rate_hz": ("[Hz] ground_truth_pose rate", (0.1, 1000.0), True),
+    "jump.follow": ("move the base where a completed inch-worm jump put it (robot_mode INCHWORM -> MOBILE "
+                    "'jump_done', target = the deciding surface_assessment's foot_pose)", None, True),
+    "jump.base_behind_front": ("[m] base_link behind the front foot after a jump (half the switching "
+                               "controller's rear_follow_offset_m)", (0.0, 1.0), False),
 }
 
 
@@ -253,6 +259,16 @@ class SimWorldNode(Node):
             self.create_subscription(MagnetState, "magnet_state", self._on_magnet_state, 20,
                                      callback_group=self._base_group)
         self._touched = [False, False]
+        # The arm is not simulated physically: the outcome of a jump is where the base lands.
+        self._jump_candidate = None  # (T_base_foot, stamp) of the newest INCHWORM foothold
+        self._jump_target = None  # frozen when the controller enters INCHWORM
+        if self.params.jump__follow:
+            self.create_subscription(SurfaceAssessment, "surface_assessment", self._on_assessment,
+                                     QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT),
+                                     callback_group=self._base_group)
+            self.create_subscription(RobotMode, "robot_mode", self._on_robot_mode,
+                                     QoSProfile(depth=10, durability=DurabilityPolicy.TRANSIENT_LOCAL),
+                                     callback_group=self._base_group)
         self._cam_timer = self.create_timer(1.0 / self.params.camera__rate_hz, self._on_camera,
                                             callback_group=self._cam_group)
         self.create_timer(1.0 / self.params.base__rate_hz, self._on_base_step, callback_group=self._base_group)
@@ -491,6 +507,49 @@ class SimWorldNode(Node):
             self.get_logger().error(f"set_base_pose refused ({p.x:.3f}, {p.y:.3f}, {p.z:.3f}): {exc}")
             return
         self.get_logger().info(f"base placed on '{s.name}' at {np.round(self.robot.T_world_base[:3, 3], 3).tolist()}")
+        self._publish_pose()
+
+    # ------------------------------------------------------------------------------------------
+    # Jumps: the switching controller sends the deciding assessment's foot_pose (base_link) as the
+    # front foot's target, then the rear foot follows behind it. The sim cannot see action goals
+    # (they travel on hidden services), so it watches the same two public streams the controller
+    # acts on: the newest INCHWORM foothold before the controller entered INCHWORM is the target
+    # (the k deciding assessments agree to the foothold raster's cells), and the transition
+    # INCHWORM -> MOBILE with event 'jump_done' (both goals succeeded) moves the base there.
+    def _on_assessment(self, msg: SurfaceAssessment) -> None:
+        if msg.mode != SurfaceAssessment.INCHWORM or not msg.foot_pose_valid:
+            return
+        p, q = msg.foot_pose.position, msg.foot_pose.orientation
+        try:
+            T = make_transform(quat_to_matrix([q.x, q.y, q.z, q.w]), [p.x, p.y, p.z])
+        except GeometryError as exc:
+            self.get_logger().warning(f"surface_assessment foot_pose ignored: {exc}")
+            return
+        self._jump_candidate = T
+
+    def _on_robot_mode(self, msg: RobotMode) -> None:
+        if msg.state == RobotMode.INCHWORM and msg.previous_state != RobotMode.INCHWORM:
+            self._jump_target = self._jump_candidate
+            return
+        if msg.previous_state != RobotMode.INCHWORM:
+            return
+        target, self._jump_target = self._jump_target, None
+        if msg.state != RobotMode.MOBILE or msg.event != "jump_done":
+            return  # a failed or cancelled jump: the feet stay where they are held
+        if target is None:
+            self.get_logger().error("jump done but no INCHWORM foothold was seen: base not moved")
+            return
+        try:
+            with self.lock:
+                T = self.robot.pose_after_jump(target, self.params.jump__base_behind_front, "front")
+                s = self.robot.teleport(T, self.params.base__teleport_tolerance,
+                                        self.params.base__teleport_max_tilt_deg)
+        except (GeometryError, OffSurfaceError) as exc:
+            self.get_logger().error(f"jump outcome refused (foothold {np.round(target[:3, 3], 3).tolist()} "
+                                    f"in base_link): {exc}")
+            return
+        self.get_logger().info(f"jump done: base placed on '{s.name}' at "
+                               f"{np.round(self.robot.T_world_base[:3, 3], 3).tolist()}")
         self._publish_pose()
 
     def _on_reset(self, request, response):

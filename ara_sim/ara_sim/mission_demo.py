@@ -1,0 +1,535 @@
+"""``ara-demo``: the paper's autonomous cycle in simulation, every node its own process.
+
+    ara-demo [--world two_slabs|step_down|ibeam|PATH] [--out demo_output] [--timeout S]
+             [--drive-on M] [--fault stale_clouds|link_drop|refuse_release] [--fault-after S]
+
+Starts ``ara-bringup --sim`` (sim_world, the fake Arduino on a pty, the bridge, perception,
+odometry, marker localizer, tracker, arm driver, jump planner, inspector, switching controller),
+records a bag with ``ara-record``, starts the mission (``start_mission``) once perception streams,
+prints one line per phase as the controller changes state, and stops when the cycle completed
+in the world (a jump done, the base on the new surface, driven on), the robot went to HOLD, or
+the time ran out. Then it writes ``OUT/report.json``, the figures and prints the summary.
+
+Exit code 0 only when the mission succeeded (with ``--fault``: when it ended in HOLD with both
+feet held, the expected safe outcome), 1 otherwise, 2 for bad arguments.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import queue
+import re
+import signal
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+
+from ara_sim.demo_report import MissionLog, write_report
+from ara_sim.world import WorldError, load_world, resolve_world
+
+FAULTS = ("stale_clouds", "link_drop", "refuse_release")
+RECORD_TOPICS = ("robot_mode", "surface_assessment", "magnet_state", "odom", "ground_truth_pose", "cmd_vel",
+                 "wheel_joint_states", "defect_summary", "marker_pose", "camera_info", "joint_states",
+                 "diagnostics")
+STATE_NAMES = {0: "IDLE", 1: "MOBILE", 2: "ASSESS", 3: "INCHWORM", 4: "HOLD", 5: "DONE"}
+
+
+def log(msg: str) -> None:
+    print(f"[ara-demo {time.strftime('%H:%M:%S')}] {msg}", flush=True)
+
+
+def surface_of(world, T: np.ndarray, tol: float = 0.02, max_tilt_deg: float = 20.0) -> str | None:
+    """The surface the base stands on: its plane within ``tol`` and its normal along base z."""
+    best, best_h = None, tol
+    for s in world.surfaces:
+        h = abs(float((T[:3, 3] - s.origin) @ s.normal))
+        if h <= best_h and float(T[:3, 2] @ s.normal) >= math.cos(math.radians(max_tilt_deg)):
+            best, best_h = s.name, h
+    return best
+
+
+class Process:
+    """A child process in its own session whose output lines go to a queue (and a log file)."""
+
+    def __init__(self, name: str, cmd: list[str], log_path: Path, env: dict | None = None) -> None:
+        self.name = name
+        self.lines: queue.Queue[str] = queue.Queue()
+        self._log = open(log_path, "w")
+        self.proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
+                                     text=True, bufsize=1, start_new_session=True, env=env)
+        threading.Thread(target=self._pump, daemon=True).start()
+
+    def _pump(self) -> None:
+        for line in self.proc.stdout:
+            self._log.write(line)
+            self._log.flush()
+            self.lines.put(line.rstrip("\n"))
+
+    def alive(self) -> bool:
+        return self.proc.poll() is None
+
+    def stop(self, timeout: float = 20.0) -> int | None:
+        """SIGINT (a clean stop: bringup stops its nodes, the recorder closes its bag), then harder."""
+        for sig, wait in ((signal.SIGINT, timeout), (signal.SIGTERM, 5.0), (signal.SIGKILL, 5.0)):
+            if self.proc.poll() is not None:
+                break
+            try:
+                os.killpg(self.proc.pid, sig) if sig == signal.SIGKILL else self.proc.send_signal(sig)
+            except ProcessLookupError:
+                break
+            try:
+                self.proc.wait(wait)
+            except subprocess.TimeoutExpired:
+                continue
+        return self.proc.poll()
+
+
+class DemoNode:
+    """The demo's own rclpy node: watches the mission, calls the mission services, injects faults."""
+
+    def __init__(self, mission: MissionLog, world, out: Path) -> None:
+        import rclpy
+        from rclpy.executors import SingleThreadedExecutor
+        from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+
+        from ara_msgs.msg import DefectSummary, MagnetState, RobotMode, SurfaceAssessment
+        from geometry_msgs.msg import PoseStamped
+        from nav_msgs.msg import Odometry
+        from sensor_msgs.msg import Image, PointCloud2
+
+        self.rclpy = rclpy
+        rclpy.init(args=None)
+        self.node = rclpy.create_node("ara_demo")
+        self.mission, self.world, self.out = mission, world, out
+        self.lock = threading.Lock()
+        self.phase_q: queue.Queue = queue.Queue()
+        self.assessments: list = []  # (t, msg)
+        self.magnets: dict[int, object] = {}
+        self.magnet_history: list = []
+        self.odom_xy: list[float] | None = None
+        self.decision_cloud = None  # a cloud seen in ASSESS: the view the decision is made on (Fig. 9)
+        self.overlays: list = []  # (t, Image)
+        best = QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)
+        latched = QoSProfile(depth=10, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+        n = self.node
+        n.create_subscription(RobotMode, "robot_mode", self._on_mode, latched)
+        n.create_subscription(SurfaceAssessment, "surface_assessment", self._on_assessment, best)
+        n.create_subscription(MagnetState, "magnet_state", self._on_magnet, best)
+        n.create_subscription(PoseStamped, "ground_truth_pose", self._on_pose, 10)
+        n.create_subscription(Odometry, "odom", self._on_odom, best)
+        n.create_subscription(DefectSummary, "defect_summary", self._on_defects, 10)
+        n.create_subscription(Image, "defect_overlay", self._on_overlay, 2)
+        self._PointCloud2 = PointCloud2
+        self._cloud_sub = None  # subscribed only while grabbing one cloud: a second reader of the
+        #                         large clouds all the time costs perception frames on a loaded CPU
+        self.executor = SingleThreadedExecutor()
+        self.executor.add_node(n)
+        self._spin = threading.Thread(target=self._run, daemon=True)
+        self._spin.start()
+
+    def _run(self) -> None:
+        from rclpy.executors import ExternalShutdownException
+
+        try:
+            self.executor.spin()
+        except ExternalShutdownException:
+            pass
+
+    # --- callbacks ----------------------------------------------------------------------------
+    def _on_mode(self, msg) -> None:
+        with self.lock:
+            ph = self.mission.on_mode(time.monotonic(), msg.state_name or STATE_NAMES.get(msg.state, "?"),
+                                      STATE_NAMES.get(msg.previous_state, "?"), msg.event, msg.reason)
+            if ph is not None and ph.name == "ASSESS":
+                self.grab_cloud()  # stopped at the edge: the view the switching decision is made on
+        if ph is not None:
+            self.phase_q.put((ph, msg.event, msg.reason))
+
+    def _on_assessment(self, msg) -> None:
+        with self.lock:
+            self.assessments.append((time.monotonic(), msg))
+            if len(self.assessments) > 400:
+                del self.assessments[:100]
+
+    def _on_magnet(self, msg) -> None:
+        with self.lock:
+            self.magnets[msg.foot] = msg
+            self.magnet_history.append((time.monotonic(), msg.foot, msg.mode, msg.requested_mode, msg.on_surface))
+
+    def _on_pose(self, msg) -> None:
+        from ara_sim.geometry import make_transform, quat_to_matrix
+
+        p, q = msg.pose.position, msg.pose.orientation
+        T = make_transform(quat_to_matrix([q.x, q.y, q.z, q.w]), [p.x, p.y, p.z])
+        with self.lock:
+            self.mission.on_pose(time.monotonic(), (p.x, p.y, p.z), surface_of(self.world, T))
+
+    def _on_odom(self, msg) -> None:
+        self.odom_xy = [msg.pose.pose.position.x, msg.pose.pose.position.y]
+
+    def _on_defects(self, msg) -> None:
+        xy = None
+        if msg.robot_pose_valid:
+            xy = [msg.robot_pose.pose.position.x, msg.robot_pose.pose.position.y]
+        with self.lock:
+            self.mission.on_defects(time.monotonic(), msg.defect_fraction, [r.area_px for r in msg.regions], xy)
+
+    def _on_overlay(self, msg) -> None:
+        with self.lock:
+            self.overlays.append((time.monotonic(), msg))
+            if len(self.overlays) > 60:
+                self.overlays = self.overlays[::2]  # keep a spread over the whole run
+
+    def grab_cloud(self) -> None:
+        """Keep the next cloud (the robot stands still in ASSESS), then unsubscribe."""
+        from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+        if self._cloud_sub is None:
+            qos = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE)
+            self._cloud_sub = self.node.create_subscription(self._PointCloud2, "points", self._on_points, qos)
+
+    def _on_points(self, msg) -> None:
+        self.decision_cloud = msg
+        if self._cloud_sub is not None:
+            self.node.destroy_subscription(self._cloud_sub)
+            self._cloud_sub = None
+
+    # --- calls ------------------------------------------------------------------------------
+    def trigger(self, name: str, timeout: float = 10.0):
+        from std_srvs.srv import Trigger
+
+        cli = self.node.create_client(Trigger, name)
+        try:
+            if not cli.wait_for_service(timeout_sec=timeout):
+                return None
+            fut = cli.call_async(Trigger.Request())
+            end = time.monotonic() + timeout
+            while not fut.done() and time.monotonic() < end:
+                time.sleep(0.02)
+            return fut.result() if fut.done() else None
+        finally:
+            self.node.destroy_client(cli)
+
+    def set_param(self, node: str, name: str, value: float, timeout: float = 10.0) -> str:
+        from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+        from rcl_interfaces.srv import SetParameters
+
+        cli = self.node.create_client(SetParameters, f"{node}/set_parameters")
+        try:
+            if not cli.wait_for_service(timeout_sec=timeout):
+                return f"{node}/set_parameters not available"
+            req = SetParameters.Request(parameters=[Parameter(name=name, value=ParameterValue(
+                type=ParameterType.PARAMETER_DOUBLE, double_value=float(value)))])
+            fut = cli.call_async(req)
+            end = time.monotonic() + timeout
+            while not fut.done() and time.monotonic() < end:
+                time.sleep(0.02)
+            if not fut.done():
+                return "no answer"
+            r = fut.result().results[0]
+            return "ok" if r.successful else f"refused: {r.reason}"
+        finally:
+            self.node.destroy_client(cli)
+
+    def feet(self) -> dict:
+        """foot -> (mode, on_surface) of the newest magnet_state per foot."""
+        with self.lock:
+            return {f: (m.mode, m.on_surface) for f, m in self.magnets.items()}
+
+    def close(self) -> None:
+        self.executor.shutdown(timeout_sec=2.0)
+        self.node.destroy_node()
+        self.rclpy.try_shutdown()
+
+
+# ---------------------------------------------------------------------------------------------
+def write_params_dir(out: Path, world: str) -> Path:
+    """Per-run overrides for ara-bringup --params: the world."""
+    d = out / "params"
+    d.mkdir(parents=True, exist_ok=True)
+    (d / "sim_world.yaml").write_text(f"sim_world:\n  ros__parameters:\n    world_file: {json.dumps(world)}\n")
+    return d
+
+
+def figures(out: Path, world, mission: MissionLog, node: DemoNode | None) -> list[str]:
+    """The PNG figures: trajectory on the structure, the assessment view, inspection overlays."""
+    made: list[str] = []
+    from ara_sim.plot import plot_world
+
+    traj = np.array([p[1:] for p in mission.trajectory]) if mission.trajectory else None
+    verdict = "success" if mission.succeeded() else "failed"
+    made.append(str(plot_world(world, out / "trajectory.png", traj,
+                               title=f"'{world.name}': base trajectory ({verdict})")))
+    if node is None:
+        return made
+    cloud = node.decision_cloud
+    if cloud is not None:
+        made += assessment_figure(out / "assessment.png", cloud)
+    with node.lock:
+        overlays = list(node.overlays)
+    if overlays:
+        made += overlay_figure(out / "inspection_overlays.png", overlays, mission.t0)
+    return made
+
+
+def assessment_figure(path: Path, cloud) -> list[str]:
+    """The paper's Fig. 9 view of the deciding cloud: plane inliers, boundary points (Algorithm 1),
+    candidate rectangles and the chosen foot, by perception's own ``assess`` and plot helper with
+    the parameters the node ran with (package file + sim override)."""
+    from ara_perception.assessment import assess
+    from ara_perception.cli import plot
+    from ara_perception.cloud_io import cloud_from_msg
+    from ara_perception.params import load_yaml
+
+    root = Path(__file__).resolve().parents[2]
+    p = None
+    for f in (root / "ara_perception" / "config" / "surface_assessor.yaml",
+              root / "ara_bringup" / "config" / "surface_assessor.yaml",
+              root / "ara_bringup" / "config" / "sim" / "surface_assessor.yaml"):
+        if f.is_file():
+            p = load_yaml(f, p)
+    pts = np.asarray(cloud_from_msg(cloud).points, dtype=np.float64).reshape(-1, 3)
+    a = assess(pts, p, compute_boundary=True)
+    plot(a, str(path))
+    return [str(path)]
+
+
+def overlay_figure(path: Path, overlays: list, t0: float) -> list[str]:
+    """Up to six of the inspector's defect overlays over the run, in a grid with their times."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    pick = [overlays[int(i)] for i in np.linspace(0, len(overlays) - 1, min(6, len(overlays)))]
+    fig, axes = plt.subplots(2, 3, figsize=(12, 6.5))
+    for ax in axes.ravel():
+        ax.axis("off")
+    for ax, (t, img) in zip(axes.ravel(), pick):
+        ch = 3 if img.encoding in ("rgb8", "bgr8") else 1
+        a = np.frombuffer(bytes(img.data), np.uint8).reshape(img.height, img.step)[:, : img.width * ch]
+        a = a.reshape(img.height, img.width, ch) if ch == 3 else a.reshape(img.height, img.width)
+        if img.encoding == "bgr8":
+            a = a[..., ::-1]
+        ax.imshow(a, cmap=None if ch == 3 else "gray")
+        ax.set_title(f"t = {t - t0:.1f} s", fontsize=9)
+    fig.suptitle("inspector: corrosion overlays (defect_overlay)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+    return [str(path)]
+
+
+# ---------------------------------------------------------------------------------------------
+def parse_args(argv=None) -> argparse.Namespace:
+    ap = argparse.ArgumentParser(prog="ara-demo", description=__doc__.split("\n\n")[0])
+    ap.add_argument("--world", default="two_slabs", help="two_slabs | step_down | ibeam | a world YAML path")
+    ap.add_argument("--out", default="demo_output", help="output folder (report.json, bag, figures, logs)")
+    ap.add_argument("--timeout", type=float, default=150.0, help="mission time limit [s] after start_mission")
+    ap.add_argument("--drive-on", type=float, default=0.10, help="[m] driven on the new surface = success")
+    ap.add_argument("--fault", choices=FAULTS, help="inject a fault (see README): the run must end in HOLD")
+    ap.add_argument("--fault-after", type=float, default=2.0,
+                    help="[s] after entering the fault's phase (MOBILE; INCHWORM for link_drop)")
+    ap.add_argument("--no-bag", action="store_true", help="do not record a bag")
+    return ap.parse_args(argv)
+
+
+def main(argv=None) -> int:
+    args = parse_args(argv)
+    try:
+        world_path = resolve_world(args.world)
+        world = load_world(world_path)
+    except (WorldError, OSError) as exc:
+        print(f"ara-demo: {exc}", file=sys.stderr)
+        return 2
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    for old in ("report.json", "trajectory.png", "assessment.png", "inspection_overlays.png"):
+        (out / old).unlink(missing_ok=True)
+    bindir = Path(sys.executable).parent
+    params = write_params_dir(out, str(world_path))
+    t_start = time.monotonic()
+    mission = MissionLog(t0=t_start, drive_on_m=args.drive_on)
+    stopping = threading.Event()
+
+    def on_signal(signum, frame):  # noqa: ARG001
+        stopping.set()
+
+    signal.signal(signal.SIGINT, on_signal)
+    signal.signal(signal.SIGTERM, on_signal)
+    log(f"world '{world.name}' ({world_path}); output in {out}/")
+    log("starting ara-bringup --sim (one process per node) ...")
+    bringup = Process("bringup", [str(bindir / "ara-bringup"), "--sim", "--params", str(params),
+                                  "--log-dir", str(out / "logs"), "--start-timeout", "60"],
+                      out / "bringup.log")
+    recorder = None
+    node = None
+    pids: dict[str, int] = {}
+    verdict = "not started"
+    extra: dict = {"world": world.name, "fault": args.fault}
+    try:
+        # 1. the suite up
+        up = False
+        while not up and not stopping.is_set():
+            try:
+                line = bringup.lines.get(timeout=0.5)
+            except queue.Empty:
+                if not bringup.alive():
+                    break
+                continue
+            m = re.search(r"\bup\s+(\S+)\s+.*pid (\d+)", line)
+            if m:
+                pids[m.group(1)] = int(m.group(2))
+            if re.search(r"\] (up|skip|FAILED|died)", line):
+                log(line.split("] ", 1)[-1])
+            up = "all " in line and " up" in line
+        if not up:
+            verdict = "ara-bringup did not bring the suite up (see bringup.log and logs/)"
+            raise RuntimeError(verdict)
+        extra["startup_s"] = round(time.monotonic() - t_start, 1)
+        log(f"suite up in {extra['startup_s']} s")
+        node = DemoNode(mission, world, out)
+        if not args.no_bag:
+            bag = out / "bag"
+            if bag.exists():
+                import shutil
+
+                shutil.rmtree(bag)
+            recorder = Process("record", [str(bindir / "ara-record"), str(bag), "--topics", *RECORD_TOPICS],
+                               out / "record.log")
+        # 2. start once perception streams (start is refused until the controller has fresh input)
+        end = time.monotonic() + 60
+        res = None
+        while time.monotonic() < end and not stopping.is_set():
+            if node.assessments:
+                res = node.trigger("start_mission", timeout=5)
+                if res is not None and res.success:
+                    break
+                if res is not None and "cannot start" not in res.message:
+                    break
+            time.sleep(0.5)
+        if res is None or not res.success:
+            verdict = f"start_mission refused: {res.message if res else 'no answer / no perception'}"
+            log(verdict)
+        mission_t0 = time.monotonic()
+        log(f"mission started: {res.message if res else ''}")
+        # 3. watch
+        fault_done = False
+        entered: dict[str, float] = {}
+        while res is not None and res.success and not stopping.is_set():
+            try:
+                ph, event, reason = node.phase_q.get(timeout=0.2)
+                entered[ph.name] = time.monotonic()
+                log(f"phase {ph.name:9s} at {ph.start_s:6.1f} s  <- {event}: {reason}")
+            except queue.Empty:
+                pass
+            now = time.monotonic()
+            if not bringup.alive():
+                verdict = "a node died: ara-bringup stopped the suite (see logs/)"
+                break
+            if args.fault and not fault_done:
+                fault_done = inject(args, node, mission, entered, pids, now)
+            with node.lock:
+                state = mission.state
+                ok = mission.succeeded()
+            if ok:
+                verdict = (f"cycle completed: jump done, on '{mission.current_surface()}', driven "
+                           f"{mission.driven_since_jump():.2f} m on it")
+                break
+            if state == "HOLD" and (not args.fault or fault_done):
+                # HOLD is final without an operator; give the magnets a moment to settle to TOUCHED
+                wait_feet_held(node, 5.0)
+                last = mission.phases[-1]
+                verdict = f"HOLD: {mission.decisions[-1].reason if mission.decisions else last.result}"
+                break
+            if state == "DONE":
+                verdict = "coverage path finished" + ("" if mission.jumps_done else " without a jump")
+                break
+            if now - mission_t0 > args.timeout:
+                verdict = f"time limit {args.timeout:.0f} s reached in {state}"
+                break
+        if stopping.is_set():
+            verdict = "interrupted"
+        extra["mission_s"] = round(time.monotonic() - mission_t0, 1)
+        feet = node.feet()
+        extra["feet_at_end"] = {("front" if f == 0 else "rear"): {"mode": {0: "UNTOUCHED", 1: "TOUCHED"}.get(md, md),
+                                                                   "on_surface": bool(on)}
+                                for f, (md, on) in feet.items()}
+        extra["both_feet_held"] = bool(feet) and all(md == 1 for md, _ in feet.values()) and len(feet) == 2
+        if mission.state in ("MOBILE", "ASSESS"):
+            node.trigger("pause_mission", timeout=5)  # stop the wheels, hold the magnets before shutdown
+    except RuntimeError:
+        pass
+    finally:
+        t_end = time.monotonic()
+        mission.close(t_end, verdict)
+        if recorder is not None:
+            recorder.stop()
+        made: list[str] = []
+        try:
+            made = figures(out, world, mission, node)
+        except (ValueError, RuntimeError, OSError) as exc:
+            log(f"figure failed: {exc}")
+        if node is not None:
+            node.close()
+        log("stopping the suite ...")
+        bringup.stop(timeout=30)
+    success = mission.succeeded() and not args.fault
+    if args.fault:
+        # a fault must end in HOLD with both feet held: that is the demo's success then
+        success = mission.state == "HOLD" and extra.get("both_feet_held", False)
+    extra.update({"total_s": round(time.monotonic() - t_start, 1), "figures": made,
+                  "bag": None if args.no_bag else str(out / "bag")})
+    doc = mission.report(**extra)
+    doc["success"] = bool(success)
+    write_report(out / "report.json", doc)
+    print(mission.summary(), flush=True)
+    log(f"{'SUCCESS' if success else 'FAILED'}: {verdict}; report {out / 'report.json'}; total {extra['total_s']} s")
+    return 0 if success else 1
+
+
+def wait_feet_held(node: DemoNode, timeout: float) -> bool:
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        f = node.feet()
+        if len(f) == 2 and all(md == 1 for md, _ in f.values()):
+            return True
+        time.sleep(0.1)
+    return False
+
+
+def inject(args, node: DemoNode, mission: MissionLog, entered: dict, pids: dict, now: float) -> bool:
+    """Inject ``args.fault`` once its phase has lasted ``args.fault_after``; True once done."""
+    phase = "INCHWORM" if args.fault == "link_drop" else "MOBILE"
+    if phase not in entered or now - entered[phase] < args.fault_after:
+        return False
+    if args.fault == "stale_clouds":
+        # the camera slows to one frame in 5 s: clouds keep coming, but too rarely to drive on
+        r = node.set_param("sim_world", "camera.rate_hz", 0.2)
+        what = f"stale clouds: sim_world camera.rate_hz -> 0.2 Hz ({r})"
+    elif args.fault == "link_drop":
+        pid = pids.get("ara_magnet/ara-fake-arduino")
+        if pid is None:
+            what = "link_drop: no fake Arduino pid from ara-bringup"
+        else:
+            # the Arduino end of the serial link goes silent (process frozen), then comes back
+            os.kill(pid, signal.SIGSTOP)
+            threading.Timer(3.0, os.kill, (pid, signal.SIGCONT)).start()
+            what = f"serial link dropped: fake Arduino (pid {pid}) silent for 3 s during {mission.state}"
+    else:
+        r = node.set_param("sim_world", "camera.rate_hz", 5.0)
+        what = f"refuse_release: not available with ara-bringup's own fake Arduino ({r})"
+    mission.faults.append(f"{mission.rel(now):.1f} s: {what}")
+    log(f"FAULT {what}")
+    return True
+
+
+if __name__ == "__main__":
+    sys.exit(main())

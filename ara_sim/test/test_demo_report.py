@@ -1,0 +1,106 @@
+"""The mission demo's bookkeeping: phases, decisions, the success rule judged on the world, report shape."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from ara_sim.demo_report import MissionLog, ReportError, validate_report, write_report
+from ara_sim.mission_demo import surface_of
+from ara_sim.world import load_world, resolve_world
+
+
+def _cycle(log: MissionLog, t: float = 100.0) -> None:
+    log.on_pose(t, (0.0, 0.0, 0.0), "floor")
+    log.on_mode(t + 0.1, "IDLE", "IDLE", "startup", "node started")
+    log.on_mode(t + 1.0, "MOBILE", "IDLE", "start", "mission started")
+    log.on_pose(t + 5.0, (0.5, 0.0, 0.0), "floor")
+    log.on_mode(t + 6.0, "ASSESS", "MOBILE", "assessment", "surface not drivable (INCHWORM)")
+    log.on_mode(t + 8.0, "INCHWORM", "ASSESS", "assessment", "3 consistent INCHWORM assessments")
+
+
+def test_phases_decisions_and_durations():
+    log = MissionLog(t0=100.0)
+    _cycle(log)
+    assert [p.name for p in log.phases] == ["IDLE", "MOBILE", "ASSESS", "INCHWORM"]
+    assert log.phases[1].start_s == pytest.approx(1.0) and log.phases[1].duration_s == pytest.approx(5.0)
+    assert log.phases[1].result.startswith("assessment: surface not drivable")
+    assert [(d.from_state, d.to_state) for d in log.decisions] == [
+        ("IDLE", "MOBILE"), ("MOBILE", "ASSESS"), ("ASSESS", "INCHWORM")]
+    # a repeated latched robot_mode is not a new phase
+    assert log.on_mode(108.5, "INCHWORM", "ASSESS", "assessment", "again") is None
+    assert log.phases[-1].duration_s is None
+    log.close(110.0, "time limit")
+    assert log.phases[-1].duration_s == pytest.approx(2.0) and "time limit" in log.phases[-1].result
+
+
+def test_success_needs_the_jump_the_new_surface_and_driving_on():
+    log = MissionLog(t0=100.0, drive_on_m=0.10)
+    _cycle(log)
+    assert not log.succeeded()
+    log.on_mode(120.0, "MOBILE", "INCHWORM", "jump_done", "inch-worm jump finished")
+    assert log.jumps_done == 1 and not log.succeeded()  # the controller's word is not enough
+    log.on_pose(120.5, (1.29, 0.0, 0.30), "wall")
+    assert log.on_new_surface() and not log.succeeded()  # on the wall, not driven yet
+    log.on_pose(123.0, (1.29, 0.0, 0.36), "wall")
+    assert not log.succeeded()
+    log.on_pose(125.0, (1.29, 0.0, 0.42), "wall")
+    assert log.driven_since_jump() == pytest.approx(0.12) and log.succeeded()
+
+
+def test_a_jump_the_world_never_saw_is_no_success():
+    log = MissionLog(t0=0.0)
+    _cycle(log, 0.0)
+    log.on_mode(20.0, "MOBILE", "INCHWORM", "jump_done", "done")
+    for k in range(10):  # the base kept driving on the floor: the sim refused the jump's outcome
+        log.on_pose(21.0 + k, (0.5 + 0.05 * k, 0.0, 0.0), "floor")
+    assert log.driven_since_jump() > 0.4 and not log.succeeded()
+
+
+def test_hold_is_a_failed_mission_with_its_reason_in_the_report(tmp_path):
+    log = MissionLog(t0=0.0)
+    _cycle(log, 0.0)
+    log.on_mode(9.0, "HOLD", "INCHWORM", "jump_failed", "inchworm_jump step 0 failed: unreachable")
+    log.on_defects(3.0, 0.04, [120, 900], [0.2, 0.0])
+    log.on_defects(3.2, 0.0, [], [0.2, 0.0])  # images without corrosion are not defects
+    log.on_pose(4.0, (float("nan"), 0.0, 0.0), "floor")  # ignored, never in the figure
+    log.close(10.0, "HOLD")
+    doc = log.report(world="two_slabs")
+    assert doc["success"] is False and doc["world"] == "two_slabs"
+    assert doc["decisions"][-1]["event"] == "jump_failed" and "unreachable" in doc["decisions"][-1]["reason"]
+    assert doc["defects"] == [{"t_s": 3.0, "defect_fraction": 0.04, "regions": 2, "largest_region_px": 900,
+                               "robot_xy": [0.2, 0.0]}]
+    path = write_report(tmp_path / "report.json", doc)
+    back = json.loads(path.read_text())
+    validate_report(back)
+    assert [p["name"] for p in back["phases"]] == ["IDLE", "MOBILE", "ASSESS", "INCHWORM", "HOLD"]
+    text = log.summary()
+    assert "INCHWORM -> HOLD (jump_failed)" in text and "FAILED" in text and "corrosion in 1 images" in text
+
+
+@pytest.mark.parametrize("doc, why", [
+    ([], "must be an object"),
+    ({"success": "yes", "phases": [], "decisions": [], "defects": []}, "success"),
+    ({"success": True, "phases": [{"name": "IDLE"}], "decisions": [], "defects": []}, "lacks"),
+    ({"success": True, "phases": [{"name": "IDLE", "start_s": 0, "duration_s": -1, "result": ""}],
+      "decisions": [], "defects": []}, "duration_s"),
+    ({"success": True, "phases": [{"name": "A", "start_s": 5, "duration_s": 1, "result": ""},
+                                  {"name": "B", "start_s": 1, "duration_s": 1, "result": ""}],
+      "decisions": [], "defects": []}, "time order"),
+    ({"success": True, "phases": [], "decisions": {}, "defects": []}, "decisions"),
+])
+def test_malformed_reports_are_refused(doc, why):
+    with pytest.raises(ReportError, match=why):
+        validate_report(doc)
+
+
+def test_surface_of_the_ground_truth_pose():
+    world = load_world(resolve_world("two_slabs"))
+    T = np.eye(4)
+    assert surface_of(world, T) == "floor"
+    wall = np.array([[0, 0, -1, 1.30], [0, 1, 0, 0.0], [1, 0, 0, 0.40], [0, 0, 0, 1.0]], dtype=float)
+    assert surface_of(world, wall) == "wall"
+    T[2, 3] = 0.2  # in the air
+    assert surface_of(world, T) is None

@@ -71,7 +71,7 @@ class PlannerParams:
     precontact_offset: float = 0.04
     yaw_tolerance: float = 0.05
     goal_count: int = 6
-    attempts: int = 6
+    attempts: int = 8
     attempt_time: float = 0.4
     padding: float = 0.005
     max_acceleration: float = 1.0

@@ -60,7 +60,7 @@ class PlannerConfig:
     goal_ik_timeout: float = 0.25  # [s] budget to collect the goals
     yaw_tolerance: float = 0.05  # [rad] free yaw about the target normal when the exact yaw is out of reach
     attempt_time: float = 0.4  # [s] one RRTConnect call
-    attempts: int = 6  # RRTConnect calls before giving up
+    attempts: int = 8  # RRTConnect calls before giving up
     goal_retries: int = 2  # extra, longer goal searches when every IK solution was blocked
     attempt_growth: float = 0.5  # each retry gets (1 + k * growth) x attempt_time: 0.4, 0.6, ... 1.2 s
     range: float = 0.0  # [rad] RRTConnect step (0 = OMPL's default)

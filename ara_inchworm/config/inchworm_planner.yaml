@@ -8,7 +8,7 @@ inchworm_planner:
     precontact_offset: 0.04          # [m] pre-contact pose above the target along its normal
     yaw_tolerance: 0.05              # [rad] free yaw about the normal when the exact yaw is out of reach
     goal_count: 6                    # IK goals given to RRTConnect (ob.GoalStates)
-    attempts: 6                      # RRTConnect attempts (each retry: more goals, more time)
+    attempts: 8                      # RRTConnect attempts (each retry: more goals, more time)
     attempt_time: 0.4                # [s] per attempt
     padding: 0.005                   # [m] robot shapes inflated while planning
     max_acceleration: 1.0            # [rad/s^2]

@@ -72,6 +72,11 @@ class MissionLog:
     _jump_done_at: float | None = None
     _start_surface: str | None = None
 
+    def restart(self, t0: float) -> None:
+        """Forget everything seen so far (a run on a suite that was already up: after the reset)."""
+        fresh = MissionLog(t0=t0, drive_on_m=self.drive_on_m)
+        self.__dict__.update(fresh.__dict__)
+
     def rel(self, t: float) -> float:
         return round(t - self.t0, 3)
 

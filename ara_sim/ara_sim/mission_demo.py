@@ -17,7 +17,6 @@ feet held, the expected safe outcome), 1 otherwise, 2 for bad arguments.
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import os
 import queue
@@ -38,6 +37,12 @@ FAULTS = ("stale_clouds", "link_drop", "refuse_release")
 RECORD_TOPICS = ("robot_mode", "surface_assessment", "magnet_state", "odom", "ground_truth_pose", "cmd_vel",
                  "wheel_joint_states", "defect_summary", "marker_pose", "camera_info", "joint_states",
                  "diagnostics")
+UP_RE = re.compile(r"\bup\s+(\S+)\s+.*pid (\d+)")
+# While the arm jumps nothing needs the camera (the controller ignores assessments mid-jump), but
+# the planner's IK and search budgets are wall-clock seconds: on a shared CPU the renderer,
+# perception and the inspector's network would eat them. These run nicer during INCHWORM.
+YIELD_DURING_JUMP = ("ara_sim/sim_world", "ara_perception/surface_assessor", "ara_inspection/inspector",
+                     "ara_mobile/marker_localizer")
 STATE_NAMES = {0: "IDLE", 1: "MOBILE", 2: "ASSESS", 3: "INCHWORM", 4: "HOLD", 5: "DONE"}
 
 
@@ -250,11 +255,36 @@ class DemoNode:
 
 
 # ---------------------------------------------------------------------------------------------
-def write_params_dir(out: Path, world: str) -> Path:
-    """Per-run overrides for ara-bringup --params: the world."""
+def write_params_dir(out: Path, world_path: Path, world) -> Path:
+    """Per-run overrides for ara-bringup --params: the world, and its ArUco markers for the
+    marker localizer (odom frame = the start pose; without them it would trust its default map
+    and pull odometry away from the truth), with the camera extrinsic the sim config gives."""
+    import yaml
+
+    from ara_sim.geometry import matrix_to_quat
+
     d = out / "params"
     d.mkdir(parents=True, exist_ok=True)
-    (d / "sim_world.yaml").write_text(f"sim_world:\n  ros__parameters:\n    world_file: {json.dumps(world)}\n")
+    world_yaml = {"sim_world": {"ros__parameters": {"world_file": str(world_path)}}}
+    (d / "sim_world.yaml").write_text(yaml.safe_dump(world_yaml))
+    sim_cfg = Path(__file__).resolve().parents[2] / "ara_bringup" / "config" / "sim" / "sim_world.yaml"
+    cam = {}
+    if sim_cfg.is_file():
+        cam = (yaml.safe_load(sim_cfg.read_text())["sim_world"]["ros__parameters"].get("camera_to_base") or {})
+    T_start_inv = np.linalg.inv(world.T_world_start)
+    ids, poses, sizes = [], [], set()
+    for m in world.markers:
+        T = T_start_inv @ m.T_world_marker
+        ids.append(int(m.id))
+        poses += [float(v) for v in T[:3, 3]] + [float(v) for v in matrix_to_quat(T[:3, :3])]
+        sizes.add(float(m.size))
+    prm: dict = {}
+    if ids:
+        prm.update({"marker_ids": ids, "marker_poses": poses, "marker_length": max(sizes)})
+    if cam:
+        prm["camera_to_base"] = cam
+    if prm:
+        (d / "marker_localizer.yaml").write_text(yaml.safe_dump({"marker_localizer": {"ros__parameters": prm}}))
     return d
 
 
@@ -338,23 +368,85 @@ def parse_args(argv=None) -> argparse.Namespace:
     ap.add_argument("--fault-after", type=float, default=2.0,
                     help="[s] after entering the fault's phase (MOBILE; INCHWORM for link_drop)")
     ap.add_argument("--no-bag", action="store_true", help="do not record a bag")
+    ap.add_argument("--attach", action="store_true",
+                    help="use a suite already started with ara-bringup --sim (tests: one bringup, many runs); "
+                         "the mission is reset first (abort_mission, reset_base)")
+    ap.add_argument("--bringup-log", metavar="PATH",
+                    help="with --attach: ara-bringup's output, for the nodes' pids (faults, priorities)")
+    ap.add_argument("--start-x", type=float, default=None,
+                    help="[m] start this far along the world's start heading (a shortened mission): the "
+                         "world is copied into OUT with the moved start")
     return ap.parse_args(argv)
+
+
+def shortened_world(src: Path, out: Path, start_x: float) -> Path:
+    """A copy of the world file with the robot's start moved ``start_x`` along its heading."""
+    import yaml
+
+    doc = yaml.safe_load(Path(src).read_text())
+    robot = doc.get("robot") or {}
+    pos = np.asarray(robot.get("position", [0.0, 0.0, 0.0]), dtype=float)
+    head = np.asarray(robot.get("heading", [1.0, 0.0, 0.0]), dtype=float)
+    robot["position"] = [float(v) for v in pos + start_x * head / np.linalg.norm(head)]
+    doc["robot"] = robot
+    doc["name"] = f"{doc.get('name', 'world')}_from_{start_x:.2f}"
+    path = out / "world.yaml"
+    path.write_text(yaml.safe_dump(doc, sort_keys=False))
+    return path
+
+
+def start_suite(args, out: Path, params: Path, pids: dict, stopping: threading.Event) -> Process | None:
+    """``ara-bringup --sim`` with the run's parameters; the process once all nodes are up, else None."""
+    bindir = Path(sys.executable).parent
+    log("starting ara-bringup --sim (one process per node) ...")
+    bringup = Process("bringup", [str(bindir / "ara-bringup"), "--sim", "--params", str(params),
+                                  "--log-dir", str(out / "logs"), "--start-timeout", "60"],
+                      out / "bringup.log")
+    while not stopping.is_set():
+        try:
+            line = bringup.lines.get(timeout=0.5)
+        except queue.Empty:
+            if not bringup.alive():
+                return bringup
+            continue
+        m = UP_RE.search(line)
+        if m:
+            pids[m.group(1)] = int(m.group(2))
+        if re.search(r"\] (up|skip|FAILED|died)", line):
+            log(line.split("] ", 1)[-1])
+        if "all " in line and " up" in line:
+            return bringup
+    return bringup
+
+
+def reset_mission(node: DemoNode, timeout: float = 20.0) -> str:
+    """On an attached suite: abort (-> IDLE, magnets held), restore the camera, base to the start."""
+    r = node.trigger("abort_mission", timeout=10)
+    cam = node.set_param("sim_world", "camera.rate_hz", 5.0)
+    b = node.trigger("reset_base", timeout=10)
+    end = time.monotonic() + timeout
+    while time.monotonic() < end and not wait_feet_held(node, 0.5):
+        pass
+    return (f"abort: {r.message if r else 'no answer'}; camera: {cam}; "
+            f"reset_base: {b.message if b else 'no answer'}")
 
 
 def main(argv=None) -> int:
     args = parse_args(argv)
+    out = Path(args.out)
     try:
         world_path = resolve_world(args.world)
+        out.mkdir(parents=True, exist_ok=True)
+        if args.start_x is not None:
+            world_path = shortened_world(world_path, out, args.start_x)
         world = load_world(world_path)
-    except (WorldError, OSError) as exc:
+    except (WorldError, OSError, ValueError) as exc:
         print(f"ara-demo: {exc}", file=sys.stderr)
         return 2
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
     for old in ("report.json", "trajectory.png", "assessment.png", "inspection_overlays.png"):
         (out / old).unlink(missing_ok=True)
     bindir = Path(sys.executable).parent
-    params = write_params_dir(out, str(world_path))
+    params = write_params_dir(out, world_path, world)
     t_start = time.monotonic()
     mission = MissionLog(t0=t_start, drive_on_m=args.drive_on)
     stopping = threading.Event()
@@ -365,37 +457,31 @@ def main(argv=None) -> int:
     signal.signal(signal.SIGINT, on_signal)
     signal.signal(signal.SIGTERM, on_signal)
     log(f"world '{world.name}' ({world_path}); output in {out}/")
-    log("starting ara-bringup --sim (one process per node) ...")
-    bringup = Process("bringup", [str(bindir / "ara-bringup"), "--sim", "--params", str(params),
-                                  "--log-dir", str(out / "logs"), "--start-timeout", "60"],
-                      out / "bringup.log")
-    recorder = None
-    node = None
     pids: dict[str, int] = {}
-    verdict = "not started"
-    extra: dict = {"world": world.name, "fault": args.fault}
-    try:
-        # 1. the suite up
-        up = False
-        while not up and not stopping.is_set():
-            try:
-                line = bringup.lines.get(timeout=0.5)
-            except queue.Empty:
-                if not bringup.alive():
-                    break
-                continue
-            m = re.search(r"\bup\s+(\S+)\s+.*pid (\d+)", line)
+    if args.bringup_log:
+        for line in Path(args.bringup_log).read_text().splitlines():
+            m = UP_RE.search(line)
             if m:
                 pids[m.group(1)] = int(m.group(2))
-            if re.search(r"\] (up|skip|FAILED|died)", line):
-                log(line.split("] ", 1)[-1])
-            up = "all " in line and " up" in line
-        if not up:
-            verdict = "ara-bringup did not bring the suite up (see bringup.log and logs/)"
-            raise RuntimeError(verdict)
-        extra["startup_s"] = round(time.monotonic() - t_start, 1)
-        log(f"suite up in {extra['startup_s']} s")
+    bringup = None
+    recorder = None
+    node = None
+    verdict = "not started"
+    extra: dict = {"world": world.name, "fault": args.fault}
+    mission_t0 = time.monotonic()
+    try:
+        if not args.attach:
+            bringup = start_suite(args, out, params, pids, stopping)
+            if bringup is None or not bringup.alive():
+                verdict = "ara-bringup did not bring the suite up (see bringup.log and logs/)"
+                raise RuntimeError(verdict)
+            extra["startup_s"] = round(time.monotonic() - t_start, 1)
+            log(f"suite up in {extra['startup_s']} s")
         node = DemoNode(mission, world, out)
+        if args.attach:
+            log(f"attached; reset: {reset_mission(node)}")
+            with node.lock:
+                mission.restart(time.monotonic())
         if not args.no_bag:
             bag = out / "bag"
             if bag.exists():
@@ -404,71 +490,12 @@ def main(argv=None) -> int:
                 shutil.rmtree(bag)
             recorder = Process("record", [str(bindir / "ara-record"), str(bag), "--topics", *RECORD_TOPICS],
                                out / "record.log")
-        # 2. start once perception streams (start is refused until the controller has fresh input)
-        end = time.monotonic() + 60
-        res = None
-        while time.monotonic() < end and not stopping.is_set():
-            if node.assessments:
-                res = node.trigger("start_mission", timeout=5)
-                if res is not None and res.success:
-                    break
-                if res is not None and "cannot start" not in res.message:
-                    break
-            time.sleep(0.5)
-        if res is None or not res.success:
-            verdict = f"start_mission refused: {res.message if res else 'no answer / no perception'}"
-            log(verdict)
-        mission_t0 = time.monotonic()
-        log(f"mission started: {res.message if res else ''}")
-        # 3. watch
-        fault_done = False
-        entered: dict[str, float] = {}
-        while res is not None and res.success and not stopping.is_set():
-            try:
-                ph, event, reason = node.phase_q.get(timeout=0.2)
-                entered[ph.name] = time.monotonic()
-                log(f"phase {ph.name:9s} at {ph.start_s:6.1f} s  <- {event}: {reason}")
-            except queue.Empty:
-                pass
-            now = time.monotonic()
-            if not bringup.alive():
-                verdict = "a node died: ara-bringup stopped the suite (see logs/)"
-                break
-            if args.fault and not fault_done:
-                fault_done = inject(args, node, mission, entered, pids, now)
-            with node.lock:
-                state = mission.state
-                ok = mission.succeeded()
-            if ok:
-                verdict = (f"cycle completed: jump done, on '{mission.current_surface()}', driven "
-                           f"{mission.driven_since_jump():.2f} m on it")
-                break
-            if state == "HOLD" and (not args.fault or fault_done):
-                # HOLD is final without an operator; give the magnets a moment to settle to TOUCHED
-                wait_feet_held(node, 5.0)
-                last = mission.phases[-1]
-                verdict = f"HOLD: {mission.decisions[-1].reason if mission.decisions else last.result}"
-                break
-            if state == "DONE":
-                verdict = "coverage path finished" + ("" if mission.jumps_done else " without a jump")
-                break
-            if now - mission_t0 > args.timeout:
-                verdict = f"time limit {args.timeout:.0f} s reached in {state}"
-                break
-        if stopping.is_set():
-            verdict = "interrupted"
-        extra["mission_s"] = round(time.monotonic() - mission_t0, 1)
-        feet = node.feet()
-        extra["feet_at_end"] = {("front" if f == 0 else "rear"): {"mode": {0: "UNTOUCHED", 1: "TOUCHED"}.get(md, md),
-                                                                   "on_surface": bool(on)}
-                                for f, (md, on) in feet.items()}
-        extra["both_feet_held"] = bool(feet) and all(md == 1 for md, _ in feet.values()) and len(feet) == 2
-        if mission.state in ("MOBILE", "ASSESS"):
-            node.trigger("pause_mission", timeout=5)  # stop the wheels, hold the magnets before shutdown
+        verdict, mission_t0 = run_mission(args, node, mission, bringup, pids, stopping, extra)
     except RuntimeError:
         pass
     finally:
         t_end = time.monotonic()
+        extra["mission_s"] = round(t_end - mission_t0, 1)
         mission.close(t_end, verdict)
         if recorder is not None:
             recorder.stop()
@@ -478,13 +505,19 @@ def main(argv=None) -> int:
         except (ValueError, RuntimeError, OSError) as exc:
             log(f"figure failed: {exc}")
         if node is not None:
+            if args.fault == "refuse_release" and "refuse_toggled" in extra:
+                os.kill(extra["refuse_toggled"], signal.SIGUSR2)  # accept that foot's commands again
+            if args.fault == "stale_clouds":
+                node.set_param("sim_world", "camera.rate_hz", 5.0)
             node.close()
-        log("stopping the suite ...")
-        bringup.stop(timeout=30)
+        if bringup is not None:
+            log("stopping the suite ...")
+            bringup.stop(timeout=30)
     success = mission.succeeded() and not args.fault
     if args.fault:
         # a fault must end in HOLD with both feet held: that is the demo's success then
         success = mission.state == "HOLD" and extra.get("both_feet_held", False)
+    extra.pop("refuse_toggled", None)
     extra.update({"total_s": round(time.monotonic() - t_start, 1), "figures": made,
                   "bag": None if args.no_bag else str(out / "bag")})
     doc = mission.report(**extra)
@@ -493,6 +526,80 @@ def main(argv=None) -> int:
     print(mission.summary(), flush=True)
     log(f"{'SUCCESS' if success else 'FAILED'}: {verdict}; report {out / 'report.json'}; total {extra['total_s']} s")
     return 0 if success else 1
+
+
+def run_mission(args, node: DemoNode, mission: MissionLog, bringup: Process | None, pids: dict,
+                stopping: threading.Event, extra: dict) -> tuple[str, float]:
+    """Start the mission and watch it until success, HOLD, DONE, a dead suite or the time limit."""
+    # start once perception streams (start is refused until the controller has fresh input)
+    end = time.monotonic() + 60
+    res = None
+    while time.monotonic() < end and not stopping.is_set():
+        if node.assessments:
+            res = node.trigger("start_mission", timeout=5)
+            if res is not None and (res.success or "cannot start" not in res.message):
+                break
+        time.sleep(0.5)
+    mission_t0 = time.monotonic()
+    if res is None or not res.success:
+        return f"start_mission refused: {res.message if res else 'no answer / no perception'}", mission_t0
+    log(f"mission started: {res.message}")
+    verdict = ""
+    entered: dict[str, float] = {}
+    fault_done = False
+    while not stopping.is_set():
+        try:
+            ph, event, reason = node.phase_q.get(timeout=0.2)
+            entered[ph.name] = time.monotonic()
+            log(f"phase {ph.name:9s} at {ph.start_s:6.1f} s  <- {event}: {reason}")
+        except queue.Empty:
+            pass
+        now = time.monotonic()
+        if bringup is not None and not bringup.alive():
+            verdict = "a node died: ara-bringup stopped the suite (see logs/)"
+            break
+        if ph_changed := entered.get("_last") != mission.state:
+            entered["_last"] = mission.state
+        if ph_changed:
+            jumping = mission.state == "INCHWORM"
+            for key in YIELD_DURING_JUMP:
+                # the inspector's network (a full core) always yields: inspection is never urgent
+                prio = 10 if jumping or key == "ara_inspection/inspector" else 0
+                if key in pids:
+                    try:
+                        os.setpriority(os.PRIO_PGRP, pids[key], prio)  # the node's process group
+                    except OSError:
+                        pass  # not permitted / gone: only the timing suffers
+        if args.fault and not fault_done:
+            fault_done = inject(args, node, mission, entered, pids, now, extra)
+        with node.lock:
+            state = mission.state
+            ok = mission.succeeded()
+        if ok:
+            verdict = (f"cycle completed: jump done, on '{mission.current_surface()}', driven "
+                       f"{mission.driven_since_jump():.2f} m on it")
+            break
+        if state == "HOLD" and (not args.fault or fault_done):
+            # HOLD is final without an operator; the magnets settle to TOUCHED (the link may be back first)
+            wait_feet_held(node, 10.0)
+            verdict = f"HOLD: {mission.decisions[-1].reason if mission.decisions else mission.phases[-1].result}"
+            break
+        if state == "DONE":
+            verdict = "coverage path finished" + ("" if mission.jumps_done else " without a jump")
+            break
+        if now - mission_t0 > args.timeout:
+            verdict = f"time limit {args.timeout:.0f} s reached in {state}"
+            break
+    if stopping.is_set():
+        verdict = "interrupted"
+    feet = node.feet()
+    names = {0: "UNTOUCHED", 1: "TOUCHED"}
+    extra["feet_at_end"] = {("front" if f == 0 else "rear"): {"mode": names.get(md, md), "on_surface": bool(on)}
+                            for f, (md, on) in feet.items()}
+    extra["both_feet_held"] = len(feet) == 2 and all(md == 1 for md, _ in feet.values())
+    if mission.state in ("MOBILE", "ASSESS"):
+        node.trigger("pause_mission", timeout=5)  # stop the wheels, hold the magnets before shutdown
+    return verdict, mission_t0
 
 
 def wait_feet_held(node: DemoNode, timeout: float) -> bool:
@@ -505,27 +612,37 @@ def wait_feet_held(node: DemoNode, timeout: float) -> bool:
     return False
 
 
-def inject(args, node: DemoNode, mission: MissionLog, entered: dict, pids: dict, now: float) -> bool:
-    """Inject ``args.fault`` once its phase has lasted ``args.fault_after``; True once done."""
-    phase = "INCHWORM" if args.fault == "link_drop" else "MOBILE"
+def inject(args, node: DemoNode, mission: MissionLog, entered: dict, pids: dict, now: float,
+           extra: dict) -> bool:
+    """Inject ``args.fault`` once its phase has lasted ``args.fault_after``; True once done.
+
+    - ``stale_clouds`` (MOBILE): sim_world's camera slows to one frame in 5 s (a real parameter
+      update): clouds keep coming but too rarely to drive on.
+    - ``link_drop`` (INCHWORM): the fake Arduino drops its pty (SIGUSR1: the port vanishes,
+      the bridge's reads fail) for 2 s, mid-jump.
+    - ``refuse_release`` (INCHWORM, once the rear foot is confirmed TOUCHED by the jump's first
+      step): the firmware refuses every command of the rear foot (SIGUSR2), so the follow step's
+      release of the rear foot is refused.
+    """
+    phase = "MOBILE" if args.fault == "stale_clouds" else "INCHWORM"
     if phase not in entered or now - entered[phase] < args.fault_after:
         return False
+    pid = pids.get("ara_magnet/ara-fake-arduino")
     if args.fault == "stale_clouds":
-        # the camera slows to one frame in 5 s: clouds keep coming, but too rarely to drive on
         r = node.set_param("sim_world", "camera.rate_hz", 0.2)
         what = f"stale clouds: sim_world camera.rate_hz -> 0.2 Hz ({r})"
+    elif pid is None:
+        what = f"{args.fault}: no fake Arduino pid (ara-bringup output or --fake-arduino-pid)"
     elif args.fault == "link_drop":
-        pid = pids.get("ara_magnet/ara-fake-arduino")
-        if pid is None:
-            what = "link_drop: no fake Arduino pid from ara-bringup"
-        else:
-            # the Arduino end of the serial link goes silent (process frozen), then comes back
-            os.kill(pid, signal.SIGSTOP)
-            threading.Timer(3.0, os.kill, (pid, signal.SIGCONT)).start()
-            what = f"serial link dropped: fake Arduino (pid {pid}) silent for 3 s during {mission.state}"
+        os.kill(pid, signal.SIGUSR1)
+        what = f"serial link dropped for 2 s: fake Arduino pid {pid} (SIGUSR1) during {mission.state}"
     else:
-        r = node.set_param("sim_world", "camera.rate_hz", 5.0)
-        what = f"refuse_release: not available with ara-bringup's own fake Arduino ({r})"
+        feet = node.feet()
+        if feet.get(1, (0, False))[0] != 1:
+            return False  # wait until the jump has touched the rear (standing) foot
+        os.kill(pid, signal.SIGUSR2)
+        extra["refuse_toggled"] = pid
+        what = f"firmware refuses the rear foot's magnet commands (SIGUSR2 to pid {pid}) during {mission.state}"
     mission.faults.append(f"{mission.rel(now):.1f} s: {what}")
     log(f"FAULT {what}")
     return True

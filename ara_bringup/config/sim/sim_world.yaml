@@ -9,6 +9,13 @@ sim_world:
     jump:
       follow: true                   # a completed jump (robot_mode INCHWORM -> MOBILE) moves the base
       base_behind_front: 0.15        # [m] half the switching controller's rear_follow_offset_m
+    camera_to_base:
+      # The mission's camera mount (see ara_sim/README.md "The mission demo"): higher, further back
+      # and steeper than ara_sim's default, so that the robot drives on until the next surface is
+      # within the arm's reach (0.66 m from J1) before perception stops it; perception gets the
+      # same extrinsic and depth window in surface_assessor.yaml here.
+      translation: [0.0, 0.0, 0.60]                            # [m]
+      rotation: [-0.664463, 0.664463, -0.2418448, 0.2418448]    # [qx, qy, qz, qw]: ahead, 50 deg down
     camera:
       # Half the Xtion's 640 x 480 (same field of view): a 640 x 480 cloud is 4.9 MB, and
       # perception reads clouds best effort (sensor-data QoS, as on the robot); on the shared

@@ -1,11 +1,12 @@
-# --sim only: the simulated camera renders 640 x 480 depth on the CPU at 5 Hz (a real one streams
-# 30 Hz), and perception, the inspector's network and the renderer share the same cores (two, on
-# the development machine, with other jobs): there a cloud can take 1.5 s from capture to
-# assessment, and the package's 0.5 s (2.5 frames) held the robot on the first slow frame. The
-# real robot keeps the 0.5 s of the package's file. A camera that really stops (the demo's
-# stale_clouds fault: one frame in 5 s) still ends in HOLD.
+# --sim only: the simulated camera renders depth on the CPU at 5 Hz (a real one streams 30 Hz), and
+# perception, the inspector's network and the renderer share the same cores (two, on the
+# development machine, with other jobs): there a cloud can take 1.5 s from capture to assessment
+# and a few clouds in a row can be lost (measured: gaps of up to 3.9 s); the package's 0.5 s
+# (2.5 frames) held the robot on the first slow frame. The real robot keeps the 0.5 s of the
+# package's file. A camera that really stops (the demo's stale_clouds fault: one frame in 5 s)
+# still ends in HOLD.
 switching_controller:
   ros__parameters:
-    perception_timeout_s: 3.0    # [s]
+    perception_timeout_s: 4.0    # [s]
     magnet_timeout_s: 1.5        # [s] telemetry through the pty, bridge and DDS on a loaded CPU
     odom_timeout_s: 1.5          # [s]

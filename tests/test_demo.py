@@ -1,0 +1,140 @@
+"""The mission demo end to end: ``ara-bringup --sim`` (every node its own process), ``ara-demo``.
+
+One suite is brought up for the module (bring-up is the slow part); each test then runs
+``ara-demo --attach`` against it, which resets the mission (abort -> IDLE, base back to the start)
+and runs one mission: the shortened cycle (the robot starts 0.6 m along two_slabs, so it reaches
+the wall within seconds), and the three faults injected mid-mission, each of which must end in
+HOLD with both feet held. The arm driver runs its simulated time 3x faster here (sim_speed),
+so that a jump costs a third of its wall time; nothing else differs from ``make demo``.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from ara_harness import repo_root
+
+ROOT = repo_root()
+BIN = Path(sys.executable).parent
+sys.path.insert(0, str(ROOT / "ara_sim"))
+from ara_sim.demo_report import validate_report  # noqa: E402
+from ara_sim.mission_demo import shortened_world, write_params_dir  # noqa: E402
+from ara_sim.world import load_world, resolve_world  # noqa: E402
+
+START_X = 0.60  # [m] along two_slabs' start heading: the wall is 0.7 m ahead
+
+
+@pytest.fixture(scope="module")
+def suite(tmp_path_factory):
+    """ara-bringup --sim on the shortened world; yields (world path, fake Arduino pid, log path)."""
+    d = tmp_path_factory.mktemp("demo_suite")
+    world_path = shortened_world(resolve_world("two_slabs"), d, START_X)
+    params = write_params_dir(d, world_path, load_world(world_path))
+    (params / "arm_driver.yaml").write_text("arm_driver:\n  ros__parameters:\n    sim_speed: 3.0\n")
+    log = d / "bringup.log"
+    out = open(log, "w")
+    proc = subprocess.Popen([str(BIN / "ara-bringup"), "--sim", "--params", str(params), "--log-dir",
+                             str(d / "logs"), "--start-timeout", "60"], stdout=out, stderr=subprocess.STDOUT,
+                            stdin=subprocess.DEVNULL, start_new_session=True)
+    try:
+        end = time.monotonic() + 150
+        text = ""
+        while time.monotonic() < end and proc.poll() is None:
+            text = log.read_text()
+            if re.search(r"all \d+ up", text):
+                break
+            time.sleep(0.5)
+        assert re.search(r"all \d+ up", text), f"suite did not come up:\n{text[-3000:]}"
+        pid = int(re.search(r"ara-fake-arduino\s+.*pid (\d+)", text).group(1))
+        yield world_path, pid, log
+    finally:
+        if proc.poll() is None:
+            proc.send_signal(signal.SIGINT)
+            try:
+                proc.wait(30)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+                proc.wait(10)
+        out.close()
+
+
+def demo(suite, out: Path, *extra: str, timeout: float = 120) -> tuple[int, dict, str]:
+    world_path, pid, log = suite
+    cmd = [str(BIN / "ara-demo"), "--attach", "--world", str(world_path), "--out", str(out),
+           "--bringup-log", str(log), *extra]
+    p = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout)
+    text = p.stdout + p.stderr
+    assert (out / "report.json").is_file(), text[-3000:]
+    doc = json.loads((out / "report.json").read_text())
+    validate_report(doc)
+    return p.returncode, doc, text
+
+
+def assert_held(doc: dict, text: str, event: str | None = None) -> None:
+    assert doc["phases"][-1]["name"] == "HOLD", text[-3000:]
+    if event is not None:
+        assert doc["decisions"][-1]["event"] == event, doc["decisions"]
+    assert doc["both_feet_held"], doc["feet_at_end"]
+    assert doc["feet_at_end"] == {"front": {"mode": "TOUCHED", "on_surface": True},
+                                  "rear": {"mode": "TOUCHED", "on_surface": True}}, doc["feet_at_end"]
+
+
+def is_png(path: str | Path) -> bool:
+    data = Path(path).read_bytes()
+    return data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 5000
+
+
+def test_shortened_mission_succeeds_with_report_figures_and_bag(suite, tmp_path):
+    rc, doc, text = demo(suite, tmp_path / "ok", "--timeout", "80")
+    assert rc == 0 and doc["success"], text[-4000:]
+    names = [p["name"] for p in doc["phases"]]
+    assert names[:4] == ["IDLE", "MOBILE", "ASSESS", "INCHWORM"] and "MOBILE" in names[4:], names
+    jump = [d for d in doc["decisions"] if d["event"] == "jump_done"]
+    assert jump and jump[0]["from_state"] == "INCHWORM"
+    # judged in the world: the ground truth put the base on the wall, and it drove on there
+    assert doc["surfaces"][0]["surface"] == "floor" and doc["surfaces"][-1]["surface"] == "wall"
+    assert doc["driven_after_jump_m"] >= 0.10
+    assert all(p["duration_s"] >= 0 for p in doc["phases"])
+    # the summary names every phase and decision
+    assert "=== mission summary ===" in text and "ASSESS -> INCHWORM" in text and "SUCCESS" in text
+    # figures and bag
+    for name in ("trajectory.png", "assessment.png", "inspection_overlays.png"):
+        assert is_png(tmp_path / "ok" / name), name
+    meta = (tmp_path / "ok" / "bag" / "metadata.yaml").read_text()
+    assert "robot_mode" in meta and "ground_truth_pose" in meta and "mcap" in meta
+
+
+def test_stale_clouds_hold_with_both_feet_held(suite, tmp_path):
+    rc, doc, text = demo(suite, tmp_path / "stale", "--fault", "stale_clouds", "--fault-after", "1",
+                         "--timeout", "40")
+    assert rc == 0, text[-4000:]
+    assert_held(doc, text, "stale_input")
+    assert "surface_assessment" in doc["decisions"][-1]["reason"]
+    assert doc["faults"] and "camera.rate_hz -> 0.2 Hz (ok)" in doc["faults"][0]
+
+
+def test_refused_release_during_the_jump_holds_with_both_feet_held(suite, tmp_path):
+    rc, doc, text = demo(suite, tmp_path / "refuse", "--fault", "refuse_release", "--fault-after", "0",
+                         "--timeout", "60")
+    assert rc == 0, text[-4000:]
+    assert_held(doc, text, "jump_failed")
+    assert doc["faults"] and "refuses the rear foot" in doc["faults"][0]
+    assert doc["jumps_done"] == 0
+
+
+def test_serial_link_dropped_during_the_jump_holds_with_both_feet_held(suite, tmp_path):
+    rc, doc, text = demo(suite, tmp_path / "drop", "--fault", "link_drop", "--fault-after", "1",
+                         "--timeout", "60")
+    assert rc == 0, text[-4000:]
+    assert_held(doc, text)
+    assert doc["decisions"][-1]["from_state"] == "INCHWORM"
+    assert doc["decisions"][-1]["event"] in ("magnet_fault", "stale_input", "jump_failed"), doc["decisions"][-1]
+    assert doc["faults"] and "serial link dropped" in doc["faults"][0]

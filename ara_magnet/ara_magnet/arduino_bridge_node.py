@@ -45,6 +45,7 @@ class BridgeParams:
     telemetry_stale: float = 0.5
     reconnect_backoff_min: float = 0.1
     reconnect_backoff_max: float = 2.0
+    link_liveness_periods: float = 125.0
     diagnostics_period: float = 1.0
     imu_frame_id: str = 'base_link'
     magnet_kp: float = 40.0
@@ -64,6 +65,7 @@ _RANGES = {
     'telemetry_stale': (0.05, 10.0),
     'reconnect_backoff_min': (0.01, 10.0),
     'reconnect_backoff_max': (0.01, 60.0),
+    'link_liveness_periods': (5.0, 1000.0),  # x 16 ms: 0.08 .. 16 s of silence
     'diagnostics_period': (0.1, 60.0),
     'magnet_kp': (0.0, 1000.0),          # the firmware accepts 0..1000
     'magnet_ki': (0.0, 1000.0),
@@ -85,6 +87,7 @@ _DESCRIPTIONS = {
     'telemetry_stale': '[s] telemetry older than this: the host interlock refuses releases',
     'reconnect_backoff_min': '[s] first reconnect delay',
     'reconnect_backoff_max': '[s] longest reconnect delay (doubling backoff)',
+    'link_liveness_periods': '[telemetry periods] no valid frame for this long -> link lost, reopened',
     'diagnostics_period': '[s] diagnostics publication period',
     'imu_frame_id': 'frame of the imu message',
     'magnet_kp': '[PWM/mm] array distance PID proportional gain (lab: 40)',
@@ -140,7 +143,8 @@ class ArduinoBridgeNode(Node):
         self.link = ArduinoLink(LinkConfig(port=self.params.port, baud=self.params.baud,
                                            backoff_min_s=self.params.reconnect_backoff_min,
                                            backoff_max_s=self.params.reconnect_backoff_max,
-                                           heartbeat_period_s=self.params.wheel_refresh_period),
+                                           heartbeat_period_s=self.params.wheel_refresh_period,
+                                           liveness_periods=self.params.link_liveness_periods),
                                 on_telemetry=self._on_telemetry, on_state=self._on_link_state)
         self.bridge = MagnetBridge(self.link, self._geometry(), stale_s=self.params.telemetry_stale)
         self._twist: tuple[float, float] = (0.0, 0.0)
@@ -182,6 +186,7 @@ class ArduinoBridgeNode(Node):
         self.bridge.geom = self._geometry()
         self.bridge.stale_s = cand.telemetry_stale
         self.link.cfg.heartbeat_period_s = cand.wheel_refresh_period
+        self.link.cfg.liveness_periods = cand.link_liveness_periods
         if any(prm.name in _FW_PARAMS for prm in plist):
             self._gains_pending = True
         self._wheel_timer.timer_period_ns = int(cand.wheel_refresh_period * 1e9)
@@ -194,7 +199,12 @@ class ArduinoBridgeNode(Node):
             self._link_event = why
         if up:
             self._gains_pending = True  # a rebooted or replaced board has its own defaults
-            self.get_logger().info(f'link up: {why}')
+            st = self.link.stats
+            if st.disconnects:
+                self.get_logger().info(f'link up: {why}; recovered after {st.last_outage_s:.2f} s down '
+                                       f'(lost: {st.last_loss})')
+            else:
+                self.get_logger().info(f'link up: {why}')
         else:
             self.get_logger().warning(f'link down: {why} (reconnecting with backoff)')
             tel = self.bridge.telemetry
@@ -325,7 +335,9 @@ class ArduinoBridgeNode(Node):
         vals = {'connected': up, 'connects': st.connects, 'disconnects': st.disconnects,
                 'telemetry_frames': st.telemetry, 'telemetry_seq_gaps': st.telemetry_seq_gaps,
                 'host_crc_errors': dec.crc_errors, 'host_dropped_bytes': dec.dropped_bytes,
-                'last_error': st.last_error}
+                'last_error': st.last_error, 'device': st.device, 'last_loss': st.last_loss,
+                'last_outage_s': f'{st.last_outage_s:.3f}',
+                'liveness_limit_s': f'{self.link.silence_limit_s():.3f}'}
         if tel is not None:
             vals.update({'fw_crc_errors': tel.rx_crc_errors, 'fw_dropped_bytes': tel.rx_dropped_bytes,
                          'fw_frames': tel.rx_frames, 'fw_faults': f'{tel.faults:#06x}',

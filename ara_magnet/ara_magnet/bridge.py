@@ -100,6 +100,7 @@ class MagnetBridge:
         self._tel: p.Telemetry | None = None
         self._tel_count = 0
         self._tel_time = 0.0
+        self._tel_epoch = -1   # link.stats.connects when the cached telemetry arrived
         self._enc_hist: deque[tuple[tuple[int, ...], int]] = deque(maxlen=VELOCITY_FRAMES + 1)
         self.wheel_velocity = [0.0] * 4
 
@@ -121,6 +122,7 @@ class MagnetBridge:
             self._tel = tel
             self._tel_count += 1
             self._tel_time = time.monotonic()
+            self._tel_epoch = self.link.stats.connects
             self._cv.notify_all()
 
     @property
@@ -128,7 +130,15 @@ class MagnetBridge:
         return self._tel
 
     def fresh(self) -> bool:
-        return self._tel is not None and time.monotonic() - self._tel_time < self.stale_s
+        """Telemetry younger than ``stale_s`` *from the current connection*.
+
+        Frames from before a loss describe a device that may have been replaced or reset (a
+        new fake on the same link starts with both feet touched): after a reconnect, nothing
+        is fresh until the new device has spoken.
+        """
+        return (self._tel is not None and self.link.connected
+                and self._tel_epoch == self.link.stats.connects
+                and time.monotonic() - self._tel_time < self.stale_s)
 
     def wheel_positions(self) -> list[float]:
         tel = self._tel
@@ -174,6 +184,11 @@ class MagnetBridge:
             raise BridgeError('TOUCHED means 0 mm: give UNTOUCHED with a custom setpoint instead')
         if mode == p.MODE_UNTOUCHED and sp_um == 0:
             raise BridgeError('an UNTOUCHED setpoint of 0 mm is TOUCHED: ask for TOUCHED')
+        if not self.link.connected:
+            # Nothing is sent, so nothing moves: a magnet never changes state on a dead link.
+            why = self.link.stats.last_loss or self.link.stats.last_error or 'not connected yet'
+            return MagnetResult(False, f'link down ({why}): command not sent, magnets unchanged',
+                                self.view(foot))
         reason = self.host_interlock(foot, sp_um)
         if reason:
             return MagnetResult(False, reason, self.view(foot))

@@ -5,6 +5,7 @@ arduino_bridge:
     baud: 115200                    # [baud]
     reconnect_backoff_min: 0.1      # [s] first reconnect delay
     reconnect_backoff_max: 2.0      # [s] longest reconnect delay (doubles each failure)
+    link_liveness_periods: 125.0    # [telemetry periods, 16 ms] silence -> link lost, reopened (2 s)
     # --- geometry ---
     wheel_radius: 0.05              # [m]
     track_width: 0.30               # [m] left-right wheel distance

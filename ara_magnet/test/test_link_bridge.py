@@ -29,18 +29,24 @@ class ScriptedDevice:
     """A pty peer that answers HELLO as told and streams telemetry (plus whatever is injected)."""
 
     def __init__(self, tmp_path, version=p.PROTO_VERSION, answer_hello=True, ack_status=p.ACK_OK,
-                 answer_acks=True):
+                 answer_acks=True, link_name='dev', enc=0, on_surface=(True, True)):
         self.master, slave = os.openpty()
         tty.setraw(slave)
         self.slave = slave
-        self.link = tmp_path / 'dev'
-        os.symlink(os.ttyname(slave), self.link)
+        self.slave_name = os.ttyname(slave)
+        self.link = tmp_path / link_name
+        # Atomically (re)place the link, as ara-fake-arduino does over a stale or live one.
+        tmp = tmp_path / f'{link_name}.tmp'
+        os.symlink(self.slave_name, tmp)
+        os.replace(tmp, self.link)
+        self.enc = enc              # encoder counts in its telemetry: tells devices apart
+        self.silent = False         # True: reads but sends nothing (a wedged device, port open)
         self.version, self.answer_hello, self.ack_status, self.answer_acks = version, answer_hello, ack_status, \
             answer_acks
         self.inject = bytearray()
         self.hellos = 0
         self.received: list[p.Frame] = []
-        self.on_surface = (True, True)
+        self.on_surface = on_surface
         self.req = [(p.MODE_NONE, 0), (p.MODE_NONE, 0)]
         self._stop = threading.Event()
         self._seq = 0
@@ -61,6 +67,9 @@ class ScriptedDevice:
                 data = os.read(self.master, 4096)
             except (BlockingIOError, OSError):
                 data = b''
+            if self.silent:
+                time.sleep(0.002)
+                continue
             for fr in dec.feed(data):
                 self.received.append(fr)
                 if fr.type == p.MSG_HELLO:
@@ -77,15 +86,20 @@ class ScriptedDevice:
                 self.inject.clear()
             if time.monotonic() >= next_tel:
                 self._send(p.MSG_TELEMETRY, telemetry(int((time.monotonic() - t0) * 1000), self.on_surface,
-                                                      tuple(self.req)))
+                                                      tuple(self.req), self.enc))
                 next_tel += 0.016
             time.sleep(0.002)
 
-    def close(self):
+    def hang_up(self):
+        """What kill -9 of the fake does: the pty closes, the link is left behind (stale)."""
         self._stop.set()
         self._thread.join(2)
         for fd in (self.master, self.slave):
-            os.close(fd)
+            if fd >= 0:
+                os.close(fd)
+        self.master = self.slave = -1
+
+    close = hang_up
 
 
 @pytest.fixture
@@ -226,3 +240,170 @@ def test_foot_view_units_and_faults():
     assert v.setpoint_mm == 1.5 and not v.on_surface
     assert 'stall' in v.fault and 'sensor' in v.fault
     assert foot_view(1, ft, link_up=False).fault.endswith('link lost')
+
+
+# ---- losing the device and finding it again (issue 4 follow-up) ---------------------------------
+class Recorder:
+    """on_state / on_telemetry sink: the transitions and which device (by encoder count) spoke."""
+
+    def __init__(self):
+        self.states: list[tuple[bool, str]] = []
+        self.sources: list[int] = []
+
+    def state(self, up, why):
+        self.states.append((up, why))
+
+    def tel(self, t):
+        self.sources.append(t.encoders[0])
+
+    def wait_source(self, enc, timeout):
+        n = len(self.sources)
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            if self.sources[n:].count(enc) >= 5:
+                return True
+            time.sleep(0.01)
+        return False
+
+
+def fast_link(dev, rec, **kw):
+    cfg = LinkConfig(str(dev.link), backoff_min_s=0.05, backoff_max_s=0.2, **kw)
+    return ArduinoLink(cfg, on_telemetry=rec.tel, on_state=rec.state).start()
+
+
+def test_hang_up_then_a_new_device_on_the_same_link(make_device):
+    """kill -9 of the fake: its pty closes, its link stays (stale) until a new fake replaces it."""
+    a = make_device(enc=1)
+    rec = Recorder()
+    link = fast_link(a, rec)
+    try:
+        assert link.wait_connected(5.0) and rec.wait_source(1, 5.0)
+        a.hang_up()
+        wait_for(lambda: not link.connected, 2.0)
+        assert 'hung up' in rec.states[-1][1], rec.states
+        time.sleep(0.3)  # the bridge retries the stale link meanwhile
+        assert not link.connected and 'does not exist' in link.stats.last_error
+        b = make_device(enc=2)
+        assert rec.wait_source(2, 5.0), rec.states
+        assert [up for up, _ in rec.states] == [True, False, True]
+        assert link.stats.last_loss.startswith(f'port {a.link} hung up')
+        assert link.stats.last_outage_s >= 0.3 and link.stats.device == b.slave_name
+        assert b.hellos == 1
+    finally:
+        link.stop()
+
+
+def test_link_replaced_while_the_old_device_still_answers(make_device):
+    """The bug: a new device replaced the link before the old one hung up (a fast restart, an
+    orphaned simulator still holding its pty): the bridge stayed on the old one forever."""
+    a = make_device(enc=1)
+    rec = Recorder()
+    link = fast_link(a, rec)
+    try:
+        assert link.wait_connected(5.0) and rec.wait_source(1, 5.0)
+        b = make_device(enc=2)   # same link path, a's pty still open and streaming
+        assert rec.wait_source(2, 5.0), rec.states
+        down = [why for up, why in rec.states if not up]
+        assert len(down) == 1 and 'now names another device' in down[0]
+        assert a.slave_name in down[0] and b.slave_name in down[0]
+        n = len(rec.sources)
+        time.sleep(0.3)
+        assert set(rec.sources[n:]) == {2}  # nothing from the old device any more
+        assert link.connected
+    finally:
+        link.stop()
+
+
+def test_stale_link_to_a_reused_pty_is_left_when_the_link_is_replaced(make_device, tmp_path):
+    """After kill -9 the stale link can name a pty number the kernel gave to somebody else's
+    device (on a shared machine: another test's fake). The bridge cannot tell and connects; it
+    must move on as soon as the real device replaces the link."""
+    a = make_device(enc=1)
+    foreign = make_device(enc=9, link_name='other')
+    rec = Recorder()
+    link = fast_link(a, rec)
+    try:
+        assert link.wait_connected(5.0) and rec.wait_source(1, 5.0)
+        a.hang_up()
+        wait_for(lambda: not link.connected, 2.0)
+        os.unlink(a.link)
+        os.symlink(foreign.slave_name, a.link)  # what pty-number reuse does to a stale link
+        assert rec.wait_source(9, 5.0)
+        make_device(enc=2)
+        assert rec.wait_source(2, 5.0), rec.states
+        assert 'now names another device' in link.stats.last_loss
+    finally:
+        link.stop()
+
+
+def test_silent_device_is_dropped_and_reopened(make_device):
+    """A device that keeps its port open but sends nothing: lost after N telemetry periods."""
+    a = make_device()
+    rec = Recorder()
+    link = fast_link(a, rec, liveness_periods=10)  # 10 x 16 ms
+    try:
+        assert link.wait_connected(3.0)
+        assert link.silence_limit_s() == pytest.approx(0.16)
+        a.silent = True
+        t0 = time.monotonic()
+        wait_for(lambda: not link.connected, 2.0)
+        assert time.monotonic() - t0 < 1.0
+        assert 'no valid frame' in rec.states[-1][1]
+        hellos = a.hellos
+        a.silent = False
+        assert link.wait_connected(3.0)
+        assert a.hellos == hellos + 1    # reopened and handshaken again
+    finally:
+        link.stop()
+
+
+def test_a_second_opener_is_refused_and_the_owner_keeps_its_bytes(make_device):
+    dev = make_device()
+    rec = Recorder()
+    owner = fast_link(dev, rec)
+    other = ArduinoLink(LinkConfig(str(dev.link), backoff_min_s=0.05)).start()
+    try:
+        assert owner.wait_connected(3.0)
+        time.sleep(0.4)
+        assert not other.connected and 'held by another process' in other.stats.last_error
+        n = owner.stats.telemetry
+        time.sleep(0.3)
+        assert owner.stats.telemetry - n >= 8 and owner.decoder.stats.crc_errors == 0
+    finally:
+        other.stop()
+        owner.stop()
+
+
+def test_bridge_while_the_link_is_down_sends_nothing_and_forgets_old_telemetry(make_device):
+    a = make_device(enc=1)
+    link = ArduinoLink(LinkConfig(str(a.link), backoff_min_s=0.05, backoff_max_s=0.1))
+    bridge = MagnetBridge(link, Geometry(), stale_s=5.0)  # telemetry "fresh" for 5 s by age alone
+    link.on_telemetry = bridge.on_telemetry
+    link.start()
+    try:
+        assert link.wait_connected(3.0)
+        wait_for(bridge.fresh, 2.0)
+        a.hang_up()
+        wait_for(lambda: not link.connected, 2.0)
+        assert not bridge.fresh()           # 5 s young, but from a link that is gone
+        for mode in (p.MODE_UNTOUCHED, p.MODE_TOUCHED):
+            r = bridge.set_magnet(p.FOOT_FRONT, mode)
+            assert not r.success and r.message.startswith('link down (') and 'not sent' in r.message
+            assert r.state is not None and r.state.mode == p.MODE_FAULT and 'link lost' in r.state.fault
+        # A new device (its rear foot off the steel): the cache from the old one must not vouch
+        # for the partner foot; the host interlock judges the new device's telemetry only.
+        b = make_device(enc=2, on_surface=(True, False))
+        assert link.wait_connected(3.0)
+        wait_for(bridge.fresh, 2.0)
+        r = bridge.set_magnet(p.FOOT_FRONT, p.MODE_UNTOUCHED)
+        assert not r.success and 'interlock (host)' in r.message
+        assert not any(f.type == p.MSG_SET_MAGNET for f in a.received + b.received)
+    finally:
+        link.stop()
+
+
+def wait_for(pred, timeout):
+    end = time.monotonic() + timeout
+    while not pred():
+        assert time.monotonic() < end, 'condition not met in time'
+        time.sleep(0.01)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import time
 from pathlib import Path
 
@@ -178,3 +179,106 @@ def test_bridge_drives_the_real_firmware_in_simavr(ros, launch_node, tmp_path):
     finally:
         cli.send_signal(signal.SIGTERM)
         cli.wait(timeout=10)
+
+
+# ---- the bridge outlives its fake Arduino (issue 4 follow-up) --------------------------------------
+def start_fake_cli(link: Path, *extra: str):
+    import subprocess
+    import sys
+    proc = subprocess.Popen([str(Path(sys.executable).parent / 'ara-fake-arduino'), '--link', str(link), *extra],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, stdin=subprocess.DEVNULL,
+                            start_new_session=True)
+    return proc
+
+
+def diag_values(d: DiagnosticArray) -> dict:
+    return {kv.key: kv.value for kv in link_status(d).values}
+
+
+def test_bridge_follows_the_fake_across_kill_term_and_a_fast_restart(ros, launch_node, tmp_path):
+    """One bridge, four fakes on one link: kill -9, SIGTERM, and a replacement that takes over the
+    link while the old fake is frozen (its pty open: no hang-up to notice). Each time telemetry
+    comes back from the *new* fake (told apart by which foot is off the steel) and diagnostics
+    report the loss and the recovery; while down, set_magnet_mode fails with the reason."""
+    import signal
+    link = tmp_path / 'arduino'
+    procs = [start_fake_cli(link)]
+    try:
+        wait_until(link.exists, 15.0, message='fake never served')
+        mags = ros.collector(MagnetState, 'magnet_state', 50)
+        diag = ros.collector(DiagnosticArray, 'diagnostics', 50)
+        launch_node('arduino_bridge', params_file=str(CONFIG),
+                    params={'port': str(link), 'reconnect_backoff_max': 0.4,
+                            'link_liveness_periods': 90.0})  # 1.44 s
+
+        def streaming(front_on: bool, rear_on: bool, timeout=15.0):
+            mags.clear()
+            for foot, on in ((0, front_on), (1, rear_on)):
+                mags.wait_for(predicate=lambda m, f=foot, o=on: m.foot == f and m.on_surface == o and m.fault == '',
+                              timeout=timeout)
+
+        def lost(reason: str):
+            d = diag.wait_for(predicate=lambda d: link_status(d).level == DiagnosticStatus.ERROR, timeout=10)[-1]
+            assert reason in link_status(d).message, link_status(d).message
+            mags.wait_for(predicate=lambda m: m.fault.endswith('link lost') and m.mode == MagnetState.FAULT,
+                          timeout=5)
+
+        def recovered(reason: str, disconnects: int):
+            d = diag.wait_for(predicate=lambda d: link_status(d).message == 'connected'
+                              and int(diag_values(d)['disconnects']) == disconnects, timeout=15)[-1]
+            vals = diag_values(d)
+            assert reason in vals['last_loss'] and float(vals['last_outage_s']) > 0, vals
+            assert vals['device'].startswith('/dev/pts/')
+            return vals['device']
+
+        streaming(True, True)
+
+        # 1. kill -9: the pty closes, the link is left behind (stale).
+        procs[0].kill()
+        procs[0].wait(5)
+        diag.clear()
+        lost('hung up')
+        res = call_mode(ros, MagnetState.FRONT, MagnetState.UNTOUCHED, timeout_s=2.0)
+        assert not res.success and res.message.startswith('link down'), res.message
+        res = call_mode(ros, MagnetState.FRONT, MagnetState.TOUCHED, timeout_s=2.0)
+        assert not res.success and res.message.startswith('link down'), res.message
+        procs.append(start_fake_cli(link, '--off-surface', '1'))
+        streaming(True, False)
+        recovered('hung up', 1)
+        # the host interlock judges the new fake: its rear foot hangs over nothing
+        res = call_mode(ros, MagnetState.FRONT, MagnetState.UNTOUCHED)
+        assert not res.success and 'interlock (host)' in res.message, res.message
+
+        # 2. SIGTERM: the fake closes its pty and removes the link.
+        diag.clear()
+        procs[1].send_signal(signal.SIGTERM)
+        procs[1].wait(10)
+        lost('hung up')
+        procs.append(start_fake_cli(link, '--off-surface', '0'))
+        streaming(False, True)
+        recovered('hung up', 2)
+
+        # 3. A new fake takes the link over before the old one is gone (a fast restart, an
+        # orphaned simulator): the old pty stays open and keeps streaming, there is no hang-up to
+        # notice. The bridge used to stay on the old fake for good; it must follow the link.
+        diag.clear()
+        procs.append(start_fake_cli(link))
+        streaming(True, True)
+        new_dev = recovered('now names another device', 3)
+        assert new_dev == os.readlink(link)
+        assert procs[2].poll() is None  # the old fake still serves its own pty
+        # 4. The new fake freezes (SIGSTOP: its pty open, nothing sent): the liveness rule drops
+        # the link after link_liveness_periods telemetry periods and it comes back with the fake.
+        diag.clear()
+        os.kill(procs[3].pid, signal.SIGSTOP)
+        lost('no valid frame')
+        res = call_mode(ros, MagnetState.REAR, MagnetState.UNTOUCHED, timeout_s=2.0)
+        assert not res.success and res.message.startswith('link down'), res.message
+        os.kill(procs[3].pid, signal.SIGCONT)
+        streaming(True, True)
+        assert recovered('no valid frame', 4) == new_dev
+    finally:
+        for proc in procs:
+            if proc.poll() is None:
+                proc.kill()
+                proc.wait(5)

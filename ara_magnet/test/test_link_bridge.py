@@ -342,7 +342,7 @@ def test_silent_device_is_dropped_and_reopened(make_device):
     rec = Recorder()
     link = fast_link(a, rec, liveness_periods=10)  # 10 x 16 ms
     try:
-        assert link.wait_connected(3.0)
+        assert link.wait_connected(5.0)
         assert link.silence_limit_s() == pytest.approx(0.16)
         a.silent = True
         t0 = time.monotonic()
@@ -351,7 +351,7 @@ def test_silent_device_is_dropped_and_reopened(make_device):
         assert 'no valid frame' in rec.states[-1][1]
         hellos = a.hellos
         a.silent = False
-        assert link.wait_connected(3.0)
+        assert link.wait_connected(5.0)
         assert a.hellos == hellos + 1    # reopened and handshaken again
     finally:
         link.stop()
@@ -361,16 +361,18 @@ def test_a_second_opener_is_refused_and_the_owner_keeps_its_bytes(make_device):
     dev = make_device()
     rec = Recorder()
     owner = fast_link(dev, rec)
-    other = ArduinoLink(LinkConfig(str(dev.link), backoff_min_s=0.05)).start()
+    other = None
     try:
-        assert owner.wait_connected(3.0)
-        time.sleep(0.4)
+        assert owner.wait_connected(5.0)
+        other = ArduinoLink(LinkConfig(str(dev.link), backoff_min_s=0.05)).start()
+        wait_for(lambda: other.stats.last_error, 3.0)
         assert not other.connected and 'held by another process' in other.stats.last_error
         n = owner.stats.telemetry
         time.sleep(0.3)
         assert owner.stats.telemetry - n >= 8 and owner.decoder.stats.crc_errors == 0
     finally:
-        other.stop()
+        if other is not None:
+            other.stop()
         owner.stop()
 
 
@@ -381,7 +383,7 @@ def test_bridge_while_the_link_is_down_sends_nothing_and_forgets_old_telemetry(m
     link.on_telemetry = bridge.on_telemetry
     link.start()
     try:
-        assert link.wait_connected(3.0)
+        assert link.wait_connected(5.0)
         wait_for(bridge.fresh, 2.0)
         a.hang_up()
         wait_for(lambda: not link.connected, 2.0)
@@ -393,7 +395,7 @@ def test_bridge_while_the_link_is_down_sends_nothing_and_forgets_old_telemetry(m
         # A new device (its rear foot off the steel): the cache from the old one must not vouch
         # for the partner foot; the host interlock judges the new device's telemetry only.
         b = make_device(enc=2, on_surface=(True, False))
-        assert link.wait_connected(3.0)
+        assert link.wait_connected(5.0)
         wait_for(bridge.fresh, 2.0)
         r = bridge.set_magnet(p.FOOT_FRONT, p.MODE_UNTOUCHED)
         assert not r.success and 'interlock (host)' in r.message

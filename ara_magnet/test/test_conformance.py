@@ -80,7 +80,12 @@ def test_watchdog_stops_wheels_keeps_magnets(device, client):
     # silence: no frame at all from now on
     silent_from = client.last_tx
     tripped = client.wait_telemetry(lambda t: t.faults & p.FAULT_WATCHDOG, 2.0, heartbeat=False)
-    assert time.monotonic() - silent_from >= (p.WATCHDOG_MS - 20) / 1000.0
+    # Silence measured on the device's clock (a simavr catching up after a lag runs faster than
+    # the wall clock: 219 ms of wall time were seen for the 250 ms trip), from the last telemetry
+    # received before our last frame: the firmware got that frame later, so a correct firmware
+    # always passes and one tripping on the first missed heartbeat does not.
+    last_seen = max(t.t_ms for w, t in client.telemetry if w <= silent_from)
+    assert tripped.t_ms - last_seen >= p.WATCHDOG_MS - 20, (tripped.t_ms, last_seen)
     # Judged on the device's clock (simavr may lag the wall clock on a busy machine): 200 ms
     # after the trip the wheel has coasted down and the encoders no longer count.
     later = client.wait_telemetry(lambda t: t.t_ms >= tripped.t_ms + 400, 2.0, heartbeat=False)

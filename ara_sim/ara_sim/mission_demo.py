@@ -119,6 +119,7 @@ class DemoNode:
         self.magnets: dict[int, object] = {}
         self.magnet_history: list = []
         self.odom_xy: list[float] | None = None
+        self.since_ns = 0
         self.decision_cloud = None  # a cloud seen in ASSESS: the view the decision is made on (Fig. 9)
         self.overlays: list = []  # (t, Image)
         best = QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)
@@ -148,7 +149,18 @@ class DemoNode:
             pass
 
     # --- callbacks ----------------------------------------------------------------------------
+    def restart(self) -> None:
+        """Forget what was seen so far: robot_mode is latched with a history, so changes from
+        before this moment (an earlier run on an attached suite) are ignored from now on."""
+        self.since_ns = self.node.get_clock().now().nanoseconds
+        with self.lock:
+            self.mission.restart(time.monotonic())
+        while not self.phase_q.empty():
+            self.phase_q.get_nowait()
+
     def _on_mode(self, msg) -> None:
+        if msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec < self.since_ns:
+            return
         with self.lock:
             ph = self.mission.on_mode(time.monotonic(), msg.state_name or STATE_NAMES.get(msg.state, "?"),
                                       STATE_NAMES.get(msg.previous_state, "?"), msg.event, msg.reason)
@@ -480,8 +492,7 @@ def main(argv=None) -> int:
         node = DemoNode(mission, world, out)
         if args.attach:
             log(f"attached; reset: {reset_mission(node)}")
-            with node.lock:
-                mission.restart(time.monotonic())
+            node.restart()
         if not args.no_bag:
             bag = out / "bag"
             if bag.exists():
@@ -618,8 +629,8 @@ def inject(args, node: DemoNode, mission: MissionLog, entered: dict, pids: dict,
 
     - ``stale_clouds`` (MOBILE): sim_world's camera slows to one frame in 5 s (a real parameter
       update): clouds keep coming but too rarely to drive on.
-    - ``link_drop`` (INCHWORM): the fake Arduino drops its pty (SIGUSR1: the port vanishes,
-      the bridge's reads fail) for 2 s, mid-jump.
+    - ``link_drop`` (INCHWORM): the fake Arduino drops its pty (SIGUSR1: the port vanishes, the bridge's
+      reads fail) for 2 s, mid-jump.
     - ``refuse_release`` (INCHWORM, once the rear foot is confirmed TOUCHED by the jump's first
       step): the firmware refuses every command of the rear foot (SIGUSR2), so the follow step's
       release of the rear foot is refused.

@@ -85,7 +85,10 @@ class SimRobot:
         before = (self.base.v_left, self.base.v_right, self.base.angle_left, self.base.angle_right)
         motion = self.base.step(v_left, v_right, dt)
         T_new = self.T_world_base @ motion.as_transform()
-        off = ~self._contacts_on(self.surface, T_new)
+        # A wheel may not leave the steel; one already off it (a jump can leave a foot's wheels
+        # past the new surface's edge, at the corner) does not block driving the rest onto it.
+        was_on = self._contacts_on(self.surface, self.T_world_base)
+        off = ~self._contacts_on(self.surface, T_new) & was_on
         if off.any():
             # Stall at the edge: the plant's speeds drop to zero, the pose stays.
             self.base.v_left, self.base.v_right, self.base.angle_left, self.base.angle_right = before

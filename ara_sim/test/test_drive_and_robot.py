@@ -74,6 +74,24 @@ def test_robot_drives_and_stalls_at_the_edge():
     assert robot.drive(-0.1, -0.1, 0.1).moved
 
 
+def test_wheels_left_past_the_edge_by_a_jump_do_not_block_driving_onto_the_steel():
+    world = load_world(resolve_world("two_slabs"))
+    robot = SimRobot(world, IDEAL)
+    # After a jump onto the wall with the front foot low: base 4 cm up, the rear wheels (0.17 m
+    # behind, x up the wall) below the wall's bottom edge.
+    R = np.stack([[0, 0, 1], [0, -1, 0], [-1, 0, 0]], axis=1).astype(float)
+    robot.teleport(make_transform(R, [1.30, 0.0, 0.04]))
+    assert not robot.wheels_on_steel().all()
+    assert robot.drive(0.1, 0.1, 0.5).moved  # up the wall: nothing leaves the steel
+    assert robot.T_world_base[2, 3] == pytest.approx(0.09)
+    for _ in range(10):
+        robot.drive(0.1, 0.1, 0.2)
+    assert robot.wheels_on_steel().all()
+    # once on, a wheel may not leave it again: backing down stalls at the bottom edge
+    results = [robot.drive(-0.1, -0.1, 0.05) for _ in range(100)]
+    assert results[-1].blocked.startswith("edge") and robot.wheels_on_steel().all()
+
+
 def test_locks_block_the_wheels():
     robot = SimRobot(load_world(resolve_world("two_slabs")), IDEAL)
     robot.lock("arm", "arm unfolded")

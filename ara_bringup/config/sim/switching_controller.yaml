@@ -10,3 +10,7 @@ switching_controller:
     perception_timeout_s: 4.0    # [s]
     magnet_timeout_s: 1.5        # [s] telemetry through the pty, bridge and DDS on a loaded CPU
     odom_timeout_s: 1.5          # [s]
+    # Slower than the package's 0.05 m/s: the robot covers (speed x perception latency) between
+    # the frame that shows the next surface and the stop, and the arm reaches a wall foothold
+    # only from 0.41-0.50 m (two_slabs); at up to ~3 s latency on the shared CPU that is <= 9 cm.
+    speed: 0.03                  # [m/s]

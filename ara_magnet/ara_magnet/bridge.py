@@ -100,7 +100,7 @@ class MagnetBridge:
         self._tel: p.Telemetry | None = None
         self._tel_count = 0
         self._tel_time = 0.0
-        self._tel_epoch = -1   # link.stats.connects when the cached telemetry arrived
+        self._tel_epoch = -1   # link.session when the cached telemetry arrived
         self._enc_hist: deque[tuple[tuple[int, ...], int]] = deque(maxlen=VELOCITY_FRAMES + 1)
         self.wheel_velocity = [0.0] * 4
 
@@ -122,7 +122,7 @@ class MagnetBridge:
             self._tel = tel
             self._tel_count += 1
             self._tel_time = time.monotonic()
-            self._tel_epoch = self.link.stats.connects
+            self._tel_epoch = self.link.session
             self._cv.notify_all()
 
     @property
@@ -137,7 +137,7 @@ class MagnetBridge:
         is fresh until the new device has spoken.
         """
         return (self._tel is not None and self.link.connected
-                and self._tel_epoch == self.link.stats.connects
+                and self._tel_epoch == self.link.session
                 and time.monotonic() - self._tel_time < self.stale_s)
 
     def wheel_positions(self) -> list[float]:

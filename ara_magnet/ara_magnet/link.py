@@ -113,6 +113,7 @@ class ArduinoLink:
         self._last_identity = 0.0
         self._dev_id: tuple[str, int] | None = None
         self._down_since: float | None = None
+        self._session = 0               # one per open attempt: tags the frames of one device
         self._last_tel_seq: int | None = None
         self.decoder = p.FrameDecoder()
 
@@ -135,6 +136,11 @@ class ArduinoLink:
     @property
     def hello(self) -> p.HelloReply | None:
         return self._hello
+
+    @property
+    def session(self) -> int:
+        """Counts the opens: frames of the same session come from the same open device."""
+        return self._session
 
     def silence_limit_s(self) -> float:
         """Seconds without a valid frame after which a connected link is declared lost."""
@@ -251,6 +257,7 @@ class ArduinoLink:
         if not os.path.exists(port):
             raise LinkDown(f'port {port} does not exist')
         self._dev_id = None
+        self._session += 1
         try:
             ser = serial.Serial(port, self.cfg.baud, timeout=0.02, write_timeout=0.5,
                                 exclusive=self.cfg.exclusive)

@@ -168,11 +168,11 @@ def test_bridge_drives_the_real_firmware_in_simavr(ros, launch_node, tmp_path):
                             '--simavr', str(default_elf())], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     try:
         wait_until(lambda: link.exists(), 10.0, message='simavr link never appeared')
-        launch_node('arduino_bridge', params_file=str(CONFIG), params={'port': str(link)})
+        node = launch_node('arduino_bridge', params_file=str(CONFIG), params={'port': str(link)})
         mags = ros.collector(MagnetState, 'magnet_state')
         mags.wait_for(count=2, timeout=10)
         res = call_mode(ros, MagnetState.REAR, MagnetState.UNTOUCHED)
-        assert res.success, res.message
+        assert res.success, f'{res.message}\n{node.output()}'
         assert abs(sum(res.state.distance_mm) / 2 - 1.0) <= 0.05
         res = call_mode(ros, MagnetState.REAR, MagnetState.TOUCHED)
         assert res.success and res.state.mode == MagnetState.TOUCHED
@@ -217,17 +217,17 @@ def test_bridge_follows_the_fake_across_kill_term_and_a_fast_restart(ros, launch
                 mags.wait_for(predicate=lambda m, f=foot, o=on: m.foot == f and m.on_surface == o and m.fault == '',
                               timeout=timeout)
 
-        def lost(reason: str):
+        def lost(*reasons: str):
             d = diag.wait_for(predicate=lambda d: link_status(d).level == DiagnosticStatus.ERROR, timeout=10)[-1]
-            assert reason in link_status(d).message, link_status(d).message
+            assert any(r in link_status(d).message for r in reasons), link_status(d).message
             mags.wait_for(predicate=lambda m: m.fault.endswith('link lost') and m.mode == MagnetState.FAULT,
                           timeout=5)
 
-        def recovered(reason: str, disconnects: int):
+        def recovered(reasons: tuple[str, ...], disconnects: int):
             d = diag.wait_for(predicate=lambda d: link_status(d).message == 'connected'
                               and int(diag_values(d)['disconnects']) == disconnects, timeout=15)[-1]
             vals = diag_values(d)
-            assert reason in vals['last_loss'] and float(vals['last_outage_s']) > 0, vals
+            assert any(r in vals['last_loss'] for r in reasons) and float(vals['last_outage_s']) > 0, vals
             assert vals['device'].startswith('/dev/pts/')
             return vals['device']
 
@@ -244,19 +244,19 @@ def test_bridge_follows_the_fake_across_kill_term_and_a_fast_restart(ros, launch
         assert not res.success and res.message.startswith('link down'), res.message
         procs.append(start_fake_cli(link, '--off-surface', '1'))
         streaming(True, False)
-        recovered('hung up', 1)
+        recovered(('hung up',), 1)
         # the host interlock judges the new fake: its rear foot hangs over nothing
         res = call_mode(ros, MagnetState.FRONT, MagnetState.UNTOUCHED)
         assert not res.success and 'interlock (host)' in res.message, res.message
 
-        # 2. SIGTERM: the fake closes its pty and removes the link.
+        # 2. SIGTERM: the fake removes the link and closes its pty (whichever the bridge sees first).
         diag.clear()
         procs[1].send_signal(signal.SIGTERM)
         procs[1].wait(10)
-        lost('hung up')
+        lost('hung up', 'vanished')
         procs.append(start_fake_cli(link, '--off-surface', '0'))
         streaming(False, True)
-        recovered('hung up', 2)
+        recovered(('hung up', 'vanished'), 2)
 
         # 3. A new fake takes the link over before the old one is gone (a fast restart, an
         # orphaned simulator): the old pty stays open and keeps streaming, there is no hang-up to
@@ -264,7 +264,7 @@ def test_bridge_follows_the_fake_across_kill_term_and_a_fast_restart(ros, launch
         diag.clear()
         procs.append(start_fake_cli(link))
         streaming(True, True)
-        new_dev = recovered('now names another device', 3)
+        new_dev = recovered(('now names another device',), 3)
         assert new_dev == os.readlink(link)
         assert procs[2].poll() is None  # the old fake still serves its own pty
         # 4. The new fake freezes (SIGSTOP: its pty open, nothing sent): the liveness rule drops
@@ -276,7 +276,7 @@ def test_bridge_follows_the_fake_across_kill_term_and_a_fast_restart(ros, launch
         assert not res.success and res.message.startswith('link down'), res.message
         os.kill(procs[3].pid, signal.SIGCONT)
         streaming(True, True)
-        assert recovered('no valid frame', 4) == new_dev
+        assert recovered(('no valid frame',), 4) == new_dev
     finally:
         for proc in procs:
             if proc.poll() is None:

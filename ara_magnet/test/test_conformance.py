@@ -41,6 +41,8 @@ def test_untouched_step_settles_then_touches(device, client):
     client.pump(0.05)
     first = len(client.telemetry)
     assert client.command(p.MSG_SET_MAGNET, p.encode_set_magnet(0, p.MODE_UNTOUCHED)).ok
+    if len(client.telemetry) <= first:  # a lagging simulator sent no frame before the ACK
+        client.wait_telemetry(lambda t: True, 1.0)
     start_ms = client.telemetry[first][1].t_ms
     reached = client.wait_telemetry(lambda t: t.feet[0].mode == p.MODE_UNTOUCHED, 3.0)
     client.wait_telemetry(lambda t: t.t_ms - start_ms > 1500, 3.0)

@@ -267,10 +267,10 @@ class DemoNode:
 
 
 # ---------------------------------------------------------------------------------------------
-def write_params_dir(out: Path, world_path: Path, world) -> Path:
+def write_params_dir(out: Path, world_path: Path, world, markers: bool = False) -> Path:
     """Per-run overrides for ara-bringup --params: the world, and its ArUco markers for the
-    marker localizer (odom frame = the start pose; without them it would trust its default map
-    and pull odometry away from the truth), with the camera extrinsic the sim config gives."""
+    marker localizer (odom frame = the start pose; ``markers`` False: an id the world lacks, so no
+    corrections), with the camera extrinsic the sim config gives."""
     import yaml
 
     from ara_sim.geometry import matrix_to_quat
@@ -291,8 +291,14 @@ def write_params_dir(out: Path, world_path: Path, world) -> Path:
         poses += [float(v) for v in T[:3, 3]] + [float(v) for v in matrix_to_quat(T[:3, :3])]
         sizes.add(float(m.size))
     prm: dict = {}
-    if ids:
+    if ids and markers:
         prm.update({"marker_ids": ids, "marker_poses": poses, "marker_length": max(sizes)})
+    else:
+        # No corrections: with the world's markers the corrected odometry steered the base up to
+        # 22 deg off its lane on two_slabs (the marker pose convention between ara_sim and
+        # ara_mobile is still to be reconciled); an id the world does not have (and the default
+        # map's id 0 would be the world's marker 0 at the wrong place and size).
+        prm.update({"marker_ids": [49], "marker_poses": [0.0, 0.0, -10.0, 0.0, 0.0, 0.0, 1.0]})
     if cam:
         prm["camera_to_base"] = cam
     if prm:
@@ -380,6 +386,9 @@ def parse_args(argv=None) -> argparse.Namespace:
     ap.add_argument("--fault-after", type=float, default=2.0,
                     help="[s] after entering the fault's phase (MOBILE; INCHWORM for link_drop)")
     ap.add_argument("--no-bag", action="store_true", help="do not record a bag")
+    ap.add_argument("--markers", action="store_true",
+                    help="give the marker localizer the world's ArUco map (off: its corrections steered the "
+                         "base off its lane, see ara_sim/README.md)")
     ap.add_argument("--attach", action="store_true",
                     help="use a suite already started with ara-bringup --sim (tests: one bringup, many runs); "
                          "the mission is reset first (abort_mission, reset_base)")
@@ -458,7 +467,7 @@ def main(argv=None) -> int:
     for old in ("report.json", "trajectory.png", "assessment.png", "inspection_overlays.png"):
         (out / old).unlink(missing_ok=True)
     bindir = Path(sys.executable).parent
-    params = write_params_dir(out, world_path, world)
+    params = write_params_dir(out, world_path, world, markers=args.markers)
     t_start = time.monotonic()
     mission = MissionLog(t0=t_start, drive_on_m=args.drive_on)
     stopping = threading.Event()

@@ -113,7 +113,7 @@ def test_shortened_mission_succeeds_with_report_figures_and_bag(suite, tmp_path)
 
 
 def test_stale_clouds_hold_with_both_feet_held(suite, tmp_path):
-    rc, doc, text = demo(suite, tmp_path / "stale", "--fault", "stale_clouds", "--fault-after", "1",
+    rc, doc, text = demo(suite, tmp_path / "stale", "--fault", "stale_clouds", "--fault-after", "1", "--no-bag",
                          "--timeout", "40")
     assert rc == 0, text[-4000:]
     assert_held(doc, text, "stale_input")
@@ -122,7 +122,7 @@ def test_stale_clouds_hold_with_both_feet_held(suite, tmp_path):
 
 
 def test_refused_release_during_the_jump_holds_with_both_feet_held(suite, tmp_path):
-    rc, doc, text = demo(suite, tmp_path / "refuse", "--fault", "refuse_release", "--fault-after", "0",
+    rc, doc, text = demo(suite, tmp_path / "refuse", "--fault", "refuse_release", "--fault-after", "0", "--no-bag",
                          "--timeout", "60")
     assert rc == 0, text[-4000:]
     assert_held(doc, text, "jump_failed")
@@ -135,7 +135,7 @@ def test_serial_link_dropped_during_the_jump_holds(suite, tmp_path):
     ara_switching): a TOUCHED that HOLD commands while the link is down is not repeated when the
     link is back, so a foot that was released stays released; the demo's exit code says so (0
     only with both feet held)."""
-    rc, doc, text = demo(suite, tmp_path / "drop", "--fault", "link_drop", "--fault-after", "1",
+    rc, doc, text = demo(suite, tmp_path / "drop", "--fault", "link_drop", "--fault-after", "1", "--no-bag",
                          "--timeout", "60")
     assert doc["phases"][-1]["name"] == "HOLD", text[-3000:]
     last = doc["decisions"][-1]

@@ -130,16 +130,14 @@ def test_refused_release_during_the_jump_holds_with_both_feet_held(suite, tmp_pa
     assert doc["jumps_done"] == 0
 
 
-def test_serial_link_dropped_during_the_jump_holds(suite, tmp_path):
-    """The link drops 1 s into the jump: HOLD, a foot still held. Known gap (reported to
-    ara_switching): a TOUCHED that HOLD commands while the link is down is not repeated when the
-    link is back, so a foot that was released stays released; the demo's exit code says so (0
-    only with both feet held)."""
+def test_serial_link_dropped_during_the_jump_holds_with_both_feet_held(suite, tmp_path):
+    """The link drops 1 s into the jump: HOLD. The TOUCHED that HOLD commands while the link is
+    down fails; the switching controller commands it again once the firmware reports (its
+    hold_retry_s), so both feet end up held."""
     rc, doc, text = demo(suite, tmp_path / "drop", "--fault", "link_drop", "--fault-after", "1", "--no-bag",
                          "--timeout", "60")
-    assert doc["phases"][-1]["name"] == "HOLD", text[-3000:]
     last = doc["decisions"][-1]
     assert last["from_state"] == "INCHWORM" and last["event"] in ("magnet_fault", "stale_input", "jump_failed"), last
     assert doc["faults"] and "serial link dropped" in doc["faults"][0]
-    assert any(f["mode"] == "TOUCHED" for f in doc["feet_at_end"].values()), doc["feet_at_end"]
-    assert (rc == 0) == doc["both_feet_held"] == doc["success"], (rc, doc["feet_at_end"])
+    assert rc == 0, text[-4000:]
+    assert_held(doc, text)

@@ -58,13 +58,21 @@ def test_package_layout(pkg):
     assert (pkg / "test").is_dir(), f"{name}: no test/"
 
 
+# Tools that are ROS clients by nature (they drive a running suite over DDS), not algorithm core.
+ROS_TOOLS = {
+    "ara_bringup",  # bringup, record and replay: the robot's `ros2 launch` / `ros2 bag`
+    "ara_sim/ara_sim/mission_demo.py",  # the mission demo: starts, watches and reports a mission
+}
+
+
 @pytest.mark.parametrize("pkg", PACKAGES, ids=lambda p: p.name)
 def test_core_modules_do_not_import_rclpy(pkg):
-    """The algorithm core is plain Python: only *_node.py modules (and the CLIs that start
-    nodes, named *_node or in bringup) may import rclpy."""
+    """The algorithm core is plain Python: only *_node.py modules and the ROS tools above may
+    import rclpy."""
     offenders = []
     for path in (pkg / pkg.name).rglob("*.py"):
-        if path.stem.endswith("_node") or pkg.name == "ara_bringup" or "ros" in path.stem.split("_"):
+        rel = str(path.relative_to(ROOT))
+        if path.stem.endswith("_node") or pkg.name in ROS_TOOLS or rel in ROS_TOOLS:
             continue
         tree = ast.parse(path.read_text())
         for node in ast.walk(tree):
@@ -74,7 +82,7 @@ def test_core_modules_do_not_import_rclpy(pkg):
             elif isinstance(node, ast.ImportFrom) and node.module:
                 mods = [node.module]
             if any(m == "rclpy" or m.startswith("rclpy.") for m in mods):
-                offenders.append(str(path.relative_to(ROOT)))
+                offenders.append(rel)
     assert not offenders, f"core modules import rclpy: {sorted(set(offenders))}"
 
 

@@ -98,6 +98,9 @@ class SwitchingConfig:
     odom_timeout_s: float = 0.5  # [s] odom older than this -> HOLD (while driving or assessing)
     assess_timeout_s: float = 5.0  # [s] no consistent decision within this -> HOLD
     hold_touch_magnets: bool = True  # HOLD commands TOUCHED on every foot that is on a surface
+    # [s] in HOLD, a foot still not TOUCHED (its command was lost with the link, refused, or it
+    # came back on a surface) is commanded again, at most this often
+    hold_retry_s: float = 1.0
     two_step_jump: bool = True  # a transition is two jump goals: front foot, then the rear follows
 
     def validate(self) -> "SwitchingConfig":
@@ -113,6 +116,9 @@ class SwitchingConfig:
         v = self.assess_timeout_s
         if not isinstance(v, (int, float)) or not math.isfinite(v) or not 0.05 <= v <= 600.0:
             raise ConfigError(f"assess_timeout_s must be in [0.05, 600] s, got {v!r}")
+        v = self.hold_retry_s
+        if not isinstance(v, (int, float)) or not math.isfinite(v) or not 0.05 <= v <= 60.0:
+            raise ConfigError(f"hold_retry_s must be in [0.05, 60] s, got {v!r}")
         return self
 
 
@@ -311,6 +317,8 @@ class SwitchingMachine:
         self._path_token: int | None = None
         self._jump_token: int | None = None
         self._magnet_token: int | None = None
+        self._hold_retry_at = -math.inf  # HOLD: earliest time to command TOUCHED again
+        self._now = 0.0  # the time of the event being handled
         self._magnet_purpose: str = ""
         self._restart_path = True
         self._jump_step = 0
@@ -383,6 +391,7 @@ class SwitchingMachine:
     def handle(self, event: Event) -> Outcome:
         """Process one event; return what changed and what to do."""
         now = _finite("now", event.now)
+        self._now = now
         handler = {
             Start: self._on_start,
             Pause: self._on_pause,
@@ -431,6 +440,7 @@ class SwitchingMachine:
             tok = self._token()
             self._magnet_token = tok
             self._magnet_purpose = "hold"
+            self._hold_retry_at = self._now + self.config.hold_retry_s
             out.commands.append(SetMagnets(tok, MagnetMode.TOUCHED, feet))
 
     def _to_hold(self, out: Outcome, event: str, reason: str, now: float) -> Outcome:
@@ -577,6 +587,11 @@ class SwitchingMachine:
             why = self.fault_reason()
             if why:
                 return self._to_hold(out, "magnet_fault", why, now)
+        elif self.state == State.HOLD and self._magnet_token is None and now >= self._hold_retry_at:
+            # "HOLD: magnets held" must stay true after the TOUCHED command was lost (the link was
+            # down when HOLD began, the firmware refused it) or a foot came back on a surface:
+            # command the feet that are on a surface and not yet TOUCHED again.
+            self._hold_magnets(out)
         return out
 
     def _on_odom(self, ev: OdomUpdate, now: float) -> Outcome:

@@ -526,3 +526,44 @@ def test_random_streams_keep_the_invariants(stream):
             assert m.state == State.MOBILE
         if any(isinstance(c, SendJump) for c in out.commands):
             assert m.state == State.INCHWORM
+
+
+def _touch_commands(out):
+    return [c for c in out.commands if isinstance(c, SetMagnets) and c.mode == MagnetMode.TOUCHED]
+
+
+def test_hold_touches_again_a_foot_whose_touched_command_was_lost():
+    """The link drops as HOLD begins: the TOUCHED command fails. Once the firmware reports again,
+    the released foot is commanded TOUCHED again (rate-limited), until both feet are held."""
+    m = machine_in(State.MOBILE, hold_retry_s=1.0)
+    out = m.handle(MagnetUpdate(T0 + 0.1, Foot.FRONT, MagnetMode.FAULT, True, "link lost"))
+    assert m.state == State.HOLD
+    first = _touch_commands(out)
+    assert len(first) == 1 and set(first[0].feet) == {Foot.REAR}  # the faulted foot is not commanded
+    m.handle(MagnetCommandFinished(T0 + 0.2, first[0].token, False, "link down: command not sent"))
+    # The link is back; the front foot reports UNTOUCHED, the rear too (its command was never sent).
+    too_soon = m.handle(MagnetUpdate(T0 + 0.3, Foot.FRONT, MagnetMode.UNTOUCHED, True))
+    assert _touch_commands(too_soon) == []  # within hold_retry_s of the last command
+    again = _touch_commands(m.handle(MagnetUpdate(T0 + 1.2, Foot.FRONT, MagnetMode.UNTOUCHED, True)))
+    assert len(again) == 1 and set(again[0].feet) == {Foot.FRONT, Foot.REAR}
+    # While that command runs nothing more is sent; once both report TOUCHED nothing is sent at all.
+    assert _touch_commands(m.handle(MagnetUpdate(T0 + 2.5, Foot.REAR, MagnetMode.UNTOUCHED, True))) == []
+    m.handle(MagnetCommandFinished(T0 + 2.6, again[0].token, True))
+    for f in Foot:
+        m.handle(MagnetUpdate(T0 + 2.7, f, MagnetMode.TOUCHED, True))
+    assert _touch_commands(m.handle(MagnetUpdate(T0 + 5.0, Foot.REAR, MagnetMode.TOUCHED, True))) == []
+    assert m.state == State.HOLD
+
+
+def test_hold_never_commands_a_foot_that_is_off_the_surface():
+    m = machine_in(State.MOBILE)
+    m.handle(Pause(T0 + 0.1))
+    assert m.state == State.HOLD
+    out = m.handle(MagnetUpdate(T0 + 5.0, Foot.FRONT, MagnetMode.UNTOUCHED, False))
+    cmds = _touch_commands(out)
+    assert all(Foot.FRONT not in c.feet for c in cmds)
+
+
+def test_hold_retry_is_validated():
+    with pytest.raises(ConfigError, match="hold_retry_s"):
+        SwitchingConfig(hold_retry_s=0.0).validate()

@@ -28,7 +28,8 @@ colcon: setup
 	@scripts/colcon_check.sh
 
 demo: setup
-	@$(VENV)/bin/ara-demo --world $(WORLD) --out demo_output
+	@FASTRTPS_DEFAULT_PROFILES_FILE=$${FASTRTPS_DEFAULT_PROFILES_FILE:-$(CURDIR)/scripts/fastdds_profile.xml} \
+	  $(VENV)/bin/ara-demo --world $(WORLD) --out demo_output
 
 firmware:
 	@$(MAKE) -s -C firmware all

@@ -53,6 +53,8 @@ def configure_ros_environment() -> dict[str, str]:
             os.environ["ROS_DOMAIN_ID"] = str(_claim_domain())
         os.environ["ARA_TEST_DOMAIN_CLAIMED"] = "1"
     os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    # Large samples (point clouds) in one shared-memory piece: see scripts/fastdds_profile.xml.
+    os.environ.setdefault("FASTRTPS_DEFAULT_PROFILES_FILE", str(repo_root() / "scripts" / "fastdds_profile.xml"))
     os.environ.setdefault("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp")
     if "ARA_TEST_LOG_DIR" not in os.environ:
         log_dir = tempfile.mkdtemp(prefix="ara_ros_log_")

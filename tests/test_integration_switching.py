@@ -129,7 +129,10 @@ def test_replayed_clouds_drive_the_mode_sequence(ros, launch_node, fake_arduino,
     # the check is the requested mode, and that each foot did reach UNTOUCHED)
     assert {f: m.requested_mode for f, m in feet_modes(magnets).items()} == {0: MagnetState.UNTOUCHED,
                                                                             1: MagnetState.UNTOUCHED}
-    assert {m.foot for m in magnets.messages if m.mode == MagnetState.UNTOUCHED} == {0, 1}
+    # (the last foot's UNTOUCHED state can reach this process after the path goal does: two topics,
+    # no order between them)
+    wait_until(lambda: {m.foot for m in magnets.messages if m.mode == MagnetState.UNTOUCHED} == {0, 1}, 10,
+               message="a foot never reported UNTOUCHED")
     # the bag's second part: the plate ahead is 7 cm lower -> stop, assess, worm onto it
     robot.wait_state("ASSESS", timeout=15)
     robot.wait_state("INCHWORM", timeout=10)

@@ -98,17 +98,22 @@ def _stats(rows, key) -> dict:
 
 def run_benchmark(n: int, seed: int, progress=None) -> dict:
     """The ``ara-worm-bench`` result dict for ``n`` random scenarios."""
-    from .scenarios import random_scenario
+    from .scenarios import draw_ik, random_scenario
 
     model = default_model()
-    rng = random.Random(seed)
+    # Three streams: the scenario set is a function of ``seed`` alone (the draw's IK budgets count
+    # clock readings, see scenarios.CountingClock), whatever the planners' timings do to theirs.
+    scene_rng = random.Random(seed)
+    rng = random.Random(seed + 0x5EED)
+    draw = draw_ik(model)
+    judge = JumpPlanner(model, ik=draw_ik(model))  # the "hard" classification, deterministic too
     full = JumpPlanner(model)
     rows = []
     for i in range(n):
         sc = None
-        while sc is None:  # a kind whose draws all missed (IK budgets on a loaded machine): draw another
+        while sc is None:  # a kind whose draws all missed: draw another
             try:
-                sc = random_scenario(model, rng)
+                sc = random_scenario(model, scene_rng, ik=draw)
             except RuntimeError:
                 continue
         scene, target, start = sc.scene, sc.scene.target_foot_pose, sc.scene.start_joints
@@ -132,7 +137,7 @@ def run_benchmark(n: int, seed: int, progress=None) -> dict:
             ref = full.plan(scene, start, target, seed=rng.randrange(1 << 30), **_ref_kwargs(full))
             solvable = ref.success and not validate_jump(model, scene, ref.trajectory, target, start)
         row["solvable"] = solvable
-        row["hard"] = _is_hard(full, scene, start, target, rng)
+        row["hard"] = _is_hard(judge, scene, start, target, random.Random(seed * 100003 + i))
         rows.append(row)
         if progress:
             progress(i, row)

@@ -192,12 +192,14 @@ class JumpPlanner:
                 goals.append((np.asarray(q, float), None))  # approach computed after the transit
             return True
 
-        t0 = time.perf_counter()
+        # the goal budget runs on the IK solver's clock (wall, CPU or a deterministic counter)
+        clock = self.ik.clock
+        t0 = clock()
         self.ik.solve_many(pre, count, seed=q_start, yaw_tolerance=0.0, timeout=timeout * 0.5, rng=rng, accept=accept,
                            patience=patience)
         if not goals and c.yaw_tolerance > 0:
             diag["free_yaw"] = True
-            left = max(timeout - (time.perf_counter() - t0), 0.02)
+            left = max(timeout - (clock() - t0), 0.02)
             self.ik.solve_many(pre, count, seed=q_start, yaw_tolerance=c.yaw_tolerance, timeout=left, rng=rng,
                                accept=accept, patience=patience)
         return goals, diag

@@ -28,6 +28,30 @@ KINDS = ("same_plane", "step_down", "step_up", "wall", "tilted")
 FOOT_HALF = 0.095  # [m] half the foot's length along x
 
 
+class CountingClock:
+    """A deterministic stand-in for a clock: every reading advances ``step`` seconds.
+
+    The scenario draw's IK and goal searches have time budgets; on the wall clock, how many random
+    restarts fit in them (and so how much of the random stream they consume, and which targets pass)
+    depended on the machine's load, so one seed gave different scenario sets on a busy and an idle
+    machine. Budgets counted in readings make the draw a function of the seed alone. 0.5 ms a reading
+    is about one IK restart on this chain (median solve 0.44 ms).
+    """
+
+    def __init__(self, step: float = 0.0005) -> None:
+        self.step = step
+        self.t = 0.0
+
+    def __call__(self) -> float:
+        self.t += self.step
+        return self.t
+
+
+def draw_ik(model: ArmModel) -> IKSolver:
+    """The IK solver of the scenario draw (deterministic budgets, see :class:`CountingClock`)."""
+    return IKSolver(model, clock=CountingClock())
+
+
 @dataclass
 class Scenario:
     kind: str
@@ -42,8 +66,11 @@ def _block(x0, x1, y0, y1, top, depth=0.3, name=""):
 
 def random_scenario(model: ArmModel, rng: random.Random, kind: str | None = None, ik: IKSolver | None = None,
                     obstacle_probability: float = 0.4, tries: int = 40) -> Scenario:
-    """One scenario with a reachable target (raises RuntimeError after ``tries`` unlucky draws)."""
-    ik = ik or IKSolver(model)
+    """One scenario with a reachable target (raises RuntimeError after ``tries`` unlucky draws).
+
+    With the default ``ik`` (:func:`draw_ik`) the scenario depends only on ``rng``'s state.
+    """
+    ik = ik or draw_ik(model)
     kind = kind or rng.choice(KINDS)
     for _ in range(tries):
         y = rng.uniform(-0.04, 0.04)

@@ -5,6 +5,7 @@ inchworm_planner:
     target_convention: surface_normal  # surface_normal: target z = surface normal | tip: z into the surface
     foot_separation: 0.22            # [m] feet distance in the mobile configuration (base_link targets)
     # --- planning
+    ik_clock: cpu                    # cpu | wall: clock of the IK budgets (CPU time: a busy machine slows IK, never fails it)
     precontact_offset: 0.04          # [m] pre-contact pose above the target along its normal
     yaw_tolerance: 0.05              # [rad] free yaw about the normal when the exact yaw is out of reach
     goal_count: 6                    # IK goals given to RRTConnect (ob.GoalStates)

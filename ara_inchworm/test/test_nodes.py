@@ -166,7 +166,14 @@ def test_plan_only_returns_a_trajectory_and_markers(ros, stack, magnets):
     r2 = ros.call(params, req).results[0]
     assert not r2.successful and "10 numbers" in r2.reason
     req = SetParameters.Request(parameters=[Parameter(
+        name="ik_clock", value=ParameterValue(type=ParameterType.PARAMETER_STRING, string_value="sundial"))])
+    r3 = ros.call(params, req).results[0]
+    assert not r3.successful and "ik_clock" in r3.reason
+    req = SetParameters.Request(parameters=[Parameter(
         name="attempt_time", value=ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=1.0))])
+    assert ros.call(params, req).results[0].successful
+    req = SetParameters.Request(parameters=[Parameter(
+        name="ik_clock", value=ParameterValue(type=ParameterType.PARAMETER_STRING, string_value="wall"))])
     assert ros.call(params, req).results[0].successful
 
 

@@ -49,7 +49,8 @@ from ara_inchworm.jump_sequence import (
     FRONT, REAR, TOUCHED, ArmMotion, JumpSequence, MagnetCommand, MagnetReport, Outcome, Phase)
 from ara_inchworm.ik import IKSolver
 from ara_inchworm.planner import JumpPlanner, PlannerConfig, PlanResult
-from ara_inchworm.robot_model import SOLE_FLIP, default_model, make_transform, pose_to_matrix, rpy_to_matrix, swap_base
+from ara_inchworm.robot_model import (SOLE_FLIP, base_swapped_model, default_model, make_transform, pose_to_matrix,
+                                      rpy_to_matrix, swap_base)
 from ara_inchworm.scene import Box, Scene
 from ara_inchworm.trajectory import Trajectory
 
@@ -187,7 +188,11 @@ class InchwormPlannerNode(Node):
                 self.declare_parameter(f.name, value, d)
         self.params = self._read_params()
         self.model = default_model()
-        self.planner = JumpPlanner(self.model, self.params.planner_config(), ik=self.params.ik_solver(self.model))
+        # One planner per standing foot: with the front foot as the base the chain is the same but the
+        # joint limits are the mapped physical ones (robot_model.base_swapped_model).
+        self.models = {REAR: self.model, FRONT: base_swapped_model(self.model)}
+        self.planners = {b: JumpPlanner(m, self.params.planner_config(), ik=self.params.ik_solver(m))
+                         for b, m in self.models.items()}
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self._cb = ReentrantCallbackGroup()
         self._lock = threading.Lock()
@@ -227,8 +232,10 @@ class InchwormPlannerNode(Node):
             self.get_logger().warning(f"refused parameter update: {exc}")
             return SetParametersResult(successful=False, reason=str(exc))
         self.params = new
-        ik = self.planner.ik if new.ik_clock == self.params.ik_clock else new.ik_solver(self.model)
-        self.planner = JumpPlanner(self.model, new.planner_config(), ik=ik)
+        self.planners = {b: JumpPlanner(m, new.planner_config(),
+                                        ik=self.planners[b].ik if new.ik_clock == self.params.ik_clock
+                                        else new.ik_solver(m))
+                         for b, m in self.models.items()}
         return SetParametersResult(successful=True)
 
     # ---- inputs ---------------------------------------------------------------------------------------
@@ -357,7 +364,7 @@ class InchwormPlannerNode(Node):
             result.success, result.message = False, str(exc)
             return result
         if goal.plan_only:
-            res = self.planner.plan(self.scene_for(target), self._to_model(q_phys, standing), target)
+            res = self.planners[standing].plan(self.scene_for(target), self._to_model(q_phys, standing), target)
             self._publish_markers(res, standing)
             result.success, result.message, result.planning_time_s = res.success, res.message, res.planning_time_s
             if res.success:
@@ -445,15 +452,16 @@ class InchwormPlannerNode(Node):
             return Outcome(False, str(exc)), None, 0.0
         base = act.base_foot
         q = self._to_model(q_phys, base)
+        planner = self.planners[base]
         if act.stage == "p_conv":
             if np.max(np.abs(q - np.array(P_CONV))) < 1e-3:
                 return Outcome(True, "already at P_conv"), None, 0.0
-            res = self.planner.plan_to_joints(self.scene_for(None), q, P_CONV)
+            res = planner.plan_to_joints(self.scene_for(None), q, P_CONV)
         elif act.stage == "to_target":
-            res = self.planner.plan(self.scene_for(target), q, target)
+            res = planner.plan(self.scene_for(target), q, target)
         else:  # swing: land the old standing foot beside the new base, in the mobile configuration
             mobile_tip = self.model.fk(np.array(MOBILE))
-            res = self.planner.plan(self.scene_for(mobile_tip), q, mobile_tip)
+            res = planner.plan(self.scene_for(mobile_tip), q, mobile_tip)
         self._publish_markers(res, base)
         if not res.success:
             return Outcome(False, f"{act.stage}: {res.reason}: {res.message}"), None, res.planning_time_s

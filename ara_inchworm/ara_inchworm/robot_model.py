@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 import xml.etree.ElementTree as ET
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -313,6 +313,28 @@ def swap_base(model: ArmModel, q) -> np.ndarray:
     total = q + pitch
     rev = total[::-1]
     return rev - pitch
+
+
+def base_swapped_model(model: ArmModel) -> ArmModel:
+    """The chain as seen with the other foot as the base (:func:`swap_base`), joint limits included.
+
+    Links, offsets and kinematics are the same; each joint's limits are those of the physical joint
+    it drives, mapped through :func:`swap_base`. The limits are not quite symmetric (J3 [-1.1858,
+    0.2642] and J4 [-0.6204, 0.8496] differ by 0.02 rad once their pitch offsets are added), so a plan
+    made with the URDF's own limits for the other base could end 0.02 rad past J3's physical limit
+    (the demo's rear-foot follow step did). Planning in this model keeps every mapped joint within
+    the physical limits.
+    """
+    lo = swap_base(model, model.lower)  # affine with slope +1 per component: bounds stay ordered
+    hi = swap_base(model, model.upper)
+    it = iter(zip(lo, hi))
+    joints = []
+    for j in model.joints:
+        if j.revolute:
+            a, b = next(it)
+            j = replace(j, lower=float(a), upper=float(b))
+        joints.append(j)
+    return ArmModel(joints, list(model.link_names), model.geometry)
 
 
 def _origin_pitches(model: ArmModel) -> np.ndarray:

@@ -106,3 +106,20 @@ def test_collision_geometry_covers_the_envelope():
         assert g.dims == pytest.approx((0.19, 0.21, 0.112))
     tubes = [g for gs in M.geometry.values() for g in gs if g.kind == "cylinder"]
     assert tubes and all(0.025 <= g.dims[0] <= 0.03 for g in tubes)
+
+
+def test_the_base_swapped_model_keeps_every_mapped_joint_within_the_physical_limits():
+    model = rm.default_model()
+    front = rm.base_swapped_model(model)
+    rng = np.random.default_rng(5)
+    q = rng.uniform(front.lower, front.upper, size=(3000, 6))
+    phys = np.array([rm.swap_base(model, x) for x in q])
+    assert np.all(phys >= model.lower - 1e-9) and np.all(phys <= model.upper + 1e-9)
+    # the bounds themselves map onto the physical bounds, and the kinematics are the chain's own
+    np.testing.assert_allclose(rm.swap_base(model, front.lower), model.lower, atol=1e-12)
+    np.testing.assert_allclose(model.fk(q[0]), front.fk(q[0]))
+    # the URDF's own limits are not symmetric: planning with them for the other base could leave
+    # the physical limits (J4 up to 0.8496 rad maps to J3 = 0.2846 > 0.2642)
+    q_urdf = rng.uniform(model.lower, model.upper, size=(3000, 6))
+    phys_urdf = np.array([rm.swap_base(model, x) for x in q_urdf])
+    assert np.any((phys_urdf < model.lower - 1e-6) | (phys_urdf > model.upper + 1e-6))

@@ -85,6 +85,8 @@ def assert_held(doc: dict, text: str, event: str | None = None) -> None:
     assert doc["both_feet_held"], doc["feet_at_end"]
     assert doc["feet_at_end"] == {"front": {"mode": "TOUCHED", "on_surface": True},
                                   "rear": {"mode": "TOUCHED", "on_surface": True}}, doc["feet_at_end"]
+    # the printed summary agrees with the exit code and the report
+    assert "result: SUCCESS (the fault ended in HOLD with both feet held)" in text, text[-3000:]
 
 
 def is_png(path: str | Path) -> bool:

@@ -165,8 +165,13 @@ class MissionLog:
         out.update(extra)
         return out
 
-    def summary(self) -> str:
-        """The human-readable end-of-run summary."""
+    def summary(self, success: bool | None = None, why: str | None = None) -> str:
+        """The human-readable end-of-run summary.
+
+        ``success`` overrides the verdict of :meth:`succeeded` (a fault-injection run succeeds when
+        the fault ends in HOLD with both feet held, not by completing the cycle), ``why`` the reason
+        printed with it (default: the demo's reason for stopping).
+        """
         lines = ["", "=== mission summary ===", "phases:"]
         for p in self.phases:
             d = "running" if p.duration_s is None else f"{p.duration_s:6.1f} s"
@@ -182,7 +187,8 @@ class MissionLog:
             lines.append("defects: none reported")
         lines.append("surfaces: " + " -> ".join(f"{s} ({t:.1f} s)" for t, s in self.surfaces))
         lines.append(f"jumps done: {self.jumps_done}; driven after the jump: {self.driven_since_jump():.2f} m")
-        lines.append(f"result: {'SUCCESS' if self.succeeded() else 'FAILED'} ({self.stop_reason})")
+        ok = self.succeeded() if success is None else success
+        lines.append(f"result: {'SUCCESS' if ok else 'FAILED'} ({why or self.stop_reason})")
         return "\n".join(lines)
 
 

@@ -452,7 +452,7 @@ def reset_mission(node: DemoNode, timeout: float = 20.0) -> str:
             f"reset_base: {b.message if b else 'no answer'}")
 
 
-def main(argv=None) -> int:
+def run(argv=None) -> int:
     args = parse_args(argv)
     out = Path(args.out)
     try:
@@ -543,7 +543,8 @@ def main(argv=None) -> int:
     doc = mission.report(**extra)
     doc["success"] = bool(success)
     write_report(out / "report.json", doc)
-    print(mission.summary(), flush=True)
+    print(mission.summary(success, "the fault ended in HOLD with both feet held" if args.fault and success
+                          else None), flush=True)
     log(f"{'SUCCESS' if success else 'FAILED'}: {verdict}; report {out / 'report.json'}; total {extra['total_s']} s")
     return 0 if success else 1
 
@@ -668,5 +669,18 @@ def inject(args, node: DemoNode, mission: MissionLog, entered: dict, pids: dict,
     return True
 
 
+def main(argv=None) -> None:
+    """``ara-demo``: :func:`run`, then leave with its exit code without the interpreter's teardown.
+
+    Everything (report, figures, bag, summary) is written and the suite stopped when :func:`run`
+    returns; rclpy's C++ side could still abort in the teardown that follows ("terminate called
+    without an active exception", exit status -6 instead of the verdict's 0 or 1).
+    """
+    code = run(argv)
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(code)
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    main()

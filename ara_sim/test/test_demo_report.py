@@ -78,6 +78,9 @@ def test_hold_is_a_failed_mission_with_its_reason_in_the_report(tmp_path):
     assert [p["name"] for p in back["phases"]] == ["IDLE", "MOBILE", "ASSESS", "INCHWORM", "HOLD"]
     text = log.summary()
     assert "INCHWORM -> HOLD (jump_failed)" in text and "FAILED" in text and "corrosion in 1 images" in text
+    # a fault run's verdict is not the cycle's: the caller's verdict is printed
+    assert "result: SUCCESS (held)" in log.summary(True, "held")
+    assert "result: FAILED (" in log.summary(False)
 
 
 @pytest.mark.parametrize("doc, why", [

@@ -534,19 +534,44 @@ def run(argv=None) -> int:
             log("stopping the suite ...")
             bringup.stop(timeout=30)
     success = mission.succeeded() and not args.fault
+    why = None
+    expect = world.expect
+    extra["expected"] = "hold" if args.fault else expect
     if args.fault:
         # a fault must end in HOLD with both feet held: that is the demo's success then
         success = mission.state == "HOLD" and extra.get("both_feet_held", False)
+        why = "the fault ended in HOLD with both feet held" if success else None
+    elif expect == "hold":
+        success, why = held_as_expected(mission, extra)
+        why = f"{why}; this world expects HOLD: {world.expect_why}"
     extra.pop("refuse_toggled", None)
     extra.update({"total_s": round(time.monotonic() - t_start, 1), "figures": made,
                   "bag": None if args.no_bag else str(out / "bag")})
     doc = mission.report(**extra)
     doc["success"] = bool(success)
     write_report(out / "report.json", doc)
-    print(mission.summary(success, "the fault ended in HOLD with both feet held" if args.fault and success
-                          else None), flush=True)
+    print(mission.summary(success, why), flush=True)
     log(f"{'SUCCESS' if success else 'FAILED'}: {verdict}; report {out / 'report.json'}; total {extra['total_s']} s")
     return 0 if success else 1
+
+
+def held_as_expected(mission: MissionLog, extra: dict) -> tuple[bool, str]:
+    """The verdict for a world that expects HOLD (a crossing this robot cannot make).
+
+    Success: the robot decided so itself and stayed safe: HOLD reached from an assessment (the surface
+    ahead offers no foothold) or a refused jump (the planner found no way), never a jump done, still on
+    the start surface, both feet TOUCHED.
+    """
+    last = mission.decisions[-1] if mission.decisions else None
+    if mission.state != "HOLD" or last is None:
+        return False, f"ended in {mission.state or 'no state'}, not HOLD"
+    if last.event not in ("assessment", "jump_failed"):
+        return False, f"HOLD for another reason ({last.event}: {last.reason})"
+    if mission.jumps_done or mission.on_new_surface():
+        return False, "a jump was made"
+    if not extra.get("both_feet_held", False):
+        return False, f"HOLD without both feet held ({extra.get('feet_at_end')})"
+    return True, f"held at the crossing, both feet TOUCHED ({last.event}: {last.reason})"
 
 
 def run_mission(args, node: DemoNode, mission: MissionLog, bringup: Process | None, pids: dict,

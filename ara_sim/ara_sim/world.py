@@ -154,6 +154,11 @@ class World:
     seed: int = 0
     description: str = ""
     source: str = "<dict>"
+    # The outcome the mission demo must reach here: "cross" (the paper's cycle: jump onto another
+    # surface and drive on) or "hold" (a crossing this robot cannot make: it must stop in HOLD on the
+    # start surface with both feet held), and why.
+    expect: str = "cross"
+    expect_why: str = ""
 
     def surface(self, name: str) -> Surface:
         """The surface called ``name``; :class:`WorldError` when there is none."""
@@ -204,7 +209,7 @@ def parse_world(data, source: str = "<dict>") -> World:
     if not isinstance(data, dict):
         raise WorldError(f"{where}: top level must be a mapping, got {type(data).__name__}")
     _check_keys(data, where, required={"surfaces", "robot"},
-                optional={"name", "description", "texel_size", "background", "seed", "markers"})
+                optional={"name", "description", "texel_size", "background", "seed", "markers", "mission"})
     name = str(data.get("name", Path(source).stem))
     texel = _number(data.get("texel_size", 0.001), f"{where}.texel_size", lo=1e-4, hi=0.02)
     seed = int(_number(data.get("seed", 0), f"{where}.seed", lo=0, hi=2**31))
@@ -235,6 +240,7 @@ def parse_world(data, source: str = "<dict>") -> World:
         markers.append(m)
 
     T_start, start_surface = _parse_robot(data["robot"], f"{where}.robot", by_name)
+    expect, why = _parse_mission(data.get("mission", {}), f"{where}.mission")
     return World(
         name=name,
         surfaces=surfaces,
@@ -246,7 +252,24 @@ def parse_world(data, source: str = "<dict>") -> World:
         seed=seed,
         description=str(data.get("description", "")),
         source=source,
+        expect=expect,
+        expect_why=why,
     )
+
+
+def _parse_mission(raw, where: str) -> tuple[str, str]:
+    if raw is None:
+        raw = {}
+    if not isinstance(raw, dict):
+        raise WorldError(f"{where}: must be a mapping {{expect: cross|hold, why: text}}")
+    _check_keys(raw, where, required=set(), optional={"expect", "why"})
+    expect = str(raw.get("expect", "cross"))
+    if expect not in ("cross", "hold"):
+        raise WorldError(f"{where}.expect: must be 'cross' or 'hold', got {expect!r}")
+    why = str(raw.get("why", "")).strip()
+    if expect == "hold" and not why:
+        raise WorldError(f"{where}.why: a world that expects HOLD must say why the crossing cannot be made")
+    return expect, why
 
 
 def _check_keys(d: dict, where: str, required: set[str], optional: set[str]) -> None:

@@ -37,6 +37,9 @@ def test_shipped_worlds_load_with_expected_geometry():
     assert flange.area < 0.36 * 1.6  # holes are subtracted
     for w in (two, step, beam):
         assert w.markers and w.surface_under(w.T_world_start[:3, 3]) is not None
+    # the paper's cycle on two_slabs; the step and the flange are beyond this arm (the worlds say why)
+    assert two.expect == "cross" and step.expect == beam.expect == "hold"
+    assert "reach" in step.expect_why and "reach" in beam.expect_why
 
 
 def test_surface_frame_and_exact_containment():
@@ -103,6 +106,10 @@ BAD = [
     (("robot", "position"), [0.5, 0.8, 0], "not on the steel"),
     (("robot", "position"), [0.5, 0.5, 0.2], "off surface"),
     (("texel_size",), 0.5, "texel_size"),
+    (("mission",), {"expect": "fly"}, "must be 'cross' or 'hold'"),
+    (("mission",), {"expect": "hold"}, "must say why"),
+    (("mission",), {"expect": "hold", "why": "x", "when": 1}, "unknown key(s) ['when']"),
+    (("mission",), [], "must be a mapping"),
 ]
 
 

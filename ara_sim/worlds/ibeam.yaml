@@ -1,7 +1,8 @@
 # A deck slab and, across a gap, the top flange of an I-beam running across the robot's path
 # (5 cm lower, 0.36 m wide, bolt holes along both edges), its web and bottom flange below.
-# The robot starts on the deck; the flange is not reachable on wheels (gap and height), so it
-# must find a foothold on the narrow flange between the bolt rows and inch-worm onto it.
+# The robot starts on the deck; the flange is not reachable on wheels (gap and height), and a foothold
+# on it (between the bolt rows) lies beyond the arm's reach across the gap (below), so the mission's
+# correct end is HOLD at the deck's edge with both feet held.
 name: ibeam
 description: deck slab, 0.10 m gap, I-beam top flange 0.05 m lower (bolted), web, bottom flange
 texel_size: 0.001          # [m]
@@ -42,6 +43,14 @@ surfaces:
 markers:
   - {id: 5, surface: deck, center: [0.48, 0.15, 0.0], size: 0.08}
   - {id: 6, surface: deck, center: [0.48, -0.15, 0.0], size: 0.08}
+# What this robot does here: it holds at the deck's edge (see step_down.yaml and ara_sim/README.md):
+# with the 0.10 m gap a foothold on the flange needs its centre >= 0.205 + 0.10 + 0.12 = 0.425 m ahead
+# of base_link, and the arm sets a foot flat at most 0.325 m ahead.
+mission:
+  expect: hold
+  why: >-
+    a foothold on the flange across the 0.10 m gap needs its centre >= 0.425 m ahead of base_link;
+    the arm's flat-foot reach ends at 0.325 m
 robot:
   surface: deck
   position: [0.0, 0.0, 0.0]

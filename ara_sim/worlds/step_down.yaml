@@ -1,6 +1,7 @@
 # The paper's height check (Fig. checkHeight): a second slab 7 cm below the standing one.
-# The robot starts on the upper slab; the perception finds a plane with room for a foot but
-# 7 cm lower than the base (S_hc false), so the robot inch-worms down the step.
+# The robot starts on the upper slab and drives to the step: the lower plane is 7 cm below the base
+# (S_hc false), so it cannot drive on; a jump down would need a foothold the arm cannot reach (below),
+# so the mission's correct end is HOLD at the step with both feet held.
 name: step_down
 description: upper slab, a 7 cm step down at x = 0.90 m, lower slab with a drain hole
 texel_size: 0.001          # [m]
@@ -26,6 +27,16 @@ surfaces:
 markers:
   - {id: 3, surface: upper, center: [0.50, 0.15, 0.0], size: 0.08}
   - {id: 4, surface: lower, center: [1.20, -0.30, -0.07], size: 0.08}
+# What this robot does here: it holds at the step (measured, see ara_sim/README.md "step_down and
+# ibeam"). A flat foothold must lie wholly beyond the riser, and the riser beyond the front foot's toe
+# (0.205 m ahead of base_link while both feet stand); the arm sets a foot flat at most 0.325 m ahead of
+# base_link (0.435 m from the standing rear foot; no IK solution beyond, any yaw), which leaves 0.12 m
+# past the toe: not enough for the 0.28 x 0.24 m foot rectangle's 0.12 m half-width plus any clearance.
+mission:
+  expect: hold
+  why: >-
+    a foothold wholly beyond the step needs its centre >= 0.325 m + clearance ahead of base_link;
+    the arm's flat-foot reach ends at 0.325 m
 robot:
   surface: upper
   position: [0.0, 0.0, 0.0]

@@ -20,17 +20,14 @@ sim_world:
       translation: [0.03, 0.0, 0.60]                           # [m]
       rotation: [-0.664463, 0.664463, -0.2418448, 0.2418448]    # [qx, qy, qz, qw]: ahead, 50 deg down
     camera:
-      # 3 Hz, not 5: perception assesses at most ~3 clouds/s on the shared 2-core machine, and the
-      # frames it cannot take only cost the renderer and the transport CPU.
-      rate_hz: 3.0                   # [Hz]
-      # Half the Xtion's 640 x 480 (same field of view): a 640 x 480 cloud is 4.9 MB, and
-      # perception reads clouds best effort (sensor-data QoS, as on the robot); on the shared
-      # development machine most of those large, many-fragment samples were lost in transit, so
-      # perception assessed one cloud in ~10 s. 320 x 240 (1.2 MB) still samples the steel at
-      # 2.5 mm at 0.7 m, finer than perception's 5 mm voxels and foothold cells.
-      width: 320                     # [px]
-      height: 240                    # [px]
-      fx: 285.15                     # [px]
-      fy: 285.15                     # [px]
-      cx: 159.5                      # [px]
-      cy: 119.5                      # [px]
+      # The Xtion's 640 x 480 at 5 Hz (the package default). Before the Fast DDS profile
+      # (scripts/fastdds_profile.xml: a 16 MB shared-memory segment) the 4.9 MB clouds went as UDP
+      # fragments and best-effort readers lost most of them, so the demo ran at 320 x 240 / 3 Hz;
+      # with it, the full mission succeeds at 640 x 480 (91 s at load 5, 2026-12-14).
+      rate_hz: 5.0                   # [Hz]
+      width: 640                     # [px]
+      height: 480                    # [px]
+      fx: 570.3                      # [px]
+      fy: 570.3                      # [px]
+      cx: 319.5                      # [px]
+      cy: 239.5                      # [px]

@@ -328,6 +328,7 @@ class SwitchingMachine:
         self._feet: dict[int, _FootInfo] = {}
         self._mobile_bad = 0
         self._assess_since = 0.0
+        self._mobile_since = 0.0
         self._assess_mode: int | None = None
         self._assess_count = 0
         self.dropped_out_of_order = 0
@@ -458,6 +459,7 @@ class SwitchingMachine:
     def _enter_mobile(self, out: Outcome, event: str, reason: str, now: float, restart: bool) -> Outcome:
         """MOBILE: first bring both arrays to UNTOUCHED (if needed), then drive."""
         self._mobile_bad = 0
+        self._mobile_since = now
         self._restart_path = restart
         need = tuple(f for f in Foot if (info := self._feet.get(f)) is None or info.mode != MagnetMode.UNTOUCHED)
         if need:
@@ -543,6 +545,12 @@ class SwitchingMachine:
         if mode == SurfaceMode.INCHWORM and not ev.foot_pose_valid:
             mode = SurfaceMode.HOLD  # an inch-worm verdict without a foothold is no verdict
         if self.state == State.MOBILE:
+            if stamp < self._mobile_since:
+                # Captured before this drive began: during the jump (the camera looked wherever the
+                # arm pointed, from the old pose) or while assessing. It says nothing about the
+                # surface the robot now drives on (seen in the demo: a cloud of the wall taken from
+                # the floor, delivered after jump_done, stopped the robot on the wall).
+                return out
             if mode == SurfaceMode.MOBILE:
                 self._mobile_bad = 0
                 return out

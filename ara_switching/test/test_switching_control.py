@@ -395,6 +395,20 @@ def test_full_jump_cycle_two_steps_then_drive_on_the_new_surface():
     assert out.commands == [SendPath(out.commands[0].token, True)]
 
 
+def test_a_cloud_captured_during_the_jump_does_not_stop_the_drive_on_the_new_surface():
+    m = machine_in(State.INCHWORM, two_step_jump=False)
+    for f in Foot:
+        m.handle(MagnetUpdate(T0 + 0.3, f, MagnetMode.UNTOUCHED, True))
+    m.handle(JumpFinished(T0 + 0.4, m.active_jump_token, True))
+    assert m.state == State.MOBILE
+    # delivered after jump_done, captured during the jump (from the old pose): no vote
+    m.handle(Assessment(T0 + 0.5, T0 + 0.35, SurfaceMode.INCHWORM, True, POSE))
+    assert m.state == State.MOBILE
+    # captured on the new surface: it counts
+    m.handle(Assessment(T0 + 0.6, T0 + 0.55, SurfaceMode.INCHWORM, True, POSE))
+    assert m.state == State.ASSESS
+
+
 def test_one_step_jump_config():
     m = machine_in(State.INCHWORM, two_step_jump=False)
     out = m.handle(JumpFinished(t1, m.active_jump_token, True))

@@ -111,14 +111,19 @@ def feet_modes(magnets) -> dict:
     return last
 
 
-def test_replayed_clouds_drive_the_mode_sequence(ros, launch_node, fake_arduino, robot):
+def test_replayed_clouds_drive_the_mode_sequence(ros, launch_node, fake_arduino, robot, tmp_path):
+    from ara_bringup.sample_bag import make_sample_bag
+
+    # the shipped sample's generator with longer parts (8 s level, 6 s stepped, instead of 3 + 4 s):
+    # on a loaded 2-core box the start, the magnet release and the jump must fit in each part
+    bag = make_sample_bag(tmp_path / "bag", mobile_s=8.0, step_s=6.0)
     _, magnets = fake_arduino()
-    # a loaded 2-core CI box can delay one cloud past 0.5 s: the staleness rule itself is
-    # tested below with the default
-    bring_up(launch_node, perception_timeout_s=1.0)
+    # a loaded 2-core CI box can delay one cloud (or odometry from this process's plant) past
+    # 0.5 s: the staleness rules themselves are tested below and in ara_switching with the defaults
+    bring_up(launch_node, perception_timeout_s=1.0, odom_timeout_s=1.0, magnet_timeout_s=1.0)
     assessments = ros.collector(SurfaceAssessment, "/surface_assessment", 50)
     robot.wait_state("IDLE")
-    replay(launch_node, SAMPLE, listeners=(assessments, magnets, robot.modes))
+    replay(launch_node, bag, listeners=(assessments, magnets, robot.modes))
     assessments.wait_for(1, lambda a: a.mode == SurfaceAssessment.MOBILE, timeout=20)
     res = wait_until(lambda: (r := trigger(ros, "start_mission")).success and r, 3, interval=0.1)
     assert res.success, res.message
@@ -134,7 +139,7 @@ def test_replayed_clouds_drive_the_mode_sequence(ros, launch_node, fake_arduino,
     wait_until(lambda: {m.foot for m in magnets.messages if m.mode == MagnetState.UNTOUCHED} == {0, 1}, 10,
                message="a foot never reported UNTOUCHED")
     # the bag's second part: the plate ahead is 7 cm lower -> stop, assess, worm onto it
-    robot.wait_state("ASSESS", timeout=15)
+    robot.wait_state("ASSESS", timeout=20)
     robot.wait_state("INCHWORM", timeout=10)
     wait_until(lambda: len(robot.jump_goals) >= 2, 10, message="jump steps missing")
     target = robot.jump_goals[0].target_foot_pose

@@ -24,6 +24,7 @@
   <exec_depend>python3-yaml</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
+  <test_depend>ara_mobile</test_depend>  <!-- test/test_marker_fix_on_sim.py: its marker localizer on sim frames -->
 
   <export>
     <build_type>ament_python</build_type>

@@ -6,6 +6,8 @@ time, so the odometry can compensate the latency). Marker map: ``marker_ids`` an
 numbers in ``marker_poses`` (x y z [m], qx qy qz qw) of the marker in the odom frame; the fixed
 camera extrinsic is ``camera_to_base.translation`` [m] and ``camera_to_base.rotation`` (qx qy qz
 qw): p_base = R p_cam + t, camera optical frame (the names ara_perception and ara_sim use).
+With ``planar`` (default) the fix is the base upright on the odom plane (x, y, yaw; z = 0), and a
+base off that plane gives none; ``corner_refinement`` picks ArUco's corner refinement.
 """
 
 from __future__ import annotations
@@ -44,6 +46,8 @@ class MarkerLocalizerParams:
     camera_to_base__rotation: list = field(default_factory=lambda: [-0.6532815, 0.6532815, -0.2705981, 0.2705981])
     max_reprojection_error_px: float = 3.0
     min_marker_side_px: float = 12.0
+    planar: bool = True
+    corner_refinement: str = "contour"
     frame_id: str = "odom"
 
 
@@ -56,6 +60,8 @@ SPECS = {
     "camera_to_base__rotation": Spec("[qx, qy, qz, qw] rotation R of camera_to_base"),
     "max_reprojection_error_px": Spec("[px] pose solutions worse than this are refused", 0.1, 50.0),
     "min_marker_side_px": Spec("[px] smaller markers are ignored", 4.0, 1000.0),
+    "planar": Spec("solve x, y, yaw of a base upright on the odom plane z = 0 (false: the 6-DOF pose)"),
+    "corner_refinement": Spec("ArUco corner refinement: contour | subpix | apriltag | none"),
     "frame_id": Spec("frame of the published pose (the marker map's)", read_only=True),
 }
 
@@ -77,7 +83,8 @@ def build_localizer(p: MarkerLocalizerParams) -> MarkerLocalizer:
     if len(t) != 3 or len(q) != 4:
         raise MarkerLocalizationError(f"camera_to_base needs translation [3] and rotation [4], got {t} and {q}")
     T = pose_matrix(quat_to_matrix(q), t)
-    return MarkerLocalizer(mmap, p.marker_length, T, p.dictionary, p.max_reprojection_error_px, p.min_marker_side_px)
+    return MarkerLocalizer(mmap, p.marker_length, T, p.dictionary, p.max_reprojection_error_px, p.min_marker_side_px,
+                           planar=bool(p.planar), corner_refinement=str(p.corner_refinement))
 
 
 class MarkerLocalizerNode(Node):

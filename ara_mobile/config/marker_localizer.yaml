@@ -13,4 +13,8 @@ marker_localizer:
     # --- acceptance
     max_reprojection_error_px: 3.0   # [px]
     min_marker_side_px: 12.0         # [px]
+    # --- solver: x, y, yaw of the base upright on the odom plane (the odometry is planar; a base
+    #     off that plane gives no fix); false: 6-DOF PnP. Corners: contour | subpix | apriltag | none
+    planar: true
+    corner_refinement: contour
     frame_id: odom

@@ -115,3 +115,57 @@ def test_quaternion_round_trip():
         q /= np.linalg.norm(q)
         R = quat_to_matrix(q)
         assert np.allclose(quat_to_matrix(matrix_to_quat(R)), R, atol=1e-9)
+
+
+def test_base_off_the_map_plane_gives_no_planar_fix():
+    # A base pitched 25 deg (standing on another surface than the odom plane): the planar solve
+    # (x, y, yaw upright on z = 0) cannot explain the corners, so no fix; the 6-DOF solve finds it.
+    pitch = math.radians(25.0)
+    Tb = marker_on_surface(0.15, 0.0, 0.0) @ np.array([
+        [math.cos(pitch), 0.0, math.sin(pitch), 0.0], [0.0, 1.0, 0.0, 0.0],
+        [-math.sin(pitch), 0.0, math.cos(pitch), 0.0], [0.0, 0.0, 0.0, 1.0]])
+    T_cam = look_at((0.05, 0.0, 0.25), (0.45, 0.0, 0.0))
+    img = render_markers(K, (640, 480), Tb @ T_cam, MAP, LENGTH)
+    planar = MarkerLocalizer(MAP, LENGTH, T_cam)
+    assert len(planar.detect(img)) == 2
+    assert planar.localize(img, CAM) is None and "reprojection error" in planar.last_rejection
+    full = MarkerLocalizer(MAP, LENGTH, T_cam, planar=False).localize(img, CAM)
+    assert full is not None and np.allclose(full.T_odom_base[:3, 3], Tb[:3, 3], atol=0.004)
+    assert abs(math.degrees(math.acos(full.T_odom_base[2, 2])) - 25.0) < 1.0
+
+
+def test_planar_fix_is_upright_on_the_odom_plane(loc):
+    est = loc.localize(_view((0.10, 0.04, 0.25)), CAM)
+    assert est is not None and est.z == 0.0
+    np.testing.assert_allclose(est.T_odom_base[2, :3], [0.0, 0.0, 1.0], atol=1e-12)
+
+
+class _FakeDetector:
+    def __init__(self, corners, ids):
+        self.out = ([np.asarray(c, np.float32).reshape(1, 4, 2) for c in corners], np.asarray(ids).reshape(-1, 1), [])
+
+    def detectMarkers(self, gray):  # noqa: N802 (OpenCV's name)
+        return self.out
+
+
+def test_markers_cut_by_the_image_border_are_ignored(loc):
+    # A marker cut by the border can still be decoded; its corner there is where the border cut it.
+    inside = [[100, 100], [140, 100], [140, 140], [100, 140]]
+    cut = [[0.4, 300], [40, 300], [40, 340], [1.0, 340]]
+    low = [[600, 440], [639.5, 440], [639.5, 478.5], [600, 478.5]]
+    saved = loc.detector
+    try:
+        loc.detector = _FakeDetector([inside, cut, low], [0, 1, 2])
+        assert [d.marker_id for d in loc.detect(np.zeros((480, 640), np.uint8))] == [0]
+    finally:
+        loc.detector = saved
+
+
+def test_corner_refinements():
+    base = (0.15, 0.01, 0.1)
+    for name in ("contour", "subpix", "apriltag", "none"):
+        est = MarkerLocalizer(MAP, LENGTH, T_BASE_CAM, corner_refinement=name).localize(_view(base), CAM)
+        assert est is not None, name
+        assert math.hypot(est.x - base[0], est.y - base[1]) < (0.006 if name == "none" else 0.003), name
+    with pytest.raises(MarkerLocalizationError, match="corner_refinement"):
+        MarkerLocalizer(MAP, LENGTH, T_BASE_CAM, corner_refinement="best")

@@ -267,7 +267,7 @@ class DemoNode:
 
 
 # ---------------------------------------------------------------------------------------------
-def write_params_dir(out: Path, world_path: Path, world, markers: bool = False) -> Path:
+def write_params_dir(out: Path, world_path: Path, world, markers: bool = True) -> Path:
     """Per-run overrides for ara-bringup --params: the world, and its ArUco markers for the
     marker localizer (odom frame = the start pose; ``markers`` False: an id the world lacks, so no
     corrections), with the camera extrinsic the sim config gives."""
@@ -283,21 +283,36 @@ def write_params_dir(out: Path, world_path: Path, world, markers: bool = False) 
     cam = {}
     if sim_cfg.is_file():
         cam = (yaml.safe_load(sim_cfg.read_text())["sim_world"]["ros__parameters"].get("camera_to_base") or {})
-    T_start_inv = np.linalg.inv(world.T_world_start)
-    ids, poses, sizes = [], [], set()
-    for m in world.markers:
-        T = T_start_inv @ m.T_world_marker
-        ids.append(int(m.id))
-        poses += [float(v) for v in T[:3, 3]] + [float(v) for v in matrix_to_quat(T[:3, :3])]
-        sizes.add(float(m.size))
+    # The marker map in the localizer's odom frame (= base_link at the start pose: T_start^-1
+    # T_world_marker), x y z qx qy qz qw. The conventions agree as they are (checked end to end
+    # on rendered frames by test/test_marker_fix_on_sim.py): ara_sim's marker frame is OpenCV's
+    # (origin at the centre, x right, y up the marker image, z out of the surface), as are the
+    # localizer's corners (ArUco order), and ``size`` is the black square's side (the quiet zone
+    # is extra), which is what ``marker_length`` means. The 22 deg the corrected odometry once
+    # steered the base off its lane came from the localizer's 6-DOF fixes of the mission camera's
+    # small markers at 320 x 240 (up to 3 cm and 3 deg off, and the tracker chases a point 3 cm
+    # ahead), since fixed in ara_mobile (planar solve, contour corners: within 1 mm / 0.1 deg at
+    # 640 x 480, 6 mm / 0.5 deg at 320 x 240).
+    # The localizer takes one marker_length and dictionary: markers of another kind than the
+    # most common are left out.
     prm: dict = {}
-    if ids and markers:
-        prm.update({"marker_ids": ids, "marker_poses": poses, "marker_length": max(sizes)})
+    kinds = [(float(m.size), m.dictionary) for m in world.markers]
+    if markers and kinds:
+        kind = max(set(kinds), key=kinds.count)
+        T_start_inv = np.linalg.inv(world.T_world_start)
+        ids, poses = [], []
+        for m in world.markers:
+            if (float(m.size), m.dictionary) != kind:
+                log(f"marker {m.id} ({m.size} m, {m.dictionary}) left out of the localizer's map "
+                    f"(one size and dictionary: {kind[0]} m, {kind[1]})")
+                continue
+            T = T_start_inv @ m.T_world_marker
+            ids.append(int(m.id))
+            poses += [float(v) for v in T[:3, 3]] + [float(v) for v in matrix_to_quat(T[:3, :3])]
+        prm.update({"marker_ids": ids, "marker_poses": poses, "marker_length": kind[0], "dictionary": kind[1]})
     else:
-        # No corrections: with the world's markers the corrected odometry steered the base up to
-        # 22 deg off its lane on two_slabs (the marker pose convention between ara_sim and
-        # ara_mobile is still to be reconciled); an id the world does not have (and the default
-        # map's id 0 would be the world's marker 0 at the wrong place and size).
+        # No corrections (--no-markers, or a world without markers): an id the world does not
+        # have (the localizer's default map, id 0 at the origin, would misplace a world's id 0).
         prm.update({"marker_ids": [49], "marker_poses": [0.0, 0.0, -10.0, 0.0, 0.0, 0.0, 1.0]})
     if cam:
         prm["camera_to_base"] = cam
@@ -386,9 +401,9 @@ def parse_args(argv=None) -> argparse.Namespace:
     ap.add_argument("--fault-after", type=float, default=2.0,
                     help="[s] after entering the fault's phase (MOBILE; INCHWORM for link_drop)")
     ap.add_argument("--no-bag", action="store_true", help="do not record a bag")
-    ap.add_argument("--markers", action="store_true",
-                    help="give the marker localizer the world's ArUco map (off: its corrections steered the "
-                         "base off its lane, see ara_sim/README.md)")
+    ap.add_argument("--no-markers", dest="markers", action="store_false",
+                    help="no ArUco marker corrections: the marker localizer gets an id the world lacks "
+                         "(default: the world's markers, in the odom frame of the start pose)")
     ap.add_argument("--attach", action="store_true",
                     help="use a suite already started with ara-bringup --sim (tests: one bringup, many runs); "
                          "the mission is reset first (abort_mission, reset_base)")

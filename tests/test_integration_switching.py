@@ -10,6 +10,7 @@ from the test process too (a standing robot).
 
 from __future__ import annotations
 
+import math
 import signal
 import subprocess
 import sys
@@ -147,6 +148,12 @@ def test_replayed_clouds_drive_the_mode_sequence(ros, launch_node, fake_arduino,
     assert target.pose.position.z == pytest.approx(-0.07, abs=0.015)  # perception's foothold, 7 cm down
     inch = [a for a in assessments.messages if a.mode == SurfaceAssessment.INCHWORM]
     assert inch and all(a.plane_available and a.area_available and not a.height_available for a in inch)
+    # the lead goal's free yaw keeps the turned foot rectangle (0.28 x 0.24 m) within the clearance
+    # perception measured around the deciding foothold; the follow step leaves it to the planner (0)
+    half_diagonal = 0.5 * math.hypot(0.28, 0.24)
+    lead = robot.jump_goals[0].yaw_tolerance
+    assert lead > 0 and any(lead == pytest.approx(a.foot_clearance / half_diagonal, rel=1e-6) for a in inch)
+    assert robot.jump_goals[1].yaw_tolerance == 0.0
     # the jump done, the controller drives on the new surface; then the bag ends: stale -> HOLD
     hold = robot.wait_state("HOLD", timeout=20)
     names = robot.states()

@@ -357,6 +357,7 @@ class InchwormPlannerNode(Node):
         total_planning = 0.0
         try:
             target = self.target_in_model(goal.target_foot_pose, standing)
+            yaw_tol = self._goal_yaw_tolerance(goal)
             q_phys = self._current_physical()
         except GoalError as exc:
             self.get_logger().error(f"goal refused: {exc}")
@@ -364,7 +365,8 @@ class InchwormPlannerNode(Node):
             result.success, result.message = False, str(exc)
             return result
         if goal.plan_only:
-            res = self.planners[standing].plan(self.scene_for(target), self._to_model(q_phys, standing), target)
+            res = self.planners[standing].plan(self.scene_for(target), self._to_model(q_phys, standing), target,
+                                               yaw_tolerance=yaw_tol)
             self._publish_markers(res, standing)
             result.success, result.message, result.planning_time_s = res.success, res.message, res.planning_time_s
             if res.success:
@@ -396,7 +398,7 @@ class InchwormPlannerNode(Node):
             if isinstance(act, MagnetCommand):
                 outcome = self._magnet(act)
             else:
-                outcome, traj, t_plan = self._arm(act, target, standing, moving, kind)
+                outcome, traj, t_plan = self._arm(act, target, standing, moving, kind, yaw_tol)
                 total_planning += t_plan
                 if traj is not None and act.stage in ("to_target", "swing"):
                     last_traj = traj
@@ -445,7 +447,15 @@ class InchwormPlannerNode(Node):
         return Outcome(bool(resp.success), resp.message, report)
 
     # ---- arm ------------------------------------------------------------------------------------------------
-    def _arm(self, act: ArmMotion, target, standing: int, moving: int, kind: str):
+    def _goal_yaw_tolerance(self, goal) -> float:
+        """The free yaw this goal may use: the parameter, or less when the goal bounds it (the
+        switching controller bounds it by the clearance perception measured around the foothold)."""
+        g = float(goal.yaw_tolerance)
+        if not math.isfinite(g) or g < 0.0:
+            raise GoalError(f"yaw_tolerance must be >= 0 rad (0: the planner's parameter), got {g}")
+        return self.params.yaw_tolerance if g == 0.0 else min(self.params.yaw_tolerance, g)
+
+    def _arm(self, act: ArmMotion, target, standing: int, moving: int, kind: str, yaw_tol: float | None = None):
         try:
             q_phys = self._current_physical()
         except GoalError as exc:
@@ -458,7 +468,7 @@ class InchwormPlannerNode(Node):
                 return Outcome(True, "already at P_conv"), None, 0.0
             res = planner.plan_to_joints(self.scene_for(None), q, P_CONV)
         elif act.stage == "to_target":
-            res = planner.plan(self.scene_for(target), q, target)
+            res = planner.plan(self.scene_for(target), q, target, yaw_tolerance=yaw_tol)
         else:  # swing: land the old standing foot beside the new base, in the mobile configuration
             mobile_tip = self.model.fk(np.array(MOBILE))
             res = planner.plan(self.scene_for(mobile_tip), q, mobile_tip)

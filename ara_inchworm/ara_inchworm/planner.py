@@ -161,6 +161,7 @@ class JumpPlanner:
     def find_goals(self, scene: Scene, target: np.ndarray, q_start, plan_checker: CollisionChecker,
                    contact_checker: CollisionChecker, rng: random.Random, count: int | None = None,
                    timeout: float | None = None, check_approach: bool = True, patience: int = 8,
+                   yaw_tolerance: float | None = None,
                    offset: float | None = None):
         """Pre-contact configurations (with their approaches) that pass the checks.
 
@@ -197,20 +198,26 @@ class JumpPlanner:
         t0 = clock()
         self.ik.solve_many(pre, count, seed=q_start, yaw_tolerance=0.0, timeout=timeout * 0.5, rng=rng, accept=accept,
                            patience=patience)
-        if not goals and c.yaw_tolerance > 0:
+        yaw_tol = c.yaw_tolerance if yaw_tolerance is None else yaw_tolerance
+        if not goals and yaw_tol > 0:
             diag["free_yaw"] = True
             left = max(timeout - (clock() - t0), 0.02)
-            self.ik.solve_many(pre, count, seed=q_start, yaw_tolerance=c.yaw_tolerance, timeout=left, rng=rng,
+            self.ik.solve_many(pre, count, seed=q_start, yaw_tolerance=yaw_tol, timeout=left, rng=rng,
                                accept=accept, patience=patience)
         return goals, diag
 
     # ---- the whole plan ---------------------------------------------------------------------------------
     def plan(self, scene: Scene, start, target: np.ndarray, seed: int | None = None, *, goal_count: int | None = None,
              attempts: int | None = None, attempt_time: float | None = None, try_direct: bool | None = None,
-             check_approach: bool = True, goal_timeout: float | None = None) -> PlanResult:
+             check_approach: bool = True, goal_timeout: float | None = None,
+             yaw_tolerance: float | None = None) -> PlanResult:
         """Plan from joints ``start`` to the tip pose ``target`` (4x4) in ``scene``; never raises for a
-        failed plan (the result carries the reason), raises PlanningError only for malformed input."""
+        failed plan (the result carries the reason), raises PlanningError only for malformed input.
+
+        ``yaw_tolerance`` [rad] overrides the configured free yaw about the target normal for this
+        plan (e.g. bounded by the clearance perception measured around the foothold)."""
         c = self.config
+        yaw_tol = c.yaw_tolerance if yaw_tolerance is None else float(yaw_tolerance)
         t0 = time.perf_counter()
         rng = random.Random(seed)
         attempts = c.attempts if attempts is None else attempts
@@ -220,6 +227,8 @@ class JumpPlanner:
         def fail(reason, msg, **kw):
             return PlanResult(False, reason, msg, time.perf_counter() - t0, **kw)
 
+        if not (math.isfinite(yaw_tol) and 0.0 <= yaw_tol <= math.pi):
+            return fail(REASON_BAD_INPUT, f"yaw_tolerance must be in [0, pi] rad, got {yaw_tolerance!r}")
         try:
             q0 = self.model.check_joints(start)
         except JointLimitError as exc:
@@ -256,7 +265,7 @@ class JumpPlanner:
             return fail(REASON_UNREACHABLE, f"target {np.round(target[:3, 3], 3).tolist()} is "
                         f"{np.linalg.norm(target[:3, 3] - base):.3f} m from J1, beyond the reach {reach:.3f} m")
         goals, diag = self.find_goals(scene, target, q_from, plan_checker, contact_checker, rng, count=goal_count,
-                                      timeout=goal_timeout, check_approach=check_approach)
+                                      timeout=goal_timeout, check_approach=check_approach, yaw_tolerance=yaw_tol)
         for k in range(c.goal_retries):
             if goals or goal_count == 1:
                 break
@@ -264,7 +273,7 @@ class JumpPlanner:
             # other branches before giving up.
             more, d2 = self.find_goals(scene, target, q_from, plan_checker, contact_checker, rng, count=goal_count,
                                        timeout=(goal_timeout or c.goal_ik_timeout) * 3 * (k + 1),
-                                       check_approach=check_approach, patience=40)
+                                       check_approach=check_approach, patience=40, yaw_tolerance=yaw_tol)
             goals = more
             for key in ("ik_solutions", "in_collision", "approach_blocked"):
                 diag[key] += d2[key]
@@ -272,7 +281,7 @@ class JumpPlanner:
         if not goals:
             if diag["ik_solutions"] == 0:
                 return fail(REASON_NO_IK, "no IK solution for the pre-contact pose within the joint limits "
-                            f"(exact yaw and +-{math.degrees(c.yaw_tolerance):.1f} deg free yaw)")
+                            f"(exact yaw and +-{math.degrees(yaw_tol):.1f} deg free yaw)")
             if diag["in_collision"] == diag["ik_solutions"]:
                 pair = diag["collision_pair"]
                 return fail(REASON_COLLISION, f"all {diag['ik_solutions']} IK solutions of the pre-contact pose "
@@ -304,7 +313,8 @@ class JumpPlanner:
                     # Every other retry lifts the pre-contact pose twice as far: more room next to a wall.
                     off = c.precontact_offset * (2.0 if k_att % 2 == 0 else 1.0)
                     more, _ = self.find_goals(scene, target, q_from, plan_checker, contact_checker, rng,
-                                              count=c.goal_count, timeout=0.5 * c.goal_ik_timeout, offset=off)
+                                              count=c.goal_count, timeout=0.5 * c.goal_ik_timeout, offset=off,
+                                              yaw_tolerance=yaw_tol)
                     for g in more:
                         if all(np.linalg.norm(g[0] - h[0]) > 0.1 for h in goals):
                             goals.append(g)

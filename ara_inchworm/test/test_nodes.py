@@ -155,6 +155,11 @@ def test_plan_only_returns_a_trajectory_and_markers(ros, stack, magnets):
     assert accepted and not res.result.success and "camera_link" in res.result.message
     accepted, _ = ros.send_goal(client, InchwormJump.Goal(moving_foot=7, target_foot_pose=target("foot_rear", 0.3)))
     assert not accepted
+    # A goal's free-yaw bound must be >= 0 (0: the parameter)
+    bad = InchwormJump.Goal(moving_foot=FRONT, target_foot_pose=target("foot_rear", 0.3), plan_only=True,
+                            yaw_tolerance=-0.2)
+    accepted, res = ros.send_goal(client, bad)
+    assert accepted and not res.result.success and "yaw_tolerance" in res.result.message
     # Parameter updates are checked: a bogus sequence and an out-of-range offset are refused.
     params = ros.client(SetParameters, "/inchworm_planner/set_parameters")
     req = SetParameters.Request(parameters=[Parameter(

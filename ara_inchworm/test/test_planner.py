@@ -107,3 +107,23 @@ def test_result_json_shape(planner):
     assert pts[0]["positions"] == pytest.approx(list(P_CONV))
     times = [p["time_from_start"] for p in pts]
     assert all(b > a for a, b in zip(times, times[1:]))
+
+
+def test_a_goal_bounds_the_free_yaw():
+    """A foothold 3 cm off the centre line needs ~0.2 rad of yaw on this chain: a plan bounded below
+    that is refused (no IK), one bounded above it turns the foot no further than the bound."""
+    from ara_inchworm.planner import PlannerConfig
+
+    sc = step_down_scene()
+    target = foot_on_surface_pose([-0.35, 0.03, -0.07], [0, 0, 1])
+    pl = JumpPlanner(M, PlannerConfig(yaw_tolerance=0.5))
+    assert pl.plan(sc, P_CONV, target, seed=1, yaw_tolerance=0.1).reason == REASON_NO_IK
+    res = pl.plan(sc, P_CONV, target, seed=1, yaw_tolerance=0.25)
+    assert res.success, res.message
+    tip = M.fk(res.trajectory.positions[-1])
+    turn = math.atan2(float(np.cross(target[:3, 0], tip[:3, 0])[2]), float(target[:3, 0] @ tip[:3, 0]))
+    # the 180 deg twin is the same foothold (the rectangle is symmetric)
+    turn = (turn + math.pi / 2) % math.pi - math.pi / 2
+    assert 0.05 < abs(turn) <= 0.25 + 1e-3
+    bad = pl.plan(sc, P_CONV, target, yaw_tolerance=-0.1)
+    assert bad.reason == REASON_BAD_INPUT and "yaw_tolerance" in bad.message

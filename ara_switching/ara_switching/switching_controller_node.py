@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, fields, replace
+from typing import NamedTuple
 
 import rclpy
 from action_msgs.msg import GoalStatus
@@ -77,6 +78,8 @@ class SwitchingParams:
     coverage__lane_spacing: float = 0.25
     coverage__step: float = 0.05
     rear_follow_offset_m: float = 0.30
+    foot_length_m: float = 0.28
+    foot_width_m: float = 0.24
     magnet_timeout_service_s: float = 5.0
     server_wait_s: float = 2.0
 
@@ -96,6 +99,7 @@ class SwitchingParams:
         self.machine_config()
         self.coverage()
         for name, lo, hi in (("speed", 1e-3, 2.0), ("rear_follow_offset_m", 0.0, 2.0),
+                             ("foot_length_m", 0.01, 2.0), ("foot_width_m", 0.01, 2.0),
                              ("magnet_timeout_service_s", 0.1, 60.0), ("server_wait_s", 0.0, 60.0),
                              ("tick_rate_hz", 1.0, 1000.0)):
             v = getattr(self, name)
@@ -121,9 +125,18 @@ _DESCRIPTIONS = {
     "coverage__step": ("[m] distance between path points", (0.001, 1000.0)),
     "rear_follow_offset_m": ("[m] rear foot target behind the front foot (in foot_front) for the follow step",
                              (0.0, 2.0)),
+    "foot_length_m": ("[m] perception's foot rectangle (its foot.length): bounds the jump's free yaw", (0.01, 2.0)),
+    "foot_width_m": ("[m] perception's foot rectangle (its foot.width): bounds the jump's free yaw", (0.01, 2.0)),
     "magnet_timeout_service_s": ("[s] timeout_s sent with each set_magnet_mode request", (0.1, 60.0)),
     "server_wait_s": ("[s] how long a goal waits for its action server before it fails", (0.0, 60.0)),
 }
+
+
+class Foothold(NamedTuple):
+    """The deciding assessment's foot pose and the clearance perception measured around it."""
+
+    pose: PoseStamped
+    clearance: float  # [m]
 
 
 def _ros_name(field_name: str) -> str:
@@ -254,7 +267,8 @@ class SwitchingControllerNode(Node):
         pose.header = msg.header
         pose.pose = msg.foot_pose
         stale, late = self.machine.dropped_stale, self.machine.dropped_out_of_order
-        self._feed(Assessment(now, stamp, msg.mode, bool(msg.foot_pose_valid), pose, msg.reason))
+        foothold = Foothold(pose, float(msg.foot_clearance))  # opaque to the machine, back in SendJump
+        self._feed(Assessment(now, stamp, msg.mode, bool(msg.foot_pose_valid), foothold, msg.reason))
         if self.machine.dropped_stale > stale:
             self.get_logger().warn(f"surface_assessment captured {now - stamp:.2f} s ago: stale, ignored",
                                    throttle_duration_sec=2.0)
@@ -366,7 +380,8 @@ class SwitchingControllerNode(Node):
         goal.moving_foot = int(cmd.moving_foot)
         goal.plan_only = False
         if cmd.foot_pose is not None:
-            goal.target_foot_pose = cmd.foot_pose
+            goal.target_foot_pose = cmd.foot_pose.pose
+            goal.yaw_tolerance = self._yaw_bound(cmd.foot_pose.clearance)
         else:
             # The follow step: the rear foot lands behind the front one, in the front foot's frame.
             target = PoseStamped()
@@ -380,9 +395,23 @@ class SwitchingControllerNode(Node):
                                f"{Foot(cmd.moving_foot).name} to {goal.target_foot_pose.header.frame_id} "
                                f"({goal.target_foot_pose.pose.position.x:.3f}, "
                                f"{goal.target_foot_pose.pose.position.y:.3f}, "
-                               f"{goal.target_foot_pose.pose.position.z:.3f})")
+                               f"{goal.target_foot_pose.pose.position.z:.3f})"
+                               + (f", free yaw <= {goal.yaw_tolerance:.3f} rad" if goal.yaw_tolerance > 0 else ""))
         fut = self.jump_client.send_goal_async(goal, feedback_callback=self._on_jump_feedback)
         fut.add_done_callback(lambda f: self._on_accepted(f, cmd.token, JumpFinished, "inchworm_jump"))
+
+    def _yaw_bound(self, clearance: float) -> float:
+        """The free yaw about the normal that keeps the turned foot rectangle on the checked surface.
+
+        Turning the rectangle by theta about its centre moves each corner by 2 r sin(theta / 2) <= r theta
+        (r: half its diagonal), so theta = clearance / r keeps every corner within the clearance perception
+        measured. 0 (the planner's own parameter) when the clearance is unknown (not finite).
+        """
+        if not math.isfinite(clearance):
+            return 0.0
+        r = 0.5 * math.hypot(self.params.foot_length_m, self.params.foot_width_m)
+        # at least 1e-6 rad: 0 would mean "the planner's parameter", and a foot that just fits may not turn
+        return max(clearance / r, 1e-6)
 
     def _on_jump_feedback(self, fb) -> None:
         self.get_logger().debug(f"jump phase {fb.feedback.phase} {fb.feedback.progress:.2f}")

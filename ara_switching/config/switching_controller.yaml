@@ -13,6 +13,8 @@ switching_controller:
     hold_touch_magnets: true     # HOLD commands TOUCHED on every foot on a surface
     two_step_jump: true          # front foot onto the target, then the rear foot follows
     rear_follow_offset_m: 0.30   # [m] rear foot target behind the front foot (frame foot_front)
+    foot_length_m: 0.28          # [m] perception's foot rectangle: the jump's free yaw keeps it within
+    foot_width_m: 0.24           # [m]   the clearance perception measured (yaw <= clearance / half diagonal)
     magnet_timeout_service_s: 5.0  # [s] timeout_s of each set_magnet_mode request
     server_wait_s: 2.0           # [s] a goal waits this long for its action server, then fails
     # --- mobile transformation: the coverage path

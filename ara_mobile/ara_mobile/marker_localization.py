@@ -26,7 +26,7 @@ that plane (z = 0, no roll or pitch) instead of 6-DOF, by Levenberg-Marquardt on
 error of all mapped corners, started from the 6-DOF solutions. A 6-DOF PnP of small markers trades
 height and tilt against position: on ara_sim's frames with the mission camera (0.6 m up, 50 deg
 down) it was off by up to 7 mm / 0.6 deg at 640 x 480 and 3.2 cm / 2.8 deg (8 cm in height) at
-320 x 240 (markers 20-30 px wide), and such fixes steered the tracker (a tracking point 3 cm ahead)
+320 x 240 (markers 20-30 px wide), and such fixes steered the tracker (then tracking a point 3 cm ahead)
 tens of degrees off its lane; the planar solve is within 1 mm / 0.07 deg and 6 mm / 0.5 deg
 there. The odometry is planar anyway, and a base that does not stand on the map's plane (on
 another surface after an inch-worm jump) gives no fix (its reprojection error is large) instead of

@@ -104,11 +104,28 @@ def test_corrupted_frame_is_never_accepted(fr, pos, flip):
 @given(frames, st.integers(1, 40))
 def test_truncated_frame_then_good_frames(fr, cut):
     raw = p.encode_frame(*fr)
+    k = min(cut, len(raw))
     dec = p.FrameDecoder()
-    assert dec.feed(raw[:-min(cut, len(raw))]) == []
-    got = dec.feed(p.encode_frame(1, 2, b'xy') + p.encode_frame(3, 4, b'') + FLUSH)
-    assert p.Frame(*fr) not in got
+    assert dec.feed(raw[:-k]) == []
+    following = p.encode_frame(1, 2, b'xy') + p.encode_frame(3, 4, b'') + FLUSH
+    got = dec.feed(following)
+    if following[:k] != raw[-k:]:
+        assert p.Frame(*fr) not in got
+    # else the next bytes are exactly the missing ones (e.g. the CRC's last byte equals the sync
+    # byte, 1 in 256; hypothesis found fr=(1, 227, b'y\x99\xa8'), cut=1): the decoder has then seen
+    # the whole, valid frame, and accepting it is right
     assert p.Frame(3, 4, b'') in got
+
+
+def test_a_truncated_frame_completed_by_its_own_missing_byte_is_the_frame():
+    fr = (1, 227, b'y\x99\xa8')
+    raw = p.encode_frame(*fr)
+    following = p.encode_frame(1, 2, b'xy') + p.encode_frame(3, 4, b'') + FLUSH
+    assert raw[-1:] == following[:1]  # the case hypothesis found
+    dec = p.FrameDecoder()
+    assert dec.feed(raw[:-1]) == []
+    got = dec.feed(following)
+    assert got[0] == p.Frame(*fr) and p.Frame(3, 4, b'') in got
 
 
 def test_length_over_max_is_rejected():

@@ -114,3 +114,47 @@ def test_marker_corrections_bound_the_drift():
             worst = max(worst, math.hypot(odo.x - sim.x, odo.y - sim.y))
         drift[rate] = worst
     assert drift[10.0] < 0.005 < drift[0.0]
+
+
+def _l_path_in_bursts(burst: int, gyro_first: bool):
+    """An L (0.4 m, a 90 deg turn in place at 1.5 rad/s, 0.25 m), the samples delivered ``burst`` at
+    a time, each burst's gyro samples before (or after) its wheel samples, as a busy executor with two
+    subscriptions delivers them; returns the (position, heading) error against the truth."""
+    sim = DiffDriveSim(SimParams(slip_mean=0.01, slip_std=0.005, lateral_creep_std=0.0005), seed=4)
+    odo = WheelImuOdometry(OdometryParams(wheel_radius=0.05, track_width=0.30))
+    dt, t, pending = 0.02, 0.0, []
+
+    def deliver():
+        kinds = ("g", "w") if gyro_first else ("w", "g")
+        for kind in kinds:
+            for k, tt, val in pending:
+                if k == kind and k == "g":
+                    odo.update_gyro(tt, val)
+                elif k == kind:
+                    odo.update_wheels(tt, *val)
+        pending.clear()
+
+    for v, w, duration in ((0.2, 0.0, 2.0), (0.0, 1.5, math.pi / 3.0), (0.2, 0.0, 1.25)):
+        sim.command_twist(v, w)
+        for _ in range(int(round(duration / dt))):
+            sim.step(dt)
+            t += dt
+            pending += [("g", t, sim.gyro()), ("w", t, sim.encoders())]
+            if len(pending) >= 2 * burst:
+                deliver()
+    deliver()
+    x, y, yaw = sim.pose
+    return math.hypot(odo.x - x, odo.y - y), abs(math.degrees(odo.yaw - yaw))
+
+
+def test_gyro_bursts_ahead_of_the_wheels_do_not_bend_the_heading():
+    """Each wheel interval integrates the gyro samples stamped in it, not the newest one: with the
+    newest sample, 0.4 s bursts gave 24 mm / 5.7 deg on this path (in step: 1.7 mm / 0.7 deg)."""
+    e1, h1 = _l_path_in_bursts(1, gyro_first=True)
+    e20, h20 = _l_path_in_bursts(20, gyro_first=True)
+    assert e1 < 0.005 and h1 < 1.5
+    assert e20 == pytest.approx(e1, abs=1e-3) and h20 == pytest.approx(h1, abs=0.2)
+    # wheels ahead of the gyro: the interval has no sample yet, the nearest within gyro_timeout
+    # stands for it (or the encoders): bounded, not exact
+    e20w, h20w = _l_path_in_bursts(20, gyro_first=False)
+    assert e20w < 0.01 and h20w < 1.5

@@ -128,10 +128,14 @@ class MissionLog:
         return s is not None and self._start_surface is not None and s != self._start_surface
 
     def driven_since_jump(self) -> float:
-        """Ground-truth path length [m] since the last completed jump (0 before one)."""
+        """Ground-truth path length [m] driven on the new surface since the last completed jump (0
+        before one). The simulator puts the base on the new surface just after ``jump_done``: the
+        distance counts from the first pose there, and that move itself is not driving."""
         if self._jump_done_at is None:
             return 0.0
         t = self.rel(self._jump_done_at)
+        if self.surfaces and self.surfaces[-1][0] >= t:
+            t = self.surfaces[-1][0]  # arrived on the current surface after the jump
         pts = [p[1:] for p in self.trajectory if p[0] >= t]
         return float(sum(math.dist(a, b) for a, b in zip(pts, pts[1:])))
 

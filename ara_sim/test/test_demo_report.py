@@ -50,6 +50,19 @@ def test_success_needs_the_jump_the_new_surface_and_driving_on():
     assert log.driven_since_jump() == pytest.approx(0.12) and log.succeeded()
 
 
+def test_the_simulators_move_onto_the_new_surface_is_not_driving():
+    """The sim puts the base on the wall just after jump_done (it reacts to robot_mode): that move
+    (here 0.5 m) must not count as driving on (seen in a demo run: 'driven 0.44 m' after 0.3 s)."""
+    log = MissionLog(t0=100.0, drive_on_m=0.10)
+    _cycle(log)
+    log.on_mode(120.0, "MOBILE", "INCHWORM", "jump_done", "inch-worm jump finished")
+    log.on_pose(120.1, (0.9, 0.0, 0.0), "floor")  # still where the jump started
+    log.on_pose(120.3, (1.29, 0.0, 0.30), "wall")  # moved by the simulator
+    assert log.driven_since_jump() == 0.0 and not log.succeeded()
+    log.on_pose(121.0, (1.29, 0.0, 0.41), "wall")
+    assert log.driven_since_jump() == pytest.approx(0.11) and log.succeeded()
+
+
 def test_a_jump_the_world_never_saw_is_no_success():
     log = MissionLog(t0=0.0)
     _cycle(log, 0.0)

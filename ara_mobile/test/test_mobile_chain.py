@@ -7,6 +7,7 @@ import time
 from pathlib import Path as FsPath
 
 from action_msgs.msg import GoalStatus
+from builtin_interfaces.msg import Time
 from ara_msgs.action import TrackPath
 from geometry_msgs.msg import PoseStamped, Twist
 from nav_msgs.msg import Odometry
@@ -38,9 +39,7 @@ class WheelPlant:
 
     # the firmware's command watchdog (ara_magnet): wheels stop when cmd_vel stops this long
     WATCHDOG_S = 0.5
-    # a backlog longer than this is dropped, not caught up: the world pauses while this process is
-    # starved (as a simulator below real time does), instead of driving the last command blind
-    MAX_BACKLOG_S = 0.1
+    PERIOD_S = 0.02
 
     def _on_cmd(self, msg):
         with self.lock:
@@ -48,29 +47,35 @@ class WheelPlant:
             self.last_cmd = time.monotonic()
 
     def _run(self):
+        # Real time, as the robot's: every 20 ms period that has passed is simulated and published,
+        # stamped when it ended. When this process is starved the samples of the stall come late, in
+        # a burst, with their own stamps (as a real sensor's over a busy link), and the wheels keep
+        # the last command until the watchdog stops them (as the firmware's). (Pausing the world
+        # instead, and stamping the next sample "now", gave the odometry a long interval with one
+        # period's gyro rate: tens of cm of error.)
         nxt = time.monotonic()
         while not self._stop.is_set():
-            nxt += 0.02
-            now = time.monotonic()
-            if now - nxt > self.MAX_BACKLOG_S:
-                nxt = now
-            with self.lock:
-                if now - self.last_cmd > self.WATCHDOG_S:
-                    self.sim.command_twist(0.0, 0.0)
-                self.sim.step(0.02)
-                left, right = self.sim.encoders()
-                gyro = self.sim.gyro()
-            stamp = self.ros.node.get_clock().now().to_msg()
-            g = Imu()
-            g.header.stamp = stamp
-            g.angular_velocity.z = gyro
-            self.imu.publish(g)
-            js = JointState()
-            js.header.stamp = stamp
-            js.name = ["front_left_wheel", "front_right_wheel", "rear_left_wheel", "rear_right_wheel"]
-            js.position = [left, right, left, right]
-            self.js.publish(js)
-            time.sleep(max(0.0, nxt - time.monotonic()))
+            while nxt + self.PERIOD_S <= time.monotonic():
+                nxt += self.PERIOD_S
+                with self.lock:
+                    if nxt - self.last_cmd > self.WATCHDOG_S:
+                        self.sim.command_twist(0.0, 0.0)
+                    self.sim.step(self.PERIOD_S)
+                    left, right = self.sim.encoders()
+                    gyro = self.sim.gyro()
+                late_ns = int((time.monotonic() - nxt) * 1e9)
+                t_ns = self.ros.node.get_clock().now().nanoseconds - late_ns
+                stamp = Time(sec=t_ns // 1_000_000_000, nanosec=t_ns % 1_000_000_000)
+                g = Imu()
+                g.header.stamp = stamp
+                g.angular_velocity.z = gyro
+                self.imu.publish(g)
+                js = JointState()
+                js.header.stamp = stamp
+                js.name = ["front_left_wheel", "front_right_wheel", "rear_left_wheel", "rear_right_wheel"]
+                js.position = [left, right, left, right]
+                self.js.publish(js)
+            time.sleep(max(0.0, nxt + self.PERIOD_S - time.monotonic()))
 
     def close(self):
         self._stop.set()

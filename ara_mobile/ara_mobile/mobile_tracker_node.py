@@ -53,7 +53,6 @@ class MobileTrackerParams:
     max_yaw_rate: float = 1.5
     lookahead_time: float = 0.3
     min_lookahead: float = 0.03
-    lookahead_ref_speed: float = 0.1
     distance_kp: float = 4.0
     distance_ki: float = 0.5
     distance_kd: float = 0.0
@@ -85,9 +84,7 @@ SPECS = {
     "max_speed": Spec("[m/s] body speed limit; goals above it are refused", 0.01, 5.0),
     "max_yaw_rate": Spec("[rad/s] yaw-rate limit", 0.05, 10.0),
     "lookahead_time": Spec("[s] tracking point leads the projection by speed * this", 0.01, 5.0),
-    "min_lookahead": Spec("[m] minimum lead of the tracking point (at lookahead_ref_speed and above)", 0.002, 1.0),
-    "lookahead_ref_speed": Spec("[m/s] below this speed the minimum lead grows as min_lookahead * this / speed "
-                                "(slip and creep do not swing the heading at low speed); 0: off", 0.0, 5.0),
+    "min_lookahead": Spec("[m] minimum lead of the tracking point", 0.002, 1.0),
     "distance_kp": Spec("[1/s] loop 1 (distance -> speed) proportional gain", 0.01, 100.0),
     "distance_ki": Spec("[1/s^2] loop 1 integral gain", 0.0, 100.0),
     "distance_kd": Spec("[-] loop 1 derivative gain", 0.0, 100.0),
@@ -110,7 +107,6 @@ def tracker_params(p: MobileTrackerParams) -> TrackerParams:
     tp = TrackerParams(
         track_width=p.track_width, max_wheel_speed=p.max_wheel_speed, max_speed=p.max_speed,
         max_yaw_rate=p.max_yaw_rate, lookahead_time=p.lookahead_time, min_lookahead=p.min_lookahead,
-        lookahead_ref_speed=p.lookahead_ref_speed,
         distance_gains=PidGains(p.distance_kp, p.distance_ki, p.distance_kd, p.distance_i_limit),
         heading_gains=PidGains(p.heading_kp, p.heading_ki, p.heading_kd, p.heading_i_limit),
         arrival_tolerance=p.arrival_tolerance, corner_tolerance=p.corner_tolerance, corner_angle=p.corner_angle,

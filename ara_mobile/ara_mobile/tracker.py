@@ -101,8 +101,7 @@ class TrackerParams:
     max_speed: float = 0.25                  # [m/s] body speed limit
     max_yaw_rate: float = 1.5                # [rad/s]
     lookahead_time: float = 0.3              # [s] tracking point leads the projection by v * this ...
-    min_lookahead: float = 0.03              # [m] ... but at least this ...
-    lookahead_ref_speed: float = 0.1         # [m/s] ... times lookahead_ref_speed / speed below it (0: off)
+    min_lookahead: float = 0.03              # [m] ... but at least this
     # gains: ours (the paper gives none); see the README for why the heading loop has ki = 0
     distance_gains: PidGains = field(default_factory=lambda: PidGains(kp=4.0, ki=0.5, kd=0.0, i_limit=0.05))
     heading_gains: PidGains = field(default_factory=lambda: PidGains(kp=6.5, ki=0.0, kd=0.1, i_limit=0.3))
@@ -116,8 +115,6 @@ class TrackerParams:
 
     def validate(self) -> None:
         """Raise :class:`TrackerError` for an unusable parameter set."""
-        if not (math.isfinite(self.lookahead_ref_speed) and self.lookahead_ref_speed >= 0.0):
-            raise TrackerError(f"lookahead_ref_speed must be finite and >= 0, got {self.lookahead_ref_speed!r}")
         pos = ("track_width", "max_wheel_speed", "max_speed", "max_yaw_rate", "lookahead_time", "min_lookahead",
                "arrival_tolerance", "corner_tolerance", "projection_window")
         for name in pos:
@@ -222,11 +219,7 @@ class MixedPidTracker:
 
     @property
     def lookahead(self) -> float:
-        p = self.p
-        floor = p.min_lookahead
-        if p.lookahead_ref_speed > 0.0 and self.speed < p.lookahead_ref_speed:
-            floor *= p.lookahead_ref_speed / self.speed
-        return max(floor, self.speed * p.lookahead_time)
+        return max(self.p.min_lookahead, self.speed * self.p.lookahead_time)
 
     def step(self, x: float, y: float, yaw: float, dt: float) -> TrackerOutput:
         """One control step from the current pose estimate (odom frame) and the period dt [s]."""
@@ -255,19 +248,9 @@ class MixedPidTracker:
                 self._stop_idx += 1
                 stop_s = self._stops[self._stop_idx]
                 self._dist_pid.reset()
-        lookahead = self.lookahead
-        self._s_target = min(max(self._s_target, self._s_proj + lookahead), stop_s)
+        self._s_target = min(max(self._s_target, self._s_proj + self.lookahead), stop_s)
         xr, yr = path.point_at(self._s_target)
         phi_r = path.heading_at(self._s_target)
-        # heading point: where R is held at a corner / the end, closer than the lookahead, the
-        # bearing to R grows as 1 / distance (1 mm sideways at 1 cm: 6 deg); the heading loop
-        # aims instead at R pushed on along the incoming tangent to a full lookahead ahead
-        ext = min(lookahead, self._s_proj + lookahead - self._s_target)
-        if ext > 0.0:
-            th = path.heading_at(self._s_target - 1e-6)
-            xh, yh = xr + ext * math.cos(th), yr + ext * math.sin(th)
-        else:
-            xh, yh = xr, yr
 
         # --- Eq. 7: tracking error in the robot frame
         c, s = math.cos(yaw), math.sin(yaw)
@@ -288,12 +271,10 @@ class MixedPidTracker:
 
         # heading error to the tracking point: atan2(y_r - y_c, x_r - x_c) - phi_c (paper, loop 2)
         alpha = math.atan2(e2, e1)
-        alpha_h = math.atan2(-s * (xh - x) + c * (yh - y), c * (xh - x) + s * (yh - y))
         direction = 1.0
         if p.behind == "reverse" and abs(alpha) > 0.5 * math.pi:
             direction = -1.0
             alpha = wrap_angle(alpha + math.pi)
-            alpha_h = wrap_angle(alpha_h + math.pi)
 
         # --- turn on the spot (with hysteresis) when the point is far off the heading
         if self._turning:
@@ -315,14 +296,7 @@ class MixedPidTracker:
             v *= max(0.0, math.cos(alpha))
         # --- loop 2: heading error -> yaw rate
         # (integrator frozen while the mixer saturated a wheel last step: anti-windup on the actuator)
-        if self._turning:
-            herr = alpha
-        else:
-            # gain schedule: kp at most 2 v / L, pure pursuit's law to first order (exact on a
-            # circle): with the longer low-speed lookahead a fixed kp over-steers into curves
-            # (R = 0.5 m circle at 0.03 m/s: 9.0 mm RMS inside it vs 3.7 mm scheduled)
-            herr = alpha_h * min(1.0, 2.0 * self.speed / (lookahead * p.heading_gains.kp))
-        omega, _ = self._head_pid.step(herr, dt, freeze_integral=self._wheel_saturated or self._turning)
+        omega, _ = self._head_pid.step(alpha, dt, freeze_integral=self._wheel_saturated or self._turning)
         # yaw-rate limit on the same arc: scale v with omega (clipping omega alone would widen it)
         yaw_sat = abs(omega) > p.max_yaw_rate
         if yaw_sat:

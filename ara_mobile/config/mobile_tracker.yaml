@@ -17,17 +17,14 @@ mobile_tracker:
     max_yaw_rate: 1.5            # [rad/s]
     # --- tracking point (paper: discrete tracking positions along the trajectory)
     lookahead_time: 0.3          # [s] the point leads the robot's projection by speed * this
-    min_lookahead: 0.03          # [m] ... at least (at lookahead_ref_speed and above) ...
-    lookahead_ref_speed: 0.1     # [m/s] ... below it min_lookahead * this / speed (0.1 m at 0.03 m/s:
-                                 # slip and creep swing the heading half as much; 0: off)
+    min_lookahead: 0.03          # [m] ... at least
     # --- loop 1: distance to the tracking point -> speed
     distance_kp: 4.0             # [1/s]
     distance_ki: 0.5             # [1/s^2]
     distance_kd: 0.0             # [-]
     distance_i_limit: 0.05       # [m/s] integral clamp (anti-windup)
     # --- loop 2: heading error atan2(y_r - y_c, x_r - x_c) - phi_c -> yaw rate
-    heading_kp: 6.5              # [1/s] (about 2 / lookahead_time: exact on circles; capped at
-                                 # 2 speed / lookahead where the floor sets the lookahead)
+    heading_kp: 6.5              # [1/s] (about 2 / lookahead_time: exact on circles)
     heading_ki: 0.0              # [1/s^2] 0: an integral on this error biases curves (README)
     heading_kd: 0.1              # [-]
     heading_i_limit: 0.3         # [rad/s]

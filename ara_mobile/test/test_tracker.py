@@ -181,33 +181,3 @@ def test_pure_pursuit_interface_and_arrival():
         pp.step(0, 0, 0, 0.02)
     r = run_tracking(Path([[0, 0], [0.5, 0.2]]), pp, RunConfig(noise=False, marker_rate=0.0))
     assert r.completed and r.final_error_m < 0.006
-
-
-def _true_heading_error_deg(path, traj):
-    """|true heading - path tangent at the projection| along a run [deg]."""
-    errs = []
-    s_hint = 0.0
-    for x, y, yaw in traj:
-        pr = path.project((x, y), s_hint=s_hint, behind=0.05, ahead=0.25)
-        s_hint = pr.s
-        d = yaw - path.heading_at(pr.s)
-        errs.append(abs(math.degrees(math.atan2(math.sin(d), math.cos(d)))))
-    return np.array(errs)
-
-
-@pytest.mark.parametrize("seed", [0, 1])
-@pytest.mark.parametrize("precise_markers", [False, True])
-def test_true_heading_stays_within_5_deg_at_0_03_m_s_with_slip(seed, precise_markers):
-    # the mission demo's 0.03 m/s: slip and lateral creep (2 mm/s) once swung the true heading by
-    # 6.5-9.2 deg along the 2 m line (a 3 cm lookahead: 1 mm sideways = a 2 deg heading command),
-    # even with 0.3 mm / 5 Hz marker fixes; the camera looks where the base points. Now 2.7-3.9 deg
-    # with the low-speed lookahead floor, the kp schedule and the heading point past the end.
-    cfg = RunConfig(speed=0.03, seed=seed)
-    if precise_markers:
-        cfg = RunConfig(speed=0.03, seed=seed, marker_noise=0.0003, marker_rate=5.0)
-    path = standard_path("line")
-    r = run_tracking(path, "mixed_pid", cfg)
-    assert r.completed and r.final_error_m < 0.01
-    assert float(_true_heading_error_deg(path, r.trajectory).max()) < 5.0
-    # the price: the creep is corrected more slowly (RMS 1.5 -> 3.5 mm here)
-    assert r.rms_cross_track_m < 0.006 and r.max_cross_track_m < 0.015

@@ -213,12 +213,17 @@ def test_refused_magnet_release_holds_with_nothing_released(ros, launch_node, fa
     assert not robot.path_goals
 
 
-def test_serial_link_dropped_mid_jump_holds(ros, launch_node, fake_arduino, robot):
+def test_serial_link_dropped_mid_jump_holds(ros, launch_node, fake_arduino, robot, tmp_path):
+    from ara_bringup.sample_bag import make_sample_bag
+
+    # longer parts than the shipped sample's 3 + 4 s, as in the first test: the start, the release
+    # and the drive to the step must fit in the level part on a loaded machine
+    bag = make_sample_bag(tmp_path / "bag", mobile_s=8.0, step_s=6.0)
     ard, _ = fake_arduino()
-    bring_up(launch_node, perception_timeout_s=1.0)
+    bring_up(launch_node, perception_timeout_s=1.0, odom_timeout_s=1.0)
     robot.jump_delay_s = 60.0  # the arm is still moving when the link goes
     assessments = ros.collector(SurfaceAssessment, "/surface_assessment", 50)
-    replay(launch_node, SAMPLE, listeners=(assessments, robot.modes))
+    replay(launch_node, bag, listeners=(assessments, robot.modes))
     assessments.wait_for(1, lambda a: a.mode == SurfaceAssessment.MOBILE, timeout=20)
     wait_until(lambda: trigger(ros, "start_mission").success, 3, interval=0.1)
     robot.wait_state("INCHWORM", timeout=20)

@@ -62,9 +62,7 @@ class FakeMagnets:
                 self.pub.publish(self._state(f))
 
     def close(self):
-        self.ros.node.destroy_timer(self.timer)
-        self.ros.node.destroy_service(self.srv)
-        self.ros.node.destroy_publisher(self.pub)
+        self.ros.destroy(self.timer, self.srv, self.pub)
 
 
 @pytest.fixture

@@ -62,17 +62,10 @@ class FakeRobot:
         self.timer = node.create_timer(0.05, self._publish, callback_group=self.group)
 
     def close(self) -> None:
-        node = self.ros.node
-        self.timer.cancel()
-        node.destroy_timer(self.timer)
         self.path_outcome.set()
-        self.path_server.destroy()
-        self.jump_server.destroy()
-        if self.magnet_srv is not None:
-            node.destroy_service(self.magnet_srv)
-        for pub in (self.pub_assess, self.pub_magnet, self.pub_odom):
-            node.destroy_publisher(pub)
-        node.destroy_subscription(self.modes.subscription)
+        # (through the client, which holds its executor meanwhile: see RosTestClient.destroy)
+        self.ros.destroy(self.timer, self.path_server, self.jump_server, self.magnet_srv,
+                         self.pub_assess, self.pub_magnet, self.pub_odom, self.modes.subscription)
 
     # -- streams -----------------------------------------------------------------------------
     def _publish(self) -> None:
@@ -170,4 +163,9 @@ class FakeRobot:
         return [m.state_name for m in self.modes.messages]
 
     def wait_state(self, name: str, timeout: float = 10.0) -> RobotMode:
-        return self.modes.wait_for(1, lambda m: m.state_name == name, timeout)[-1]
+        try:
+            return self.modes.wait_for(1, lambda m: m.state_name == name, timeout)[-1]
+        except TimeoutError as exc:
+            last = self.modes.messages[-1] if self.modes.messages else None
+            why = f"; last: {last.event} ({last.reason})" if last is not None else ""
+            raise TimeoutError(f"{exc}; states so far {self.states()}{why}") from None

@@ -73,13 +73,16 @@ def test_mission_cycle_mobile_assess_inchworm_mobile_done(ros, launch_node, robo
 def test_stale_perception_holds_and_resume_needs_fresh_input(ros, launch_node, robot):
     launch_node("switching_controller", params_file=CONFIG, params=FAST)
     start(ros, robot)
-    robot.magnet_requests.clear()
     robot.assessment_mode = None  # the camera stops
     hold = robot.wait_state("HOLD", timeout=5)
     assert hold.event == "stale_input" and "surface_assessment" in hold.reason
     assert robot.path_cancelled.wait(5)
-    # magnets held: TOUCHED on both feet
-    wait_until(lambda: sorted(robot.magnet_requests) == [(0, 1), (1, 1)], 5, message=str(robot.magnet_requests))
+    # magnets held: TOUCHED on both feet (the fake's feet start UNTOUCHED; only a TOUCHED command
+    # changes them -- checked on the state, not on a request list cleared at some instant, which
+    # raced a HOLD that a stalled test process can bring earlier)
+    wait_until(lambda: [robot.feet[f][0] for f in (0, 1)] == [MagnetState.TOUCHED] * 2, 5,
+               message=f"feet {robot.feet}, requests {robot.magnet_requests}")
+    assert set(robot.magnet_requests) == {(0, MagnetState.TOUCHED), (1, MagnetState.TOUCHED)}
     res = call(ros, "resume_mission")
     assert not res.success and "stale" in res.message
     robot.assessment_mode = SurfaceAssessment.MOBILE

@@ -5,14 +5,21 @@ from __future__ import annotations
 import itertools
 import threading
 import time
-from typing import Any, Callable
+import warnings
+from contextlib import contextmanager
+from typing import Any, Callable, Iterator
 
 import rclpy
-from rclpy.action import ActionClient
+from rclpy.action import ActionClient, ActionServer
+from rclpy.client import Client
 from rclpy.context import Context
-from rclpy.executors import MultiThreadedExecutor
+from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor, ShutdownException
 from rclpy.node import Node
+from rclpy.publisher import Publisher
 from rclpy.qos import QoSProfile
+from rclpy.service import Service
+from rclpy.subscription import Subscription
+from rclpy.timer import Timer
 
 from ara_harness.wait import wait_until
 
@@ -65,7 +72,16 @@ class Collector:
 
 
 class RosTestClient:
-    """A private rclpy context + node, spun by a multi-threaded executor in a daemon thread."""
+    """A private rclpy context + node, spun by a multi-threaded executor in a daemon thread.
+
+    Entities made during a test (a fake action server, a publisher) are removed with
+    :meth:`destroy` (or inside :meth:`paused`), never with ``node.destroy_*`` directly: rclpy's
+    executor gathers the node's entities into a wait set without a lock, and an action server
+    destroyed between the gathering and ``add_to_wait_set`` raises ``RCLError`` in the spin thread,
+    which then dies -- every later test of the module would get no messages at all (CI, stop 11).
+    """
+
+    _SPIN_PERIOD_S = 0.02  # the longest a destroy waits for the spin thread to let go
 
     def __init__(self, name: str | None = None) -> None:
         self.context = Context()
@@ -73,22 +89,82 @@ class RosTestClient:
         self.node = Node(name or f"ara_test_client_{next(_ids)}", context=self.context)
         self.executor = MultiThreadedExecutor(num_threads=4, context=self.context)
         self.executor.add_node(self.node)
+        self.spin_errors: list[BaseException] = []
+        # the spin thread runs spin_once only while nobody holds paused(); a pauser waits for the
+        # running spin_once (its wait-set gathering included) to return, then the thread waits
+        self._pause = threading.Condition()
+        self._pausers = 0
+        self._spinning = False
+        self._closing = threading.Event()
         self._thread = threading.Thread(target=self._spin, daemon=True)
         self._thread.start()
 
     def _spin(self) -> None:
+        while not self._closing.is_set() and self.context.ok():
+            with self._pause:
+                while self._pausers and not self._closing.is_set():
+                    self._pause.wait(0.1)
+                self._spinning = True
+            try:
+                self.executor.spin_once(timeout_sec=self._SPIN_PERIOD_S)
+            except (ExternalShutdownException, ShutdownException):
+                return
+            except Exception as exc:  # noqa: BLE001 - a callback's error must not stop the spinning
+                if self._closing.is_set() or not self.context.ok():
+                    return
+                # (spin_once re-raises a finished callback's exception here) the test that caused
+                # it sees its own failure; the client keeps serving the next tests
+                self.spin_errors.append(exc)
+                warnings.warn(f"ros test client: a callback raised {exc!r}", RuntimeWarning, stacklevel=1)
+            finally:
+                with self._pause:
+                    self._spinning = False
+                    self._pause.notify_all()
+
+    @contextmanager
+    def paused(self) -> Iterator[None]:
+        """Hold the executor between two waits (for up to one spin period) while the body runs."""
+        with self._pause:
+            self._pausers += 1
+            while self._spinning and self._thread.is_alive():
+                self._pause.wait(0.1)
         try:
-            self.executor.spin()
-        except Exception:  # noqa: BLE001 - the context is shut down under a spinning executor
-            if self.context.ok():
-                raise
+            yield
+        finally:
+            with self._pause:
+                self._pausers -= 1
+                self._pause.notify_all()
+
+    def destroy(self, *entities) -> None:
+        """Destroy timers, publishers, subscriptions, services, clients and action servers/clients
+        of :attr:`node` safely while it spins (see the class docstring)."""
+        with self.paused():
+            for entity in entities:
+                if entity is None:
+                    continue
+                if isinstance(entity, (ActionClient, ActionServer)):
+                    entity.destroy()
+                elif isinstance(entity, Timer):
+                    entity.cancel()
+                    self.node.destroy_timer(entity)
+                elif isinstance(entity, Publisher):
+                    self.node.destroy_publisher(entity)
+                elif isinstance(entity, Subscription):
+                    self.node.destroy_subscription(entity)
+                elif isinstance(entity, Service):
+                    self.node.destroy_service(entity)
+                elif isinstance(entity, Client):
+                    self.node.destroy_client(entity)
+                else:
+                    raise TypeError(f"cannot destroy {entity!r}: not an rclpy entity of this client")
 
     def close(self) -> None:
+        self._closing.set()
+        self._thread.join(timeout=2.0)
         self.executor.shutdown(timeout_sec=2.0)
         self.node.destroy_node()
         if self.context.ok():
             rclpy.shutdown(context=self.context)
-        self._thread.join(timeout=2.0)
 
     def __enter__(self) -> "RosTestClient":
         return self

@@ -137,7 +137,8 @@ def test_shadows_at_depth_discontinuities():
     near = np.zeros(zt.shape, bool)
     for a, b in (((slice(None), slice(1, None)), (slice(None), slice(None, -1))),
                  ((slice(1, None), slice(None)), (slice(None, -1), slice(None)))):
-        d = zt[a] - zt[b]
+        with np.errstate(invalid="ignore"):  # inf - inf (sky beside sky) is NaN: no edge there
+            d = zt[a] - zt[b]
         far[a] |= d > 0.04
         far[b] |= d < -0.04
         near[a] |= (d < -0.04) & np.isfinite(d)

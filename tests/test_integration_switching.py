@@ -63,9 +63,17 @@ def fake_arduino(assessor, ros, launch_node, tmp_path):
         procs.append(p)
         wait_until(lambda: link.exists() or p.poll() is not None, 15, message="fake Arduino never served")
         magnets = ros.collector(MagnetState, "/magnet_state", 50)
-        launch_node("arduino_bridge", params_file=CONFIG["arduino_bridge"], params={"port": str(link)})
-        wait_until(lambda: p.poll() is None and len(magnets.messages) > 10, 20,
-                   message="no telemetry through the bridge from the fake Arduino")
+        bridge = launch_node("arduino_bridge", params_file=CONFIG["arduino_bridge"], params={"port": str(link)})
+        try:
+            wait_until(lambda: p.poll() is None and len(magnets.messages) > 10, 20)
+        except TimeoutError:
+            log.flush()
+            fake_log = (tmp_path / "fake_arduino.log").read_text(errors="replace")[-2000:]
+            raise TimeoutError(
+                f"no telemetry through the bridge from the fake Arduino ({len(magnets.messages)} magnet_state; "
+                f"fake Arduino {'running' if p.poll() is None else f'exited {p.returncode}'}; test client "
+                f"spinning: {ros.spinning()}, callback errors {ros.spin_errors!r})\n"
+                f"--- fake Arduino log ---\n{fake_log}\n{bridge.describe()}") from None
         return p, magnets
 
     yield start
@@ -169,7 +177,9 @@ def test_stale_cloud_stream_holds(ros, launch_node, fake_arduino, robot, tmp_pat
 
     flat = make_sample_bag(tmp_path / "flat", mobile_s=2.0, step_s=0.0)
     fake_arduino()
-    bring_up(launch_node)  # the default 0.5 s perception timeout
+    # the default 0.5 s perception timeout is what this test checks; odometry comes from this
+    # (loaded) test process, whose stalls must not be the stale input that stops the robot first
+    bring_up(launch_node, odom_timeout_s=1.0, magnet_timeout_s=1.0)
     assessments = ros.collector(SurfaceAssessment, "/surface_assessment", 50)
     live = replay(launch_node, flat, "--loop", listeners=(assessments,))
     assessments.wait_for(2, timeout=20)

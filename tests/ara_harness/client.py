@@ -57,9 +57,10 @@ class Collector:
                     return matching
                 remaining = deadline - time.monotonic()
                 if remaining <= 0:
+                    dead = "" if self._client.spinning() else "; the test client's spin thread is dead"
                     raise TimeoutError(
                         f"{self.topic}: {len(matching)} of {count} expected messages within {timeout:.1f} s "
-                        f"({len(self.messages)} received in all)"
+                        f"({len(self.messages)} received in all){dead}"
                     )
                 self._cond.wait(remaining)
 
@@ -120,6 +121,10 @@ class RosTestClient:
                 with self._pause:
                     self._spinning = False
                     self._pause.notify_all()
+
+    def spinning(self) -> bool:
+        """Whether the spin thread still runs (a dead one delivers nothing: say so in a failure)."""
+        return self._thread.is_alive()
 
     @contextmanager
     def paused(self) -> Iterator[None]:

@@ -14,5 +14,6 @@ unset ROS_DOMAIN_ID ROS_LOCALHOST_ONLY
 # A failing test is run up to twice more before it counts as failed. Many tests here are real
 # processes talking DDS on a 2-core machine, and their discovery and delivery timing is not what
 # they assert. A test that is really broken fails all three times. pytest shows every rerun (the
-# "R" in its progress line, "rerun" in its summary): read them, and fix the waits they point at.
-exec "$VENV/bin/python" -m pytest -q -ra --durations=15 --reruns 2 --reruns-delay 2 "$@"
+# "R" in its progress line, a RERUN line per try in its summary): read them, and fix the waits
+# they point at.
+exec "$VENV/bin/python" -m pytest -q -raR --durations=15 --reruns 2 --reruns-delay 2 "$@"

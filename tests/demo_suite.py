@@ -11,13 +11,12 @@ from __future__ import annotations
 import contextlib
 import json
 import re
-import signal
 import subprocess
 import sys
 import time
 from pathlib import Path
 
-from ara_harness import repo_root
+from ara_harness import repo_root, stop_process
 
 ROOT = repo_root()
 BIN = Path(sys.executable).parent
@@ -51,13 +50,7 @@ def demo_suite(d: Path, world: str, start_x: float):
         pid = int(re.search(r"ara-fake-arduino\s+.*pid (\d+)", text).group(1))
         yield world_path, pid, log
     finally:
-        if proc.poll() is None:
-            proc.send_signal(signal.SIGINT)
-            try:
-                proc.wait(30)
-            except subprocess.TimeoutExpired:
-                proc.kill()
-                proc.wait(10)
+        stop_process(proc, grace=30, kill_wait=10)
         out.close()
 
 

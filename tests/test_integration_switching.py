@@ -11,7 +11,6 @@ from the test process too (a standing robot).
 from __future__ import annotations
 
 import math
-import signal
 import subprocess
 import sys
 from pathlib import Path
@@ -21,7 +20,7 @@ from ara_msgs.msg import MagnetState, SurfaceAssessment
 from ara_msgs.srv import SetMagnetMode
 from std_srvs.srv import Trigger
 
-from ara_harness import NodeProcess, repo_root, wait_until
+from ara_harness import NodeProcess, repo_root, stop_process, wait_until
 
 ROOT = repo_root()
 sys.path.insert(0, str(ROOT / "ara_switching" / "test"))
@@ -78,13 +77,7 @@ def fake_arduino(assessor, ros, launch_node, tmp_path):
 
     yield start
     for p in procs:
-        if p.poll() is None:
-            p.send_signal(signal.SIGINT)
-            try:
-                p.wait(5)
-            except subprocess.TimeoutExpired:
-                p.kill()
-                p.wait(5)
+        stop_process(p)
 
 
 @pytest.fixture

@@ -8,7 +8,7 @@
 """
 
 from ara_harness.environment import configure_ros_environment, repo_root, shared_data_dir
-from ara_harness.process import NodeProcess, NodeStartError, find_executable
+from ara_harness.process import NodeProcess, NodeStartError, find_executable, stop_process
 from ara_harness.wait import wait_until
 
 __all__ = [
@@ -19,6 +19,7 @@ __all__ = [
     "find_executable",
     "repo_root",
     "shared_data_dir",
+    "stop_process",
     "wait_until",
 ]
 

@@ -70,6 +70,22 @@ def ros_args(
     return args
 
 
+def stop_process(proc: subprocess.Popen, grace: float = 5.0, kill_wait: float = 5.0) -> int | None:
+    """Stop a plain process (not a :class:`NodeProcess`): SIGINT, its clean shutdown, then
+    SIGKILL after ``grace`` seconds. Returns its exit code (None if it outlived the kill too)."""
+    if proc.poll() is None:
+        proc.send_signal(signal.SIGINT)
+        try:
+            proc.wait(grace)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            try:
+                proc.wait(kill_wait)
+            except subprocess.TimeoutExpired:
+                pass
+    return proc.returncode
+
+
 class NodeProcess:
     """One node in its own process; its stdout and stderr go to a log file.
 

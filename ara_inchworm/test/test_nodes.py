@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import threading
+import time
 from pathlib import Path
 
 import numpy as np
@@ -86,10 +87,29 @@ def target(frame, x, y=0.0, z=0.0):
     return p
 
 
-def latest_joints(js):
-    msgs = js.wait_for(1)
-    m = msgs[-1]
+def _joints(m):
     return np.array([m.position[list(m.name).index(n)] for n in M.joint_names])
+
+
+def latest_joints(js):
+    return _joints(js.wait_for(1)[-1])
+
+
+def settled_joints(js, still: int = 5, timeout: float = 5.0):
+    """The joints once the arm is at rest: the newest ``still`` joint_states agree.
+
+    An action's result and joint_states are two streams with no order between them: at the result,
+    the newest joint_states received can still be one from before the last motion (seen under load).
+    An arm that never comes to rest fails here.
+    """
+    deadline = time.monotonic() + timeout
+    while True:
+        qs = [_joints(m) for m in js.messages[-still:]]
+        if len(qs) == still and all(np.allclose(q, qs[-1], rtol=0.0, atol=1e-9) for q in qs):
+            return qs[-1]
+        if time.monotonic() > deadline:
+            raise AssertionError(f"the arm did not come to rest within {timeout} s: last joints {qs}")
+        time.sleep(0.02)
 
 
 def test_arm_driver_follows_rejects_and_refuses_parameters(ros, launch_node):
@@ -189,7 +209,7 @@ def test_lead_and_follow_steps_move_the_feet_and_sequence_the_magnets(ros, stack
     assert accepted and res.result.success, res.result.message
     assert magnets.calls == [(REAR, MagnetState.TOUCHED), (FRONT, MagnetState.TOUCHED)]
     assert {"touch_standing", "p_conv", "to_target", "touch_moving"} <= set(feedback)
-    tip = M.fk(latest_joints(js))
+    tip = M.fk(settled_joints(js))
     np.testing.assert_allclose(tip[:3, 3], [-0.38, 0, 0], atol=0.01)
     # The follow step: the rear foot (TOUCHED now) comes to 0.22 m behind the front foot.
     wait_until(lambda: magnets.mode[FRONT] == MagnetState.TOUCHED, 2)
@@ -199,7 +219,7 @@ def test_lead_and_follow_steps_move_the_feet_and_sequence_the_magnets(ros, stack
     assert accepted and res.result.success, res.result.message
     assert magnets.calls == [(FRONT, MagnetState.TOUCHED), (REAR, MagnetState.UNTOUCHED),
                              (REAR, MagnetState.UNTOUCHED), (FRONT, MagnetState.UNTOUCHED)]
-    q_front_base = swap_base(M, latest_joints(js))
+    q_front_base = swap_base(M, settled_joints(js))
     np.testing.assert_allclose(M.fk(q_front_base)[:3, 3], [-0.22, 0, 0], atol=0.01)
 
 
@@ -225,7 +245,7 @@ def test_full_sequence_in_one_goal_ends_in_the_mobile_configuration(ros, launch_
     assert magnets.calls == [(REAR, MagnetState.TOUCHED), (FRONT, MagnetState.TOUCHED), (REAR, MagnetState.UNTOUCHED),
                              (REAR, MagnetState.UNTOUCHED), (FRONT, MagnetState.UNTOUCHED)]
     # The rear foot landed beside the front one: the mobile configuration with the front foot as the base.
-    q_front_base = swap_base(M, latest_joints(js))
+    q_front_base = swap_base(M, settled_joints(js))
     np.testing.assert_allclose(M.fk(q_front_base)[:3, 3], M.fk(np.array(MOBILE))[:3, 3], atol=0.01)
 
 
@@ -245,8 +265,8 @@ def test_cancel_mid_motion_stops_the_arm_and_releases_nothing(ros, launch_node, 
     res = ros.wait(handle.get_result_async(), 20)
     assert not res.result.success and "cancel" in res.result.message
     assert magnets.calls == [(REAR, MagnetState.TOUCHED)]
-    # The arm holds still after the cancel.
-    q1 = latest_joints(js)
+    # The arm holds still after the cancel (once the joint_states in flight at the result are in).
+    q1 = settled_joints(js)
     js.clear()
     js.wait_for(10)
     np.testing.assert_allclose(latest_joints(js), q1, atol=1e-6)

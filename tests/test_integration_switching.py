@@ -55,10 +55,10 @@ def fake_arduino(assessor, ros, launch_node, tmp_path):
 
     def start(*extra):
         link = tmp_path / "arduino"
-        log = open(tmp_path / "fake_arduino.log", "wb")
         exe = Path(sys.executable).parent / "ara-fake-arduino"
-        p = subprocess.Popen([str(exe), "--link", str(link), *extra], stdout=log, stderr=subprocess.STDOUT,
-                             stdin=subprocess.DEVNULL, start_new_session=True)
+        with open(tmp_path / "fake_arduino.log", "wb") as log:  # the child keeps its own descriptor
+            p = subprocess.Popen([str(exe), "--link", str(link), *extra], stdout=log, stderr=subprocess.STDOUT,
+                                 stdin=subprocess.DEVNULL, start_new_session=True)
         procs.append(p)
         wait_until(lambda: link.exists() or p.poll() is not None, 15, message="fake Arduino never served")
         magnets = ros.collector(MagnetState, "/magnet_state", 50)
@@ -66,7 +66,6 @@ def fake_arduino(assessor, ros, launch_node, tmp_path):
         try:
             wait_until(lambda: p.poll() is None and len(magnets.messages) > 10, 20)
         except TimeoutError:
-            log.flush()
             fake_log = (tmp_path / "fake_arduino.log").read_text(errors="replace")[-2000:]
             raise TimeoutError(
                 f"no telemetry through the bridge from the fake Arduino ({len(magnets.messages)} magnet_state; "

@@ -16,6 +16,8 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/RobotMode.msg"
   "msg/DefectRegion.msg"
   "msg/DefectSummary.msg"
+  "msg/Defect.msg"
+  "msg/DefectMap.msg"
   "srv/SetMagnetMode.srv"
   "srv/AssessSurface.srv"
   "action/InchwormJump.action"

@@ -6,6 +6,7 @@ uint8 ASSESS=2      # stopped, waiting for consistent surface assessments
 uint8 INCHWORM=3    # executing an inch-worm jump
 uint8 HOLD=4        # wheels stopped, magnets held; leaving needs an explicit resume
 uint8 DONE=5        # mission finished
+uint8 APPROACH=6    # driving approach_distance slowly towards a foothold the arm can reach, then ASSESS again
 
 std_msgs/Header header
 uint8 state

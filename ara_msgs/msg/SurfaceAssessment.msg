@@ -17,6 +17,8 @@ uint8 mode                      # MOBILE, INCHWORM or HOLD
 bool foot_pose_valid            # false when no foothold was found (foot_pose is then identity)
 geometry_msgs/Pose foot_pose    # centre of the foot rectangle on the surface; z = surface normal, x along foot.length
 float64 foot_clearance          # [m] smallest distance from the foot rectangle to the surface edge
+float64 approach_distance       # [m] straight drive along base +x after which the arm reaches foot_pose: 0 = reachable now, NaN = no reachable foothold even after an approach within the standing surface
+float64 standing_edge_distance  # [m] along base +x from base_link to the measured edge of the standing surface (NaN when not measured)
 geometry_msgs/Vector3 plane_normal    # unit normal, pointing away from the steel (towards the sensor)
 geometry_msgs/Point plane_centroid    # [m]
 float64 height_difference       # [m] target plane height minus the standing surface height (NaN when unknown)

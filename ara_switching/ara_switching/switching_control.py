@@ -19,7 +19,15 @@ jump. This module adds what the paper leaves out:
   token is ignored; an assessment older than the newest one seen is dropped; assessments during
   a jump are ignored (the camera looks wherever the arm points);
 - **a third magnet interlock**: a foot is released (UNTOUCHED, for driving) only when the other
-  foot is reported on a surface and not faulted, before the firmware's own two interlocks.
+  foot is reported on a surface and not faulted, before the firmware's own two interlocks;
+- **an approach step** (APPROACH): when the consistent decision is INCHWORM but the arm reaches
+  the foothold only after a straight drive (``approach_distance`` > 0), the robot drives that far
+  slowly, never past the measured edge of the standing surface less the front wheels' offset and
+  a margin, stops and assesses afresh before it jumps; the foothold leaving the view, a HOLD
+  verdict, stalled odometry or a blocked drive each end in HOLD with the reason;
+- **a bounded drive**: while driving, a HOLD verdict that still measures the standing surface's
+  edge far enough ahead (no foothold in view *yet*) does not stop the robot: it drives on towards
+  the next surface (the node ends the path short of that edge).
 
 The machine is pure: :meth:`SwitchingMachine.handle` takes an event and returns an
 :class:`Outcome` with the state change (if any) and the commands for the node to execute. Time is
@@ -43,6 +51,7 @@ class State(IntEnum):
     INCHWORM = 3
     HOLD = 4
     DONE = 5
+    APPROACH = 6
 
 
 class SurfaceMode(IntEnum):
@@ -69,7 +78,8 @@ class MagnetMode(IntEnum):
     FAULT = 3
 
 
-ACTIVE_STATES = (State.MOBILE, State.ASSESS, State.INCHWORM)
+ACTIVE_STATES = (State.MOBILE, State.ASSESS, State.INCHWORM, State.APPROACH)
+DRIVING_STATES = (State.MOBILE, State.APPROACH)  # the wheels turn: perception and odometry must be fresh
 
 
 class SwitchingError(Exception):
@@ -102,6 +112,17 @@ class SwitchingConfig:
     # came back on a surface) is commanded again, at most this often
     hold_retry_s: float = 1.0
     two_step_jump: bool = True  # a transition is two jump goals: front foot, then the rear follows
+    # --- the approach step (APPROACH) and the bounded drive
+    approach_tolerance_m: float = 0.01  # [m] approach_distance up to this counts as "reachable now"
+    front_wheel_offset_m: float = 0.17  # [m] front wheel contacts ahead of base_link
+    edge_margin_m: float = 0.01  # [m] the front wheels stop at least this short of the measured edge
+    max_approach_m: float = 1.0  # [m] a longer approach is refused (HOLD)
+    max_approaches: int = 2  # approaches in a row (each followed by a fresh ASSESS) before HOLD
+    approach_debounce: int = 2  # bad assessments in a row while approaching before HOLD
+    approach_stall_s: float = 4.0  # [s] no odometry progress for this long while approaching -> HOLD
+    approach_min_progress_m: float = 0.005  # [m] what counts as progress for the stall check
+    approach_overrun_m: float = 0.03  # [m] driven beyond the approach distance -> HOLD
+    creep_min_m: float = 0.03  # [m] a HOLD verdict with more room than this to the edge keeps driving
 
     def validate(self) -> "SwitchingConfig":
         """Raise :class:`ConfigError` naming the first bad value; return self."""
@@ -119,6 +140,17 @@ class SwitchingConfig:
         v = self.hold_retry_s
         if not isinstance(v, (int, float)) or not math.isfinite(v) or not 0.05 <= v <= 60.0:
             raise ConfigError(f"hold_retry_s must be in [0.05, 60] s, got {v!r}")
+        for name, lo, hi in (("approach_tolerance_m", 0.0, 0.2), ("front_wheel_offset_m", 0.0, 2.0),
+                             ("edge_margin_m", 0.0, 1.0), ("max_approach_m", 0.0, 10.0),
+                             ("approach_stall_s", 0.1, 600.0), ("approach_min_progress_m", 1e-4, 0.5),
+                             ("approach_overrun_m", 1e-3, 1.0), ("creep_min_m", 0.0, 10.0)):
+            v = getattr(self, name)
+            if not isinstance(v, (int, float)) or not math.isfinite(v) or not lo <= v <= hi:
+                raise ConfigError(f"{name} must be in [{lo}, {hi}], got {v!r}")
+        for name, lo, hi in (("max_approaches", 0, 20), ("approach_debounce", 1, 100)):
+            v = getattr(self, name)
+            if not isinstance(v, int) or isinstance(v, bool) or not lo <= v <= hi:
+                raise ConfigError(f"{name} must be an integer in [{lo}, {hi}], got {v!r}")
         return self
 
 
@@ -164,6 +196,10 @@ class Assessment:
     foot_pose_valid: bool = False
     foot_pose: Any = None  # opaque to the machine: handed back in SendJump
     reason: str = ""
+    # [m] straight drive along base +x after which the arm reaches foot_pose (0: now; NaN: never)
+    approach_distance: float = 0.0
+    # [m] along base +x from base_link to the measured edge of the standing surface (NaN: unknown)
+    standing_edge_distance: float = math.nan
 
 
 @dataclass(frozen=True)
@@ -179,9 +215,12 @@ class MagnetUpdate:
 
 @dataclass(frozen=True)
 class OdomUpdate:
-    """An odometry message arrived (only its freshness matters here)."""
+    """An odometry message arrived: its freshness, and its position (odom frame, [m]; NaN when the
+    caller has none) for the approach's progress check."""
 
     now: float
+    x: float = math.nan
+    y: float = math.nan
 
 
 @dataclass(frozen=True)
@@ -199,6 +238,14 @@ class PathFinished:
     token: int
     success: bool
     message: str = ""
+
+
+@dataclass(frozen=True)
+class PathBoundChanged:
+    """The node has shortened the coverage path (a newly measured edge of the standing surface):
+    in MOBILE the running track_path goal is replaced by the rest of the bounded path."""
+
+    now: float
 
 
 @dataclass(frozen=True)
@@ -223,7 +270,7 @@ class MagnetCommandFinished:
 
 Event = Union[
     Start, Pause, Resume, Abort, Assessment, MagnetUpdate, OdomUpdate, Tick, PathFinished, JumpFinished,
-    MagnetCommandFinished,
+    MagnetCommandFinished, PathBoundChanged,
 ]
 
 # ------------------------------------------------------------------------------------------------
@@ -237,6 +284,15 @@ class SendPath:
 
     token: int
     restart: bool
+
+
+@dataclass(frozen=True)
+class SendApproach:
+    """Send a track_path goal: straight ahead along the current heading for ``distance`` [m], slowly.
+    Its result comes back as a PathFinished with this token."""
+
+    token: int
+    distance: float
 
 
 @dataclass(frozen=True)
@@ -268,7 +324,7 @@ class SetMagnets:
     feet: tuple
 
 
-Command = Union[SendPath, CancelPath, SendJump, CancelJump, SetMagnets]
+Command = Union[SendPath, SendApproach, CancelPath, SendJump, CancelJump, SetMagnets]
 
 
 @dataclass(frozen=True)
@@ -327,12 +383,21 @@ class SwitchingMachine:
         self._newest_stamp: float | None = None
         self._feet: dict[int, _FootInfo] = {}
         self._mobile_bad = 0
+        self._mobile_last_drivable = True  # the newest verdict while driving was MOBILE
         self._assess_since = 0.0
         self._mobile_since = 0.0
         self._assess_mode: int | None = None
         self._assess_count = 0
         self.dropped_out_of_order = 0
         self.dropped_stale = 0
+        self._odom_xy: tuple[float, float] | None = None
+        self._approaches = 0  # approaches since the last drive on the coverage path
+        self._approach_distance = 0.0
+        self._approach_since = 0.0
+        self._approach_start: tuple[float, float] | None = None
+        self._approach_best = 0.0  # [m] furthest progress seen
+        self._approach_progress_at = 0.0
+        self._approach_bad = 0
 
     # -- public helpers ------------------------------------------------------------------------
     @property
@@ -355,7 +420,7 @@ class SwitchingMachine:
         """Why the inputs needed in ``state`` (default: the current one) are not fresh, or None."""
         state = self.state if state is None else state
         cfg = self.config
-        if state in (State.MOBILE, State.ASSESS):
+        if state in (State.MOBILE, State.ASSESS, State.APPROACH):
             t = cfg.perception_timeout_s
             if t > 0:
                 if self._last_perception is None:
@@ -405,6 +470,7 @@ class SwitchingMachine:
             PathFinished: self._on_path,
             JumpFinished: self._on_jump,
             MagnetCommandFinished: self._on_magnet_command,
+            PathBoundChanged: self._on_path_bound,
         }.get(type(event))
         if handler is None:
             raise EventError(f"unknown event {event!r}")
@@ -459,8 +525,34 @@ class SwitchingMachine:
     def _enter_mobile(self, out: Outcome, event: str, reason: str, now: float, restart: bool) -> Outcome:
         """MOBILE: first bring both arrays to UNTOUCHED (if needed), then drive."""
         self._mobile_bad = 0
+        self._mobile_last_drivable = True
         self._mobile_since = now
         self._restart_path = restart
+        self._approaches = 0
+        return self._enter_drive(out, State.MOBILE, event, reason, now)
+
+    def _enter_approach(self, out: Outcome, distance: float, event: str, reason: str, now: float) -> Outcome:
+        """APPROACH: release the arrays if needed (after a resume they are TOUCHED), then drive."""
+        self._approaches += 1
+        self._approach_distance = distance
+        self._approach_since = now
+        self._approach_start = self._odom_xy
+        self._approach_best = 0.0
+        self._approach_progress_at = now
+        self._approach_bad = 0
+        return self._enter_drive(out, State.APPROACH, event, reason, now)
+
+    def _drive_command(self, state: State) -> Command:
+        tok = self._token()
+        self._path_token = tok
+        if state == State.APPROACH:
+            # the stall clock starts when the wheels are told to turn (a release may come first)
+            self._approach_progress_at = self._now
+            self._approach_start = self._odom_xy
+            return SendApproach(tok, self._approach_distance)
+        return SendPath(tok, self._restart_path)
+
+    def _enter_drive(self, out: Outcome, state: State, event: str, reason: str, now: float) -> Outcome:
         need = tuple(f for f in Foot if (info := self._feet.get(f)) is None or info.mode != MagnetMode.UNTOUCHED)
         if need:
             # Third interlock (the firmware has two more): never release a foot unless the other one
@@ -475,11 +567,9 @@ class SwitchingMachine:
             self._magnet_token = tok
             self._magnet_purpose = "release"
             out.commands.append(SetMagnets(tok, MagnetMode.UNTOUCHED, need))
-            return self._go(out, State.MOBILE, event, reason + "; releasing magnets for driving", now)
-        tok = self._token()
-        self._path_token = tok
-        out.commands.append(SendPath(tok, restart))
-        return self._go(out, State.MOBILE, event, reason, now)
+            return self._go(out, state, event, reason + "; releasing magnets for driving", now)
+        out.commands.append(self._drive_command(state))
+        return self._go(out, state, event, reason, now)
 
     # -- handlers ------------------------------------------------------------------------------
     def _refuse(self, message: str) -> Outcome:
@@ -527,6 +617,12 @@ class SwitchingMachine:
         stamp = _finite("stamp", ev.stamp)
         if ev.mode not in (SurfaceMode.MOBILE, SurfaceMode.INCHWORM, SurfaceMode.HOLD):
             raise EventError(f"unknown assessment mode {ev.mode!r}")
+        approach = ev.approach_distance
+        if not isinstance(approach, (int, float)) or math.isinf(approach) or approach < 0.0:
+            raise EventError(f"approach_distance must be >= 0 m or NaN, got {approach!r}")
+        edge = ev.standing_edge_distance
+        if not isinstance(edge, (int, float)) or math.isinf(edge):
+            raise EventError(f"standing_edge_distance must be finite or NaN, got {edge!r}")
         out = Outcome()
         if self._newest_stamp is not None and stamp <= self._newest_stamp:
             # Captured before (or is) one already seen: a late delivery or a frozen camera
@@ -551,7 +647,10 @@ class SwitchingMachine:
                 # surface the robot now drives on (seen in the demo: a cloud of the wall taken from
                 # the floor, delivered after jump_done, stopped the robot on the wall).
                 return out
-            if mode == SurfaceMode.MOBILE:
+            self._mobile_last_drivable = mode == SurfaceMode.MOBILE
+            if mode == SurfaceMode.MOBILE or (mode == SurfaceMode.HOLD and self._room(ev) > self.config.creep_min_m):
+                # drivable, or no foothold in view yet while the standing surface measurably goes
+                # on: keep going towards the next surface (the path ends short of the edge)
                 self._mobile_bad = 0
                 return out
             self._mobile_bad += 1
@@ -559,6 +658,8 @@ class SwitchingMachine:
                 return self._enter_assess(out, "assessment", f"surface not drivable ({mode.name}): stopping to assess"
                                           + (f": {ev.reason}" if ev.reason else ""), now)
             return out
+        if self.state == State.APPROACH:
+            return self._approach_assessment(out, ev, mode, stamp, now)
         if self.state == State.ASSESS:
             if stamp < self._assess_since:
                 return out  # captured while still moving: it does not count
@@ -575,14 +676,90 @@ class SwitchingMachine:
                 return self._enter_mobile(out, "assessment", f"{k} consistent MOBILE assessments{detail}", now,
                                           restart=False)
             if mode == SurfaceMode.INCHWORM:
-                tok = self._token()
-                self._jump_token = tok
-                self._jump_step = 0
-                out.commands.append(SendJump(tok, Foot.FRONT, ev.foot_pose, 0))
-                return self._go(out, State.INCHWORM, "assessment", f"{k} consistent INCHWORM assessments{detail}", now)
+                return self._decide_inchworm(out, ev, f"{k} consistent INCHWORM assessments{detail}", now)
+            room = self._room(ev)
+            if room > self.config.creep_min_m:
+                return self._enter_mobile(out, "assessment", f"{k} consistent HOLD assessments{detail}, but the "
+                                          f"standing surface goes on ({room:.2f} m of room to its edge): "
+                                          "driving on towards the next surface", now, restart=False)
             return self._to_hold(out, "assessment", f"{k} consistent HOLD assessments{detail}", now)
         # INCHWORM (late or mid-jump assessments), HOLD, IDLE, DONE: freshness only.
         return out
+
+    def _room(self, ev: Assessment) -> float:
+        """[m] how far base_link may still go along +x before the front wheels reach the measured
+        edge of the standing surface less the margin (NaN when the edge is not measured)."""
+        cfg = self.config
+        return float(ev.standing_edge_distance) - cfg.front_wheel_offset_m - cfg.edge_margin_m
+
+    def _decide_inchworm(self, out: Outcome, ev: Assessment, why: str, now: float) -> Outcome:
+        """k consistent INCHWORM assessments: jump now, approach first, or hold (with the reason)."""
+        cfg = self.config
+        d = float(ev.approach_distance)
+        if math.isnan(d):
+            return self._to_hold(out, "unreachable", f"{why}; no foothold the arm reaches, even after an "
+                                 "approach within the standing surface", now)
+        if d <= cfg.approach_tolerance_m:
+            tok = self._token()
+            self._jump_token = tok
+            self._jump_step = 0
+            out.commands.append(SendJump(tok, Foot.FRONT, ev.foot_pose, 0))
+            return self._go(out, State.INCHWORM, "assessment", why, now)
+        if self._approaches >= cfg.max_approaches:
+            return self._to_hold(out, "unreachable", f"{why}; the foothold is still {d:.3f} m out of reach after "
+                                 f"{self._approaches} approach(es)", now)
+        if d > cfg.max_approach_m:
+            return self._to_hold(out, "unreachable", f"{why}; the foothold needs an approach of {d:.3f} m "
+                                 f"(> max_approach_m {cfg.max_approach_m:.2f} m)", now)
+        room = self._room(ev)
+        if math.isnan(room):
+            return self._to_hold(out, "unreachable", f"{why}; an approach of {d:.3f} m is needed but the standing "
+                                 "surface's edge is not measured: a wheel could leave the steel", now)
+        if d > room:
+            return self._to_hold(out, "unreachable", f"{why}; an approach of {d:.3f} m is needed but the front "
+                                 f"wheels may go only {max(room, 0.0):.3f} m (edge {ev.standing_edge_distance:.3f} m "
+                                 f"ahead, wheels {cfg.front_wheel_offset_m:.2f} m ahead of base_link, margin "
+                                 f"{cfg.edge_margin_m:.3f} m)", now)
+        self._cancel_goals(out)
+        return self._enter_approach(out, d, "assessment", f"{why}; approaching {d:.3f} m (room {room:.3f} m)", now)
+
+    def _approach_travelled(self) -> float:
+        if self._approach_start is None or self._odom_xy is None:
+            return 0.0
+        return math.hypot(self._odom_xy[0] - self._approach_start[0], self._odom_xy[1] - self._approach_start[1])
+
+    def _approach_assessment(self, out: Outcome, ev: Assessment, mode: SurfaceMode, stamp: float,
+                             now: float) -> Outcome:
+        """While approaching, the foothold must stay in view and the verdict INCHWORM."""
+        if stamp < self._approach_since:
+            return out  # captured before the approach began: nothing about where it goes now
+        cfg = self.config
+        d = float(ev.approach_distance)
+        if mode == SurfaceMode.INCHWORM and not math.isnan(d):
+            self._approach_bad = 0
+            room = self._room(ev)
+            if d <= cfg.approach_tolerance_m:
+                return self._enter_assess(out, "approach_reached",
+                                          f"the foothold is in reach after {self._approach_travelled():.3f} m: "
+                                          "stopping to assess afresh", now)
+            if not math.isnan(room) and room <= 0.0:
+                return self._enter_assess(out, "approach_edge",
+                                          f"the standing surface's edge is {ev.standing_edge_distance:.3f} m ahead "
+                                          "(no room left): stopping to assess afresh", now)
+            return out
+        self._approach_bad += 1
+        if self._approach_bad < cfg.approach_debounce:
+            return out
+        n = self._approach_bad
+        detail = f": {ev.reason}" if ev.reason else ""
+        if mode == SurfaceMode.INCHWORM or (mode == SurfaceMode.HOLD and not ev.foot_pose_valid
+                                            and SurfaceMode(ev.mode) == SurfaceMode.INCHWORM):
+            why = f"the foothold drifted out of view while approaching ({n} assessments{detail})"
+        elif mode == SurfaceMode.HOLD:
+            why = f"the assessment flipped to HOLD while approaching ({n} assessments{detail})"
+        else:
+            why = f"the assessment flipped to MOBILE while approaching: the next surface left the view ({n}{detail})"
+        return self._to_hold(out, "approach_lost", why, now)
 
     def _on_magnet(self, ev: MagnetUpdate, now: float) -> Outcome:
         if ev.foot not in (Foot.FRONT, Foot.REAR):
@@ -603,8 +780,26 @@ class SwitchingMachine:
         return out
 
     def _on_odom(self, ev: OdomUpdate, now: float) -> Outcome:
+        for name in ("x", "y"):
+            v = getattr(ev, name)
+            if not isinstance(v, (int, float)) or math.isinf(v):
+                raise EventError(f"odom {name} must be finite or NaN, got {v!r}")
         self._last_odom = now
-        return Outcome()
+        out = Outcome()
+        if math.isnan(ev.x) or math.isnan(ev.y):
+            return out
+        self._odom_xy = (float(ev.x), float(ev.y))
+        if self.state == State.APPROACH and self._path_token is not None:
+            if self._approach_start is None:
+                self._approach_start = self._odom_xy
+            s = self._approach_travelled()
+            if s > self._approach_best + self.config.approach_min_progress_m:
+                self._approach_best = s
+                self._approach_progress_at = now
+            if s > self._approach_distance + self.config.approach_overrun_m:
+                return self._to_hold(out, "approach_overrun",
+                                     f"drove {s:.3f} m of a {self._approach_distance:.3f} m approach", now)
+        return out
 
     def _on_tick(self, ev: Tick, now: float) -> Outcome:
         out = Outcome()
@@ -613,6 +808,11 @@ class SwitchingMachine:
         why = self.stale_reason(now)
         if why:
             return self._to_hold(out, "stale_input", why, now)
+        if (self.state == State.APPROACH and self._path_token is not None
+                and now - self._approach_progress_at > self.config.approach_stall_s):
+            return self._to_hold(out, "approach_stalled",
+                                 f"approach blocked: no odometry progress for {now - self._approach_progress_at:.1f} s "
+                                 f"({self._approach_travelled():.3f} of {self._approach_distance:.3f} m driven)", now)
         if self.state == State.ASSESS and now - self._assess_since > self.config.assess_timeout_s:
             return self._to_hold(out, "assess_timeout",
                                  f"no {self.config.debounce} consistent assessments within "
@@ -621,13 +821,34 @@ class SwitchingMachine:
 
     def _on_path(self, ev: PathFinished, now: float) -> Outcome:
         out = Outcome()
-        if ev.token != self._path_token or self.state != State.MOBILE:
+        if ev.token != self._path_token or self.state not in DRIVING_STATES:
             return out  # a goal we already cancelled or replaced
         self._path_token = None
+        if self.state == State.APPROACH:
+            if not ev.success:
+                return self._to_hold(out, "approach_blocked",
+                                     f"approach blocked: track_path failed: {ev.message or 'no reason given'}", now)
+            return self._enter_assess(out, "approach_done", f"approach done ({self._approach_travelled():.3f} m of "
+                                      f"{self._approach_distance:.3f} m): assessing afresh", now)
+        if ev.success and not self._mobile_last_drivable:
+            # the path ended short of the standing surface's edge with the surface ahead not
+            # drivable: the end of the lane is where the next surface is judged
+            return self._enter_assess(out, "path_done", "the path ended at the standing surface's edge: assessing",
+                                      now)
         if ev.success:
             return self._go(out, State.DONE, "path_done", "coverage path finished" +
                             (f": {ev.message}" if ev.message else ""), now)
         return self._to_hold(out, "path_failed", f"track_path failed: {ev.message or 'no reason given'}", now)
+
+    def _on_path_bound(self, ev: PathBoundChanged, now: float) -> Outcome:
+        out = Outcome()
+        if self.state != State.MOBILE or self._path_token is None:
+            return out  # not driving the coverage path (a release in progress sends the bounded path)
+        out.commands.append(CancelPath(self._path_token))
+        tok = self._token()
+        self._path_token = tok
+        out.commands.append(SendPath(tok, restart=False))
+        return out
 
     def _on_jump(self, ev: JumpFinished, now: float) -> Outcome:
         out = Outcome()
@@ -656,12 +877,10 @@ class SwitchingMachine:
             out.accepted = ev.success
             out.message = ev.message
             return out
-        if self.state != State.MOBILE:
+        if self.state not in DRIVING_STATES:
             return out
         if not ev.success:
             return self._to_hold(out, "magnet_refused", f"magnet release refused: {ev.message or 'no reason given'}",
                                  now)
-        tok = self._token()
-        self._path_token = tok
-        out.commands.append(SendPath(tok, self._restart_path))
+        out.commands.append(self._drive_command(self.state))
         return out

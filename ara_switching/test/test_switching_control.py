@@ -21,9 +21,11 @@ from ara_switching.switching_control import (
     MagnetMode,
     MagnetUpdate,
     OdomUpdate,
+    PathBoundChanged,
     PathFinished,
     Pause,
     Resume,
+    SendApproach,
     SendJump,
     SendPath,
     SetMagnets,
@@ -68,9 +70,11 @@ def machine_in(state: State, **cfg) -> SwitchingMachine:
     assert m.state == State.ASSESS
     if state == State.ASSESS:
         return m
+    far = state == State.APPROACH
     for i in range(m.config.debounce):
-        m.handle(Assessment(T0, T0 + 0.01 * (i + 1), SurfaceMode.INCHWORM, True, POSE))
-    assert m.state == State.INCHWORM
+        m.handle(Assessment(T0, T0 + 0.01 * (i + 1), SurfaceMode.INCHWORM, True, POSE,
+                            approach_distance=0.2 if far else 0.0, standing_edge_distance=0.6))
+    assert m.state == state
     return m
 
 
@@ -107,36 +111,55 @@ EVENTS = {
     "jump_old_token": lambda m: JumpFinished(t1, 9_999, False, "cancelled"),
     "magnet_cmd_ok": lambda m: MagnetCommandFinished(t1, 10_000, True),
     "magnet_cmd_fail": lambda m: MagnetCommandFinished(t1, 10_000, False, "interlock"),
+    # a foothold in view that the arm reaches after 0.2 m, the standing surface's edge 0.6 m ahead
+    "assess_far": lambda m: Assessment(t1, t1, SurfaceMode.INCHWORM, True, POSE, approach_distance=0.2,
+                                       standing_edge_distance=0.6),
+    # no foothold in view, but the standing surface measurably goes on for 0.6 m
+    "assess_hold_room": lambda m: Assessment(t1, t1, SurfaceMode.HOLD, standing_edge_distance=0.6),
+    "bound_changed": lambda m: PathBoundChanged(t1),
 }
 
 I, M, A, W, H, D = State.IDLE, State.MOBILE, State.ASSESS, State.INCHWORM, State.HOLD, State.DONE  # noqa: E741
+X = State.APPROACH
 # expected state after each event, per state (debounce k = 3, stop_debounce = 1, two-step jump)
 EXPECTED = {
     I: dict(start=M, pause=I, resume=I, abort=I, assess_mobile=I, assess_inchworm=I, assess_hold=I,
             assess_out_of_order=I, magnet_ok=I, magnet_fault=I, odom=I, tick_fresh=I, tick_stale=I, path_ok=I,
             path_fail=I, path_old_token=I, jump_ok=I, jump_fail=I, jump_old_token=I, magnet_cmd_ok=I,
-            magnet_cmd_fail=I),
+            magnet_cmd_fail=I,
+            assess_far=I, assess_hold_room=I, bound_changed=I),
     M: dict(start=M, pause=H, resume=M, abort=I, assess_mobile=M, assess_inchworm=A, assess_hold=A,
             assess_out_of_order=M, magnet_ok=M, magnet_fault=H, odom=M, tick_fresh=M, tick_stale=H, path_ok=D,
             path_fail=H, path_old_token=M, jump_ok=M, jump_fail=M, jump_old_token=M, magnet_cmd_ok=M,
-            magnet_cmd_fail=M),
+            magnet_cmd_fail=M,
+            assess_far=A, assess_hold_room=M, bound_changed=M),
     A: dict(start=A, pause=H, resume=A, abort=I, assess_mobile=A, assess_inchworm=A, assess_hold=A,
             assess_out_of_order=A, magnet_ok=A, magnet_fault=H, odom=A, tick_fresh=A, tick_stale=H, path_ok=A,
             path_fail=A, path_old_token=A, jump_ok=A, jump_fail=A, jump_old_token=A, magnet_cmd_ok=A,
-            magnet_cmd_fail=A),
+            magnet_cmd_fail=A,
+            assess_far=A, assess_hold_room=A, bound_changed=A),
     # A late assessment during a jump changes nothing; step 0 done -> still INCHWORM (rear follows).
     W: dict(start=W, pause=H, resume=W, abort=I, assess_mobile=W, assess_inchworm=W, assess_hold=W,
             assess_out_of_order=W, magnet_ok=W, magnet_fault=H, odom=W, tick_fresh=W, tick_stale=H, path_ok=W,
             path_fail=W, path_old_token=W, jump_ok=W, jump_fail=H, jump_old_token=W, magnet_cmd_ok=W,
-            magnet_cmd_fail=W),
+            magnet_cmd_fail=W,
+            assess_far=W, assess_hold_room=W, bound_changed=W),
     H: dict(start=H, pause=H, resume=A, abort=I, assess_mobile=H, assess_inchworm=H, assess_hold=H,
             assess_out_of_order=H, magnet_ok=H, magnet_fault=H, odom=H, tick_fresh=H, tick_stale=H, path_ok=H,
             path_fail=H, path_old_token=H, jump_ok=H, jump_fail=H, jump_old_token=H, magnet_cmd_ok=H,
-            magnet_cmd_fail=H),
+            magnet_cmd_fail=H,
+            assess_far=H, assess_hold_room=H, bound_changed=H),
     D: dict(start=M, pause=D, resume=D, abort=I, assess_mobile=D, assess_inchworm=D, assess_hold=D,
             assess_out_of_order=D, magnet_ok=D, magnet_fault=D, odom=D, tick_fresh=D, tick_stale=D, path_ok=D,
             path_fail=D, path_old_token=D, jump_ok=D, jump_fail=D, jump_old_token=D, magnet_cmd_ok=D,
-            magnet_cmd_fail=D),
+            magnet_cmd_fail=D,
+            assess_far=D, assess_hold_room=D, bound_changed=D),
+    # APPROACH: one bad verdict is not yet a HOLD (approach_debounce 2); a foothold in reach or
+    # the approach's end -> ASSESS afresh; a failed drive -> HOLD
+    X: dict(start=X, pause=H, resume=X, abort=I, assess_mobile=X, assess_inchworm=A, assess_hold=X,
+            assess_out_of_order=X, magnet_ok=X, magnet_fault=H, odom=X, tick_fresh=X, tick_stale=H, path_ok=A,
+            path_fail=H, path_old_token=X, jump_ok=X, jump_fail=X, jump_old_token=X, magnet_cmd_ok=X,
+            magnet_cmd_fail=X, assess_far=X, assess_hold_room=X, bound_changed=X),
 }
 REQUESTS = {"start", "pause", "resume", "abort"}
 
@@ -171,8 +194,13 @@ def test_every_state_x_every_event(state, event):
         assert not any(isinstance(c, (SendPath, SendJump)) for c in out.commands)
     # Leaving an active state for HOLD/IDLE cancels exactly the goal that was running.
     # (the goal's own end needs no cancel)
-    if state == M and want in (H, I, A) and not event.startswith("path"):
+    if state in (M, X) and want in (H, I, A) and not event.startswith("path"):
         assert any(isinstance(c, CancelPath) for c in out.commands)
+    # a drive is only ever commanded in a driving state
+    if any(isinstance(c, SendApproach) for c in out.commands):
+        assert want == X
+    if any(isinstance(c, SendPath) for c in out.commands):
+        assert want == M
     if state == W and want in (H, I) and not event.startswith("jump"):
         assert any(isinstance(c, CancelJump) for c in out.commands)
 
@@ -531,13 +559,15 @@ def test_random_streams_keep_the_invariants(stream):
                     for f in c.feet:
                         mode, on = feet[Foot(1 - f)]
                         assert on and mode not in (MagnetMode.FAULT, MagnetMode.MOVING)
-                    assert m.state == State.MOBILE
+                    assert m.state in (State.MOBILE, State.APPROACH)
         # HOLD is left only by an explicit resume or abort
         if before == State.HOLD and m.state != State.HOLD:
             assert kind in ("resume", "abort")
         # driving or jumping commands only come in MOBILE / INCHWORM
         if any(isinstance(c, SendPath) for c in out.commands):
             assert m.state == State.MOBILE
+        if any(isinstance(c, SendApproach) for c in out.commands):
+            assert m.state == State.APPROACH
         if any(isinstance(c, SendJump) for c in out.commands):
             assert m.state == State.INCHWORM
 
@@ -581,3 +611,259 @@ def test_hold_never_commands_a_foot_that_is_off_the_surface():
 def test_hold_retry_is_validated():
     with pytest.raises(ConfigError, match="hold_retry_s"):
         SwitchingConfig(hold_retry_s=0.0).validate()
+
+
+# ---------------------------------------------------------------------------------------------
+# the approach step (APPROACH) and the bounded drive
+
+
+def far(now, stamp, d=0.2, edge=0.6, mode=SurfaceMode.INCHWORM, valid=True, pose=POSE):
+    return Assessment(now, stamp, mode, valid, pose, approach_distance=d, standing_edge_distance=edge)
+
+
+def approaching(d=0.2, edge=0.6, **cfg) -> tuple[SwitchingMachine, SendApproach, float]:
+    """A machine that decided to approach: (machine, the approach command, the time)."""
+    m = machine_in(State.ASSESS, **cfg)
+    now = T0 + 0.1
+    out = None
+    for _i in range(m.config.debounce):
+        out = m.handle(far(now, now, d, edge))
+        now += 0.1
+    assert m.state == State.APPROACH, m.history[-1].reason
+    cmd = [c for c in out.commands if isinstance(c, SendApproach)]
+    assert len(cmd) == 1 and cmd[0].token == m.active_path_token
+    return m, cmd[0], now
+
+
+def fresh(m, now, x=0.0, y=0.0):
+    for f in Foot:
+        m.handle(MagnetUpdate(now, f, MagnetMode.UNTOUCHED, True))
+    return m.handle(OdomUpdate(now, x, y))
+
+
+def assert_held(m, out, event, text):
+    assert m.state == State.HOLD, m.history[-1]
+    assert m.history[-1].event == event and text in m.history[-1].reason, m.history[-1].reason
+    assert any(isinstance(c, CancelPath) for c in out.commands)
+    touched = [c for c in out.commands if isinstance(c, SetMagnets) and c.mode == MagnetMode.TOUCHED]
+    assert touched and set(touched[0].feet) == {Foot.FRONT, Foot.REAR}  # both feet held
+
+
+def test_approach_drives_stops_assesses_afresh_then_jumps_to_the_fresh_foothold():
+    m, cmd, now = approaching(d=0.2, edge=0.6)
+    assert cmd.distance == pytest.approx(0.2)
+    assert "approaching 0.200 m" in m.history[-1].reason
+    fresh(m, now, 0.0, 0.0)
+    for i in range(1, 21):  # drives 0.2 m, 1 cm per 0.1 s: never a stall
+        now += 0.1
+        fresh(m, now, 0.01 * i, 0.0)
+        assert m.state == State.APPROACH
+    out = m.handle(PathFinished(now, cmd.token, True))
+    assert m.state == State.ASSESS and m.history[-1].event == "approach_done"
+    assert "0.200 m of 0.200 m" in m.history[-1].reason
+    assert not any(isinstance(c, (SendJump, SendPath, SendApproach)) for c in out.commands)
+    # a cloud captured while still approaching does not vote
+    m.handle(far(now + 0.05, now - 0.05, d=0.0))
+    assert m.state == State.ASSESS
+    new_pose = ("pose", 0.31, 0.0)
+    for i in range(m.config.debounce):
+        out = m.handle(far(now + 0.1 * (i + 1), now + 0.1 * (i + 1), d=0.0, pose=new_pose))
+    assert m.state == State.INCHWORM
+    jump = [c for c in out.commands if isinstance(c, SendJump)]
+    assert jump[0].foot_pose == new_pose and jump[0].moving_foot == Foot.FRONT
+
+
+def test_an_approach_past_the_measured_edge_is_refused_with_the_reason():
+    m = machine_in(State.ASSESS)
+    # edge 0.45 m ahead, wheels 0.17 m ahead of base_link, margin 0.01 m: 0.27 m of room
+    for i in range(3):
+        out = m.handle(far(T0 + 0.1 * (i + 1), T0 + 0.1 * (i + 1), d=0.28, edge=0.45))
+    assert m.state == State.HOLD and m.history[-1].event == "unreachable"
+    assert "front wheels may go only 0.270 m" in m.history[-1].reason
+    assert not any(isinstance(c, SendApproach) for c in out.commands)
+    # the same with exactly the room left: driven
+    m = machine_in(State.ASSESS)
+    for i in range(3):
+        m.handle(far(T0 + 0.1 * (i + 1), T0 + 0.1 * (i + 1), d=0.27, edge=0.45))
+    assert m.state == State.APPROACH
+
+
+@pytest.mark.parametrize("d, edge, text", [
+    (math.nan, 0.6, "no foothold the arm reaches"),
+    (0.2, math.nan, "edge is not measured"),
+    (1.5, 3.0, "max_approach_m"),
+])
+def test_unreachable_footholds_hold_with_the_reason(d, edge, text):
+    m = machine_in(State.ASSESS)
+    for i in range(3):
+        out = m.handle(far(T0 + 0.1 * (i + 1), T0 + 0.1 * (i + 1), d=d, edge=edge))
+    assert m.state == State.HOLD and m.history[-1].event == "unreachable"
+    assert text in m.history[-1].reason
+    assert _touch_commands(out)
+
+
+def test_the_foothold_drifting_out_of_view_while_approaching_holds():
+    m, cmd, now = approaching()
+    fresh(m, now)
+    # one assessment without a foothold is not yet a HOLD (approach_debounce 2) ...
+    out = m.handle(far(now + 0.1, now + 0.1, valid=False))
+    assert m.state == State.APPROACH and not out.commands
+    out = m.handle(far(now + 0.2, now + 0.2))  # ... and a good one in between resets the count
+    assert m.state == State.APPROACH
+    m.handle(far(now + 0.3, now + 0.3, valid=False))
+    assert m.state == State.APPROACH
+    out = m.handle(far(now + 0.4, now + 0.4, d=math.nan))  # a foothold no longer reachable at all
+    assert_held(m, out, "approach_lost", "drifted out of view")
+
+
+def test_the_assessment_flipping_to_hold_or_mobile_while_approaching_holds():
+    m, cmd, now = approaching()
+    fresh(m, now)
+    m.handle(Assessment(now + 0.1, now + 0.1, SurfaceMode.HOLD, reason="no plane"))
+    out = m.handle(Assessment(now + 0.2, now + 0.2, SurfaceMode.HOLD, reason="no plane"))
+    assert_held(m, out, "approach_lost", "flipped to HOLD")
+    assert "no plane" in m.history[-1].reason
+    m, cmd, now = approaching()
+    fresh(m, now)
+    m.handle(Assessment(now + 0.1, now + 0.1, SurfaceMode.MOBILE))
+    out = m.handle(Assessment(now + 0.2, now + 0.2, SurfaceMode.MOBILE))
+    assert_held(m, out, "approach_lost", "flipped to MOBILE")
+
+
+def test_assessments_captured_before_the_approach_began_do_not_count():
+    m, cmd, now = approaching()
+    fresh(m, now)
+    since = m.history[-1].time
+    for i in range(5):
+        m.handle(far(now + 0.01 * (i + 1), since - 0.05 + 0.001 * i, valid=False))
+    assert m.state == State.APPROACH
+
+
+def test_odometry_that_stops_arriving_while_approaching_holds():
+    m, cmd, now = approaching(odom_timeout_s=0.5)
+    for f in Foot:
+        m.handle(MagnetUpdate(now + 0.6, f, MagnetMode.UNTOUCHED, True))
+    m.handle(far(now + 0.6, now + 0.6))
+    out = m.handle(Tick(now + 0.7))
+    assert_held(m, out, "stale_input", "odom")
+
+
+def test_an_approach_without_progress_holds_as_blocked():
+    m, cmd, now = approaching(approach_stall_s=2.0)
+    t = now
+    for i in range(30):  # fresh odometry, but the position creeps < 5 mm: the wheels are blocked
+        t += 0.1
+        fresh(m, t, 0.0001 * i, 0.0)
+        m.handle(far(t, t))
+        out = m.handle(Tick(t))
+        if m.state != State.APPROACH:
+            break
+    assert_held(m, out, "approach_stalled", "no odometry progress")
+    assert t - now == pytest.approx(2.1, abs=0.15)
+
+
+def test_a_failed_or_overrun_approach_holds():
+    m, cmd, now = approaching()
+    out = m.handle(PathFinished(now, cmd.token, False, "aborted: diverged from the path"))
+    assert m.state == State.HOLD and m.history[-1].event == "approach_blocked"
+    assert "diverged" in m.history[-1].reason and _touch_commands(out)
+    m, cmd, now = approaching(d=0.2)
+    fresh(m, now, 0.0, 0.0)
+    fresh(m, now + 0.1, 0.1, 0.0)
+    out = fresh(m, now + 0.2, 0.24, 0.0)  # 4 cm beyond the approach (> approach_overrun_m 3 cm)
+    assert_held(m, out, "approach_overrun", "drove 0.240 m of a 0.200 m approach")
+
+
+def test_an_approach_stops_early_when_the_foothold_comes_in_reach_or_the_room_ends():
+    m, cmd, now = approaching()
+    fresh(m, now)
+    out = m.handle(far(now + 0.1, now + 0.1, d=0.005))
+    assert m.state == State.ASSESS and m.history[-1].event == "approach_reached"
+    assert any(isinstance(c, CancelPath) and c.token == cmd.token for c in out.commands)
+    m, cmd, now = approaching()
+    fresh(m, now)
+    out = m.handle(far(now + 0.1, now + 0.1, d=0.1, edge=0.175))  # wheels at the edge less the margin
+    assert m.state == State.ASSESS and m.history[-1].event == "approach_edge"
+
+
+def test_approaches_are_bounded_in_number():
+    m, cmd, now = approaching(max_approaches=2)
+    for n in range(2):
+        fresh(m, now)
+        m.handle(PathFinished(now, m.active_path_token, True))
+        assert m.state == State.ASSESS
+        for _i in range(3):
+            now += 0.1
+            m.handle(far(now, now, d=0.1))
+        if n == 0:
+            assert m.state == State.APPROACH
+    assert m.state == State.HOLD and "after 2 approach(es)" in m.history[-1].reason
+
+
+def test_an_approach_after_resume_releases_the_held_magnets_first():
+    m = machine_in(State.HOLD)
+    for f in Foot:
+        m.handle(MagnetUpdate(t1, f, MagnetMode.TOUCHED, True))
+    m.handle(OdomUpdate(t1, 0.0, 0.0))
+    m.handle(Assessment(t1, t1 + 0.001, SurfaceMode.MOBILE))
+    assert m.handle(Resume(t1)).accepted and m.state == State.ASSESS
+    out = None
+    for i in range(3):
+        out = m.handle(far(t1 + 0.1, t1 + 0.01 * (i + 1)))
+    assert m.state == State.APPROACH
+    release = [c for c in out.commands if isinstance(c, SetMagnets)]
+    assert release and release[0].mode == MagnetMode.UNTOUCHED
+    assert not any(isinstance(c, SendApproach) for c in out.commands)
+    out = m.handle(MagnetCommandFinished(t1 + 0.2, release[0].token, True))
+    assert [type(c) for c in out.commands] == [SendApproach]
+    # a refused release holds instead
+    m2 = machine_in(State.HOLD)
+    for f in Foot:
+        m2.handle(MagnetUpdate(t1, f, MagnetMode.TOUCHED, True))
+    m2.handle(Assessment(t1, t1 + 0.001, SurfaceMode.MOBILE))
+    m2.handle(Resume(t1))
+    for i in range(3):
+        out = m2.handle(far(t1 + 0.1, t1 + 0.01 * (i + 1)))
+    tok = [c for c in out.commands if isinstance(c, SetMagnets)][0].token
+    m2.handle(MagnetCommandFinished(t1 + 0.2, tok, False, "interlock"))
+    assert m2.state == State.HOLD and m2.history[-1].event == "magnet_refused"
+
+
+def test_no_foothold_in_view_yet_keeps_driving_while_the_surface_goes_on():
+    m = machine_in(State.MOBILE)
+    tok = m.active_path_token
+    # room 0.6 - 0.17 - 0.01 = 0.42 m > creep_min 0.03 m: no stop
+    out = m.handle(Assessment(t1, t1, SurfaceMode.HOLD, standing_edge_distance=0.6))
+    assert m.state == State.MOBILE and not out.commands
+    # the node bounded the path at the newly measured edge: the goal is replaced
+    out = m.handle(PathBoundChanged(t1))
+    assert [type(c) for c in out.commands] == [CancelPath, SendPath] and out.commands[0].token == tok
+    assert out.commands[1].restart is False
+    # the bounded path ends at the edge with the surface ahead not drivable: assess there
+    m.handle(PathFinished(t1, m.active_path_token, True))
+    assert m.state == State.ASSESS and m.history[-1].event == "path_done"
+    # too little room left: a HOLD verdict stops the robot as before
+    m = machine_in(State.MOBILE)
+    m.handle(Assessment(t1, t1, SurfaceMode.HOLD, standing_edge_distance=0.2))
+    assert m.state == State.ASSESS
+
+
+def test_consistent_hold_with_room_in_assess_drives_on():
+    m = machine_in(State.ASSESS)
+    for i in range(3):
+        out = m.handle(Assessment(t1, T0 + 0.01 * (i + 1), SurfaceMode.HOLD, standing_edge_distance=0.5))
+    assert m.state == State.MOBILE and "driving on towards the next surface" in m.history[-1].reason
+    assert any(isinstance(c, SendPath) and not c.restart for c in out.commands)
+
+
+def test_approach_config_and_event_errors():
+    for bad in (dict(edge_margin_m=-0.01), dict(max_approaches=1.5), dict(approach_debounce=0),
+                dict(approach_stall_s=math.nan), dict(front_wheel_offset_m=5.0), dict(max_approaches=True)):
+        with pytest.raises(ConfigError):
+            SwitchingConfig(**bad).validate()
+    m = machine_in(State.ASSESS)
+    for bad in (dict(approach_distance=-0.1), dict(approach_distance=math.inf), dict(standing_edge_distance=math.inf)):
+        with pytest.raises(EventError):
+            m.handle(Assessment(t1, t1, SurfaceMode.INCHWORM, True, POSE, **bad))
+    with pytest.raises(EventError):
+        m.handle(OdomUpdate(t1, math.inf, 0.0))

@@ -73,7 +73,8 @@ def _emit(res: PlanResult, as_json: bool) -> None:
 
 
 # ---- benchmark ------------------------------------------------------------------------------------------
-REFERENCE = dict(goal_count=40, goal_ik_timeout=3.0, attempts=6, attempt_time=2.8)
+REFERENCE = dict(goal_count=40, goal_ik_timeout=3.0, attempts=6, attempt_time=2.8, max_planning_time=60.0)
+METHODS = ("full", "full_without_start_fix", "rrtconnect_once")
 
 
 def _stats(rows, key) -> dict:
@@ -96,9 +97,15 @@ def _stats(rows, key) -> dict:
     }
 
 
-def run_benchmark(n: int, seed: int, progress=None) -> dict:
-    """The ``ara-worm-bench`` result dict for ``n`` random scenarios."""
-    from .scenarios import draw_ik, random_scenario
+def run_benchmark(n: int, seed: int, progress=None, near_contact: float = 0.3) -> dict:
+    """The ``ara-worm-bench`` result dict for ``n`` random scenarios.
+
+    A fraction ``near_contact`` of them start near contact (``scenarios.near_contact_start``: the
+    folded foot 1.5-8 mm from the standing foot, or the foot 0.3-4 mm off a box) instead of P_conv;
+    ``full_without_start_fix`` is the full planner with ``fix_start`` off (the planner before the
+    start-state fixing), on the same scenarios in the same run.
+    """
+    from .scenarios import START_KINDS, draw_ik, near_contact_start, random_scenario
 
     model = default_model()
     # Three streams: the scenario set is a function of ``seed`` alone (the draw's IK budgets count
@@ -106,8 +113,11 @@ def run_benchmark(n: int, seed: int, progress=None) -> dict:
     scene_rng = random.Random(seed)
     rng = random.Random(seed + 0x5EED)
     draw = draw_ik(model)
+    start_rng = random.Random(seed + 0x57A27)  # the near-contact starts: a fourth stream
     judge = JumpPlanner(model, ik=draw_ik(model))  # the "hard" classification, deterministic too
     full = JumpPlanner(model)
+    before = JumpPlanner(model, PlannerConfig(fix_start=False))
+    unpadded = JumpPlanner(model, PlannerConfig(padding=0.0))  # a second reference for near-contact starts
     rows = []
     for i in range(n):
         sc = None
@@ -116,13 +126,20 @@ def run_benchmark(n: int, seed: int, progress=None) -> dict:
                 sc = random_scenario(model, scene_rng, ik=draw)
             except RuntimeError:
                 continue
+        start_kind = "p_conv"
+        if start_rng.random() < near_contact:
+            kind = start_rng.choice(START_KINDS)
+            q = near_contact_start(model, sc.scene, start_rng, kind)
+            if q is not None:
+                sc.scene.start_joints, start_kind = q, kind
         scene, target, start = sc.scene, sc.scene.target_foot_pose, sc.scene.start_joints
-        row = {"kind": sc.kind}
-        for key, kwargs in (("full", {}),
-                            ("rrtconnect_once", dict(goal_count=1, attempts=1, try_direct=False, check_approach=False,
-                                                     attempt_time=1.0))):
+        row = {"kind": sc.kind, "start": start_kind}
+        for key, planner, kwargs in (
+                ("full", full, {}), ("full_without_start_fix", before, {}),
+                ("rrtconnect_once", full, dict(goal_count=1, attempts=1, try_direct=False, check_approach=False,
+                                               attempt_time=1.0))):
             c0 = time.process_time()
-            res = full.plan(scene, start, target, seed=rng.randrange(1 << 30), **kwargs)
+            res = planner.plan(scene, start, target, seed=rng.randrange(1 << 30), **kwargs)
             cpu = time.process_time() - c0
             invalid = False
             length = 0.0
@@ -132,30 +149,48 @@ def run_benchmark(n: int, seed: int, progress=None) -> dict:
                 length = res.trajectory.path_length()
             row[key] = {"success": res.success and not invalid, "time": res.planning_time_s, "cpu": cpu,
                         "length": length, "invalid": invalid, "reason": res.reason}
-        solvable = row["full"]["success"] or row["rrtconnect_once"]["success"]
-        if not solvable:  # a path found by either is proof; otherwise the long reference run decides
-            ref = full.plan(scene, start, target, seed=rng.randrange(1 << 30), **_ref_kwargs(full))
-            solvable = ref.success and not validate_jump(model, scene, ref.trajectory, target, start)
+        solvable = any(row[k]["success"] for k in METHODS)
+        if not solvable:  # a path found by any is proof; otherwise the long reference runs decide
+            refs = [full] + ([unpadded] if start_kind != "p_conv" else [])
+            for ref_planner in refs:
+                ref = ref_planner.plan(scene, start, target, seed=rng.randrange(1 << 30), **_ref_kwargs(full))
+                solvable = ref.success and not validate_jump(model, scene, ref.trajectory, target, start)
+                if solvable:
+                    break
         row["solvable"] = solvable
         row["hard"] = _is_hard(judge, scene, start, target, random.Random(seed * 100003 + i))
         rows.append(row)
         if progress:
             progress(i, row)
     out = {}
-    for key in ("full", "rrtconnect_once"):
+    for key in METHODS:
         s = _stats(rows, key)
         s["hard"] = _stats([r for r in rows if r["hard"]], key)
+        s["near_contact"] = _stats([r for r in rows if r["start"] != "p_conv"], key)
+        s["reasons"] = _reasons(rows, key)
         out[key] = s
     out["kinds"] = {k: sum(1 for r in rows if r["kind"] == k) for k in sorted({r["kind"] for r in rows})}
+    out["starts"] = {k: sum(1 for r in rows if r["start"] == k) for k in sorted({r["start"] for r in rows})}
     out["seed"] = seed
     out["load_average"] = os.getloadavg()[0]
+    return out
+
+
+def _reasons(rows, key) -> dict:
+    """Failure reasons over the solvable scenarios a method missed."""
+    out: dict = {}
+    for r in rows:
+        if r["solvable"] and not r[key]["success"]:
+            why = "invalid_trajectory" if r[key]["invalid"] else r[key]["reason"]
+            out[why] = out.get(why, 0) + 1
     return out
 
 
 def _ref_kwargs(planner: JumpPlanner) -> dict:
     """The reference: every IK goal it finds in 3 s, then six 2.8 s searches (about 20 s in all)."""
     return dict(goal_count=REFERENCE["goal_count"], goal_timeout=REFERENCE["goal_ik_timeout"],
-                attempts=REFERENCE["attempts"], attempt_time=REFERENCE["attempt_time"])
+                attempts=REFERENCE["attempts"], attempt_time=REFERENCE["attempt_time"],
+                max_planning_time=REFERENCE["max_planning_time"])
 
 
 def _is_hard(planner: JumpPlanner, scene, start, target, rng) -> bool:
@@ -170,27 +205,35 @@ def worm_bench_main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="ara-worm-bench", description="RRTConnect once vs the full jump planner.")
     ap.add_argument("--scenarios", type=int, default=50)
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--near-contact", type=float, default=0.3,
+                    help="fraction of scenarios starting near contact (folded foot, foot against a box)")
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args(argv)
     if args.scenarios < 1:
         ap.error("--scenarios must be >= 1")
+    if not (0.0 <= args.near_contact <= 1.0):
+        ap.error("--near-contact must be in [0, 1]")
 
     def progress(i, row):
         if not args.json:
-            print(f"{i:4d} {row['kind']:10s} full={row['full']['success']!s:5s} {row['full']['time']:.3f}s "
+            print(f"{i:4d} {row['kind']:10s} {row['start']:7s} full={row['full']['success']!s:5s} "
+                  f"{row['full']['time']:.3f}s before={row['full_without_start_fix']['success']!s:5s} "
                   f"once={row['rrtconnect_once']['success']!s:5s} {row['rrtconnect_once']['time']:.3f}s "
                   f"solvable={row['solvable']} hard={row['hard']}", file=sys.stderr)
 
-    res = run_benchmark(args.scenarios, args.seed, progress)
+    res = run_benchmark(args.scenarios, args.seed, progress, near_contact=args.near_contact)
     if args.json:
         _print_json(res)
     else:
-        for key in ("full", "rrtconnect_once"):
+        for key in METHODS:
             s = res[key]
             h = s["hard"]
-            print(f"{key:16s} success {_pct(s['success_rate'])} of {s['solvable']} solvable, median "
+            nc = s["near_contact"]
+            print(f"{key:22s} success {_pct(s['success_rate'])} of {s['solvable']} solvable, median "
                   f"{_f(s['median_time_s'])} s, p95 {_f(s['p95_time_s'])} s, path {_f(s['mean_path_length_rad'])} rad"
-                  f" | hard: {_pct(h['success_rate'])} of {h['solvable']}")
+                  f" | hard: {_pct(h['success_rate'])} of {h['solvable']}"
+                  f" | near contact: {_pct(nc['success_rate'])} of {nc['solvable']} | invalid "
+                  f"{s['invalid_trajectories']}")
     return 0
 
 

@@ -195,3 +195,27 @@ class CollisionChecker:
                 res = fcl.DistanceResult()
                 best = min(best, fcl.distance(self._ensure(i, centers), o, req, res))
         return best
+
+    def nearest(self, q) -> tuple[float, tuple[str, str]]:
+        """The smallest distance [m] over every checked pair (scene boxes and self pairs) and that pair.
+
+        Uses this checker's shapes (padded ones when ``padding`` > 0); 0 or less means contact. The
+        benchmark draws starts near contact with it; planning never needs it.
+        """
+        centers = self._place([float(v) for v in q])
+        best, pair = math.inf, ("", "")
+        req = fcl.DistanceRequest()
+        for i, s in enumerate(self._shapes):
+            if s.link_index == 0:
+                continue
+            for name, obj, _rad, _bc, low in self._env:
+                o = low[0] if (low is not None and s.link_index == self._tip) else obj
+                d = fcl.distance(self._ensure(i, centers), o, req, fcl.DistanceResult())
+                if d < best:
+                    best, pair = d, (self.link_names[s.link_index], name)
+        for a, b in self._self_pairs:
+            d = fcl.distance(self._ensure(a, centers), self._ensure(b, centers), req, fcl.DistanceResult())
+            if d < best:
+                best = d
+                pair = (self.link_names[self._shapes[a].link_index], self.link_names[self._shapes[b].link_index])
+        return best, pair

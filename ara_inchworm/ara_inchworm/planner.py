@@ -75,6 +75,10 @@ class PlannerConfig:
     contact_depth: float = 0.002  # [m] slack of a touching foot
     departure: bool = True  # a start whose foot touches a surface first lifts straight off it
     clearance_weight: float = 2.0  # [rad/m] goal choice: joint distance minus this x clearance (capped at 0.1 m)
+    fix_start: bool = True  # a start inside the padding (exactly free) first leaves it along a checked segment
+    escape_radii: tuple = (0.02, 0.05, 0.1, 0.2, 0.35)  # [rad] joint-space radii sampled, smallest first
+    escape_samples: int = 40  # samples per radius
+    max_planning_time: float = 5.0  # [s] wall-clock bound of one plan (goal searches + RRTConnect attempts)
 
 
 @dataclass
@@ -206,17 +210,75 @@ class JumpPlanner:
                                accept=accept, patience=patience)
         return goals, diag
 
+    def escape_padding(self, q0, plan_checker: CollisionChecker, path_checker: CollisionChecker,
+                       rng: random.Random) -> list[np.ndarray] | None:
+        """A short straight joint-space segment from ``q0`` (free, but inside the padding) out of the padding.
+
+        MoveIt's start-state fixing, checked: configurations are sampled around ``q0`` at growing
+        radii (``escape_radii``); the first radius with one that is valid with padding and whose
+        straight line from ``q0`` passes ``path_checker`` (unpadded, at ``verify_resolution``) wins,
+        the smallest such move of the samples drawn at that radius. Returns [q0, q_free] or None.
+        """
+        c = self.config
+        q0 = np.asarray(q0, float)
+        for radius in c.escape_radii:
+            found = []
+            for _ in range(c.escape_samples):
+                d = np.array([rng.uniform(-radius, radius) for _ in range(self.model.dof)])
+                q = np.clip(q0 + d, self.model.lower, self.model.upper)
+                if plan_checker.is_valid(q):
+                    found.append(q)
+            for q in sorted(found, key=lambda v: float(np.max(np.abs(v - q0)))):
+                if path_checker.motion_valid(q0, q, c.verify_resolution):
+                    return [q0, q]
+        return None
+
+    def leave_start(self, q0, plan_checker: CollisionChecker, contact_checker: CollisionChecker,
+                    exact_checker: CollisionChecker, rng: random.Random):
+        """The path's prefix from the start out of the padded collision region: (points, labels), or the
+        reason (a string) the start is refused.
+
+        Valid with padding: the start alone. A foot lying on a surface: a straight lift-off along the
+        sole's normal (touching allowed, ``departure``). Free exactly (or only touching a surface) but
+        inside the padding: :meth:`escape_padding` (``escape``, or ``departure`` when it starts touching).
+        A start in real collision is refused.
+        """
+        c = self.config
+        if plan_checker.is_valid(q0):
+            return [q0], ["start"]
+        hit = exact_checker.first_collision(q0)
+        touching = hit is not None
+        if touching and not contact_checker.is_valid(q0):
+            return f"start configuration in collision: {hit[0]} with {hit[1]}"
+        if c.departure:
+            tip = self.model.fk(q0)
+            lifted = self.straight_line(q0, tip, offset_along_normal(tip, c.precontact_offset),
+                                        contact_checker.is_valid)
+            if lifted is not None and plan_checker.is_valid(lifted[-1]):
+                return lifted, ["start"] + ["departure"] * (len(lifted) - 1)
+        if c.fix_start:
+            seg = self.escape_padding(q0, plan_checker, contact_checker if touching else exact_checker, rng)
+            if seg is not None:
+                return seg, ["start", "departure" if touching else "escape"]
+        pair = hit or plan_checker.first_collision(q0) or ("joint limits", "")
+        what = "touching" if touching else f"within the {c.padding * 1e3:.1f} mm planning padding"
+        return (f"start configuration in collision: {pair[0]} with {pair[1]} ({what}; no straight "
+                f"lift-off{' or short free segment' if c.fix_start else ''} leaves the padding)")
+
     # ---- the whole plan ---------------------------------------------------------------------------------
     def plan(self, scene: Scene, start, target: np.ndarray, seed: int | None = None, *, goal_count: int | None = None,
              attempts: int | None = None, attempt_time: float | None = None, try_direct: bool | None = None,
              check_approach: bool = True, goal_timeout: float | None = None,
-             yaw_tolerance: float | None = None) -> PlanResult:
+             yaw_tolerance: float | None = None, max_planning_time: float | None = None) -> PlanResult:
         """Plan from joints ``start`` to the tip pose ``target`` (4x4) in ``scene``; never raises for a
         failed plan (the result carries the reason), raises PlanningError only for malformed input.
 
         ``yaw_tolerance`` [rad] overrides the configured free yaw about the target normal for this
-        plan (e.g. bounded by the clearance perception measured around the foothold)."""
+        plan (e.g. bounded by the clearance perception measured around the foothold).
+        ``max_planning_time`` [s] overrides the configured wall-clock bound: no further goal search or
+        RRTConnect attempt starts after it, and the last attempt is cut to what is left."""
         c = self.config
+        budget = c.max_planning_time if max_planning_time is None else float(max_planning_time)
         yaw_tol = c.yaw_tolerance if yaw_tolerance is None else float(yaw_tolerance)
         t0 = time.perf_counter()
         rng = random.Random(seed)
@@ -229,6 +291,12 @@ class JumpPlanner:
 
         if not (math.isfinite(yaw_tol) and 0.0 <= yaw_tol <= math.pi):
             return fail(REASON_BAD_INPUT, f"yaw_tolerance must be in [0, pi] rad, got {yaw_tolerance!r}")
+        if not (math.isfinite(budget) and budget > 0.0):
+            return fail(REASON_BAD_INPUT, f"max_planning_time must be > 0 s, got {max_planning_time!r}")
+        deadline = t0 + budget
+
+        def left() -> float:  # [s] of the planning budget
+            return deadline - time.perf_counter()
         try:
             q0 = self.model.check_joints(start)
         except JointLimitError as exc:
@@ -238,24 +306,11 @@ class JumpPlanner:
             return fail(REASON_BAD_INPUT, "target pose is not a finite 4x4 transform")
         plan_checker, contact_checker, exact_checker = self.checkers(scene)
 
-        # The start: valid as is, or lying on a surface (then lift straight off it first).
-        prefix: list[np.ndarray] = [q0]
-        labels = ["start"]
-        if not plan_checker.is_valid(q0):
-            hit = exact_checker.first_collision(q0)
-            lifted = None
-            if c.departure and contact_checker.is_valid(q0):
-                tip = self.model.fk(q0)
-                lifted = self.straight_line(q0, tip, offset_along_normal(tip, c.precontact_offset),
-                                            contact_checker.is_valid)
-                if lifted is not None and not plan_checker.is_valid(lifted[-1]):
-                    lifted = None
-            if lifted is None:
-                if hit is None:
-                    hit = plan_checker.first_collision(q0)
-                return fail(REASON_COLLISION, f"start configuration in collision: {hit[0]} with {hit[1]}")
-            prefix = lifted
-            labels = ["start"] + ["departure"] * (len(lifted) - 1)
+        # The start: valid as is, lying on a surface (lift straight off it first) or inside the padding.
+        fixed = self.leave_start(q0, plan_checker, contact_checker, exact_checker, rng)
+        if isinstance(fixed, str):
+            return fail(REASON_COLLISION, fixed)
+        prefix, labels = fixed
         q_from = prefix[-1]
 
         # Quick reachability test: the target must lie within the arm's reach at all.
@@ -267,7 +322,7 @@ class JumpPlanner:
         goals, diag = self.find_goals(scene, target, q_from, plan_checker, contact_checker, rng, count=goal_count,
                                       timeout=goal_timeout, check_approach=check_approach, yaw_tolerance=yaw_tol)
         for k in range(c.goal_retries):
-            if goals or goal_count == 1:
+            if goals or goal_count == 1 or left() <= 0.0:
                 break
             # No goal yet (IK budget spent on a loaded machine, or every branch blocked): look harder for
             # other branches before giving up.
@@ -304,8 +359,13 @@ class JumpPlanner:
                 if plan_checker.motion_valid(q_from, q_goal, c.check_resolution):
                     transit, used_goal, direct = [q_from, q_goal], (q_goal, app), True
                     break
+        searched = 0.0
+        out_of_time = False
         if transit is None:
             for k_att in range(max(1, attempts)):
+                if k_att > 0 and left() <= 0.05:
+                    out_of_time = True  # max_planning_time: no attempt shorter than 50 ms
+                    break
                 n_attempts += 1
                 if k_att > 0 and check_approach:
                     # A retry: more goals (new IK branches) and more time; a narrow passage to one goal family
@@ -319,6 +379,9 @@ class JumpPlanner:
                         if all(np.linalg.norm(g[0] - h[0]) > 0.1 for h in goals):
                             goals.append(g)
                 t_att = attempt_time * (1 + k_att * c.attempt_growth)
+                if k_att > 0:
+                    t_att = min(t_att, max(left(), 0.05))
+                searched += t_att
                 path = self._rrt_connect(q_from, [g[0] for g in goals], plan_checker, t_att)
                 if path is None:
                     continue
@@ -327,9 +390,12 @@ class JumpPlanner:
                 transit, used_goal = path, goals[k]
                 break
         if transit is None:
-            return fail(REASON_NO_PATH, f"RRTConnect found no collision-free path to {len(goals)} goal(s) in "
-                        f"{n_attempts} attempt(s) of {attempt_time:.2f} s", goals=[g[0] for g in goals],
-                        attempts=n_attempts)
+            tried = ("the direct line to each goal, then " if try_direct else "") + (
+                f"{n_attempts} RRTConnect attempt(s) of {attempt_time:.2f} s growing by "
+                f"{100 * c.attempt_growth:.0f} % ({searched:.2f} s of search)")
+            why = f"; stopped at max_planning_time {budget:.1f} s" if out_of_time else ""
+            return fail(REASON_NO_PATH, f"no collision-free path to {len(goals)} pre-contact goal(s): tried {tried}"
+                        f"{why}", goals=[g[0] for g in goals], attempts=n_attempts)
 
         # Assemble: departure + transit + approach, densify, verify unpadded, time.
         approach = used_goal[1]
@@ -374,19 +440,10 @@ class JumpPlanner:
         if not plan_checker.is_valid(qg):
             hit = plan_checker.first_collision(qg) or ("joint limits", "")
             return fail(REASON_COLLISION, f"goal configuration in collision: {hit[0]} with {hit[1]}")
-        prefix, labels = [q0], ["start"]
-        if not plan_checker.is_valid(q0):
-            lifted = None
-            if contact_checker.is_valid(q0):
-                tip = self.model.fk(q0)
-                lifted = self.straight_line(q0, tip, offset_along_normal(tip, c.precontact_offset),
-                                            contact_checker.is_valid)
-                if lifted is not None and not plan_checker.is_valid(lifted[-1]):
-                    lifted = None
-            if lifted is None:
-                hit = exact_checker.first_collision(q0) or plan_checker.first_collision(q0) or ("?", "?")
-                return fail(REASON_COLLISION, f"start configuration in collision: {hit[0]} with {hit[1]}")
-            prefix, labels = lifted, ["start"] + ["departure"] * (len(lifted) - 1)
+        left = self.leave_start(q0, plan_checker, contact_checker, exact_checker, random.Random(seed))
+        if isinstance(left, str):
+            return fail(REASON_COLLISION, left)
+        prefix, labels = left
         q_from = prefix[-1]
         transit, n = None, 0
         if plan_checker.motion_valid(q_from, qg, c.check_resolution):

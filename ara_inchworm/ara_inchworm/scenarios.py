@@ -140,3 +140,73 @@ def random_scenario(model: ArmModel, rng: random.Random, kind: str | None = None
         scene.start_joints = start
         return Scenario(kind, scene)
     raise RuntimeError(f"no reachable {kind} target in {tries} draws")
+
+
+START_KINDS = ("folded", "against")
+# [m] windows of the start's smallest distance: the folded foot 1.5-8 mm from the standing foot, a foot
+# resting 0.3-4 mm off an obstacle or surface (both exactly free, inside the 5 mm planning padding)
+START_WINDOWS = {"folded": (0.0015, 0.008), "against": (0.0003, 0.004)}
+
+
+def _start_pair_ok(kind: str, pair) -> bool:
+    if kind == "folded":
+        return set(pair) == {"base_link", "end_effector"}
+    return pair[0] in ("end_effector", "link_06") and pair[1] not in ("", "base_link")
+
+
+def near_contact_start(model: ArmModel, scene: Scene, rng: random.Random, kind: str = "folded",
+                       padding: float = 0.005, tries: int = 60) -> np.ndarray | None:
+    """A start that is collision-free exactly but inside the planning padding, or None.
+
+    ``folded``: the moving foot 1.5-8 mm from the standing foot; ``against``: the moving foot (or its
+    last link) 0.3-4 mm from a scene box. Drawn as a point of a straight joint-space line from a
+    configuration free with padding towards a random one where that pair collides, placed by bisection
+    on the exact distance (fcl) to a random value of the window. Independent of the planner's own
+    start handling: the draw knows nothing of how a start is fixed.
+    """
+    exact = CollisionChecker(model, scene)
+    padded = CollisionChecker(model, scene, padding=padding)
+    lo, hi = START_WINDOWS[kind]
+
+    def uniform():
+        return np.array([rng.uniform(a, b) for a, b in zip(model.lower, model.upper)])
+
+    for _ in range(tries):
+        q_free = uniform()
+        if not padded.is_valid(q_free):
+            continue
+        q_hit = None
+        for _ in range(800):
+            q = uniform()
+            hit = exact.first_collision(q)
+            if hit is not None and _start_pair_ok(kind, hit):
+                q_hit = q
+                break
+        if q_hit is None:
+            continue
+        # first collision along the line q_free -> q_hit (0.01 rad resolution)
+        n = max(2, int(math.ceil(float(np.max(np.abs(q_hit - q_free))) / 0.01)))
+        t_hit = None
+        for k in range(1, n + 1):
+            if not exact.is_valid(q_free + (q_hit - q_free) * (k / n)):
+                t_hit = k / n
+                break
+        if t_hit is None:
+            continue
+        want = rng.uniform(lo, hi)
+        a, b = 0.0, t_hit
+        if exact.nearest(q_free)[0] < want:
+            continue
+        for _ in range(40):
+            m = 0.5 * (a + b)
+            qm = q_free + (q_hit - q_free) * m
+            d = exact.nearest(qm)[0] if exact.is_valid(qm) else -1.0
+            if d > want:
+                a = m
+            else:
+                b = m
+        q = q_free + (q_hit - q_free) * a
+        d, pair = exact.nearest(q)
+        if exact.is_valid(q) and not padded.is_valid(q) and lo <= d <= hi and _start_pair_ok(kind, pair):
+            return q
+    return None

@@ -56,15 +56,17 @@ def test_plan_jump_bad_scene_and_unreachable(tmp_path):
 
 
 def test_worm_bench_json_keys():
-    p = run("ara-worm-bench", "--scenarios", "2", "--seed", "3", "--json", timeout=200)
+    # --near-contact 1: both scenarios start near contact (folded foot / foot against a box)
+    p = run("ara-worm-bench", "--scenarios", "2", "--seed", "3", "--near-contact", "1", "--json", timeout=200)
     assert p.returncode == 0, p.stderr[-2000:]
     out = json.loads(p.stdout)
-    for key in ("full", "rrtconnect_once"):
+    assert sum(v for k, v in out["starts"].items() if k != "p_conv") >= 1
+    for key in ("full", "full_without_start_fix", "rrtconnect_once"):
         s = out[key]
         for k in ("success_rate", "median_time_s", "p95_time_s", "mean_path_length_rad", "scenarios", "solvable",
                   "median_cpu_time_s", "hard"):
             assert k in s
         assert s["scenarios"] == 2
         for k in ("success_rate", "median_time_s", "p95_time_s", "mean_path_length_rad", "scenarios", "solvable"):
-            assert k in s["hard"]
+            assert k in s["hard"] and k in s["near_contact"]
         assert s["invalid_trajectories"] == 0

@@ -135,3 +135,103 @@ def test_a_goal_bounds_the_free_yaw():
     assert 0.05 < abs(turn) <= 0.25 + 1e-3
     bad = pl.plan(sc, P_CONV, target, yaw_tolerance=-0.1)
     assert bad.reason == REASON_BAD_INPUT and "yaw_tolerance" in bad.message
+
+
+# ---- starts inside the planning padding ---------------------------------------------------------------
+def _padding_start(sc, kind, seed):
+    import random
+
+    from ara_inchworm.scenarios import near_contact_start
+
+    q = near_contact_start(M, sc, random.Random(seed), kind)
+    assert q is not None
+    return q
+
+
+@pytest.mark.parametrize("kind,seed", [("folded", 5), ("folded", 6), ("against", 7)])
+def test_start_inside_the_padding_is_planned_out_of_it(planner, kind, seed):
+    """Exactly free, inside the 5 mm padding: refused without start fixing; planned with it, the first
+    segment leaving the padding exactly checked (validate_jump re-checks it densely, unpadded)."""
+    from ara_inchworm.collision import CollisionChecker
+    from ara_inchworm.planner import PlannerConfig
+
+    sc = step_down_scene()
+    target = foot_on_surface_pose([-0.35, 0, -0.07], [0, 0, 1])
+    q0 = _padding_start(sc, kind, seed)
+    exact, padded = CollisionChecker(M, sc), CollisionChecker(M, sc, padding=0.005)
+    d, pair = exact.nearest(q0)
+    assert exact.is_valid(q0) and not padded.is_valid(q0) and 0.0 < d < 0.008
+    if kind == "folded":
+        assert set(pair) == {"base_link", "end_effector"}
+    # without the fix the start is refused, and the message says why
+    before = JumpPlanner(M, PlannerConfig(fix_start=False, departure=False), ik=cpu_ik()).plan(sc, q0, target, seed=1)
+    assert not before.success and before.reason == REASON_COLLISION and "padding" in before.message
+    res = planner.plan(sc, q0, target, seed=1)
+    assert res.success, res.message
+    assert validate_jump(M, sc, res.trajectory, target, q0) == []
+    labels = res.trajectory.labels
+    assert labels[0] == "start" and labels[1] in ("escape", "departure")
+    # the first point after the start-state fix is outside the padding
+    k = max(i for i, lab in enumerate(labels) if lab == labels[1])
+    assert padded.is_valid(res.trajectory.positions[k])
+
+
+def test_foot_resting_against_an_obstacle_is_planned(planner):
+    """A crate 2 mm from the moving foot at P_conv (placed by bisection on the exact distance)."""
+    from ara_inchworm.collision import CollisionChecker
+
+    sc = step_down_scene()
+    tip = M.fk(np.array(P_CONV))
+    side = tip[:3, 1]  # beside the foot, along the sole's y
+    size = np.array([0.1, 0.1, 0.1])
+    lo, hi = 0.0, 0.4
+    for _ in range(40):
+        m = 0.5 * (lo + hi)
+        sc.obstacles = [Box(make_transform(np.eye(3), tip[:3, 3] + side * m), size, "crate")]
+        d = CollisionChecker(M, sc).nearest(P_CONV)[0]
+        lo, hi = (m, hi) if d < 0.002 else (lo, m)
+    sc.obstacles = [Box(make_transform(np.eye(3), tip[:3, 3] + side * hi), size, "crate")]
+    d, pair = CollisionChecker(M, sc).nearest(P_CONV)
+    assert 0.0015 < d <= 0.0025 and pair[1] == "crate"
+    assert not CollisionChecker(M, sc, padding=0.005).is_valid(P_CONV)
+    target = foot_on_surface_pose([-0.35, 0, -0.07], [0, 0, 1])
+    res = planner.plan(sc, P_CONV, target, seed=2)
+    assert res.success, res.message
+    assert validate_jump(M, sc, res.trajectory, target, P_CONV) == []
+    # a joint goal (the sequence's first move is one, to P_conv) is planned from there too
+    free = next(q for q, lab in zip(res.trajectory.positions, res.trajectory.labels) if lab == "transit")
+    to_joints = planner.plan_to_joints(sc, P_CONV, free)
+    assert to_joints.success, to_joints.message
+    assert to_joints.trajectory.labels[1] in ("escape", "departure")
+
+
+def test_start_in_real_collision_is_still_refused(planner):
+    import random
+
+    from ara_inchworm.collision import CollisionChecker
+
+    sc = step_down_scene()
+    exact = CollisionChecker(M, sc)
+    rng = random.Random(3)
+    while True:  # the folded foot digging into the standing foot
+        q = np.array([rng.uniform(a, b) for a, b in zip(M.lower, M.upper)])
+        if exact.first_collision(q) == ("base_link", "end_effector"):
+            break
+    res = planner.plan(sc, q, foot_on_surface_pose([-0.35, 0, -0.07], [0, 0, 1]), seed=1)
+    assert not res.success and res.reason == REASON_COLLISION and "base_link with end_effector" in res.message
+    assert not planner.plan_to_joints(sc, q, P_CONV).success
+
+
+def test_planning_time_is_bounded_and_the_failure_says_what_was_tried():
+    """10 us RRTConnect attempts cannot solve a hard scene (the straight line collides); max_planning_time stops the retries long
+    before the 1000 attempts asked for, and the message lists what ran."""
+    from ara_inchworm.planner import REASON_NO_PATH, PlannerConfig
+
+    sc = Scene.from_dict(json.loads((DATA / "hard_step_up.json").read_text()))
+    pl = JumpPlanner(M, PlannerConfig(attempt_growth=0.0), ik=cpu_ik())
+    res = pl.plan(sc, sc.start_joints, sc.target_foot_pose, seed=3, attempts=1000, attempt_time=1e-5,
+                  max_planning_time=0.5)
+    assert not res.success and res.reason == REASON_NO_PATH
+    assert 1 <= res.attempts < 1000
+    assert "max_planning_time 0.5 s" in res.message and "RRTConnect attempt" in res.message
+    assert pl.plan(sc, sc.start_joints, sc.target_foot_pose, max_planning_time=0.0).reason == REASON_BAD_INPUT

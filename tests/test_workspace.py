@@ -14,6 +14,8 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGES = sorted(p for p in ROOT.glob("ara_*") if (p / "setup.py").is_file())
+# Libraries: packages with no node of their own (the shared core the nodes import).
+LIBRARIES = {"ara_common"}
 
 
 def _console_scripts(setup_py: Path) -> list[str]:
@@ -41,6 +43,9 @@ def test_colcon_builds_the_workspace(tmp_path):
 def test_every_node_is_a_console_script_in_the_venv(pkg):
     bindir = Path(sys.executable).parent
     scripts = _console_scripts(pkg / "setup.py")
+    if pkg.name in LIBRARIES:
+        assert not scripts, f"{pkg.name} is a library: its nodes belong in a node package"
+        return
     assert scripts, f"{pkg.name} declares no console scripts"
     missing = [s for s in scripts if not (bindir / s).is_file()]
     assert not missing, f"{pkg.name}: {missing} not in {bindir} (re-run make setup)"
@@ -59,6 +64,7 @@ def test_package_layout(pkg):
 
 
 # Tools that are ROS clients by nature (they drive a running suite over DDS), not algorithm core.
+# (ara_common's rclpy side is its ros_node.py, exempt as a *_node module.)
 ROS_TOOLS = {
     "ara_bringup",  # bringup, record and replay: the robot's `ros2 launch` / `ros2 bag`
     "ara_sim/ara_sim/mission_demo.py",  # the mission demo: starts, watches and reports a mission

@@ -7,15 +7,12 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from ara_mobile.coverage import CoverageError, _boundary_distance, _inside, boustrophedon
 from ara_mobile.paths import (
     STANDARD_PATHS,
-    CoverageError,
     Path,
     PathError,
-    _boundary_distance,
-    _inside,
     arc,
-    boustrophedon,
     join,
     load_xy_csv,
     standard_path,

@@ -12,7 +12,9 @@ action server can never delay a HOLD.
 
 from __future__ import annotations
 
+import bisect
 import math
+from collections import deque
 from dataclasses import dataclass, fields, replace
 from typing import NamedTuple
 
@@ -30,7 +32,7 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from std_srvs.srv import Trigger
 
-from ara_switching.coverage_path import CoverageSpec, PathError, coverage_path, remaining_path
+from ara_mobile.coverage import CoverageError, LaneSpec, SurfaceRegion, bound_path, remaining_path, surface_lanes
 from ara_switching.switching_control import (
     Abort,
     Assessment,
@@ -45,9 +47,11 @@ from ara_switching.switching_control import (
     MagnetUpdate,
     OdomUpdate,
     Outcome,
+    PathBoundChanged,
     PathFinished,
     Pause,
     Resume,
+    SendApproach,
     SendJump,
     SendPath,
     SetMagnets,
@@ -73,10 +77,20 @@ class SwitchingParams:
     two_step_jump: bool = True
     tick_rate_hz: float = 20.0
     speed: float = 0.05
-    coverage__length: float = 1.0
-    coverage__width: float = 0.5
+    coverage__length: float = 3.0
+    coverage__width: float = 0.0
     coverage__lane_spacing: float = 0.25
     coverage__step: float = 0.05
+    approach__speed: float = 0.02
+    approach__tolerance_m: float = 0.01
+    approach__front_wheel_offset_m: float = 0.17
+    approach__edge_margin_m: float = 0.01
+    approach__max_distance_m: float = 1.0
+    approach__max_count: int = 2
+    approach__debounce: int = 2
+    approach__stall_s: float = 4.0
+    approach__overrun_m: float = 0.03
+    approach__creep_min_m: float = 0.03
     rear_follow_offset_m: float = 0.30
     foot_length_m: float = 0.28
     foot_width_m: float = 0.24
@@ -89,16 +103,25 @@ class SwitchingParams:
             perception_timeout_s=self.perception_timeout_s, magnet_timeout_s=self.magnet_timeout_s,
             odom_timeout_s=self.odom_timeout_s, assess_timeout_s=self.assess_timeout_s,
             hold_touch_magnets=self.hold_touch_magnets, two_step_jump=self.two_step_jump,
+            approach_tolerance_m=self.approach__tolerance_m, front_wheel_offset_m=self.approach__front_wheel_offset_m,
+            edge_margin_m=self.approach__edge_margin_m, max_approach_m=self.approach__max_distance_m,
+            max_approaches=self.approach__max_count, approach_debounce=self.approach__debounce,
+            approach_stall_s=self.approach__stall_s, approach_overrun_m=self.approach__overrun_m,
+            creep_min_m=self.approach__creep_min_m,
         ).validate()
 
-    def coverage(self) -> CoverageSpec:
-        return CoverageSpec(length=self.coverage__length, width=self.coverage__width,
-                            lane_spacing=self.coverage__lane_spacing, step=self.coverage__step).validate()
+    def coverage(self) -> LaneSpec:
+        return LaneSpec(length=self.coverage__length, width=self.coverage__width,
+                        lane_spacing=self.coverage__lane_spacing, step=self.coverage__step).validate()
+
+    def edge_stop(self) -> float:
+        """[m] how far short of a measured edge base_link stops: the front wheels' offset + the margin."""
+        return self.approach__front_wheel_offset_m + self.approach__edge_margin_m
 
     def validate(self) -> "SwitchingParams":
         self.machine_config()
         self.coverage()
-        for name, lo, hi in (("speed", 1e-3, 2.0), ("rear_follow_offset_m", 0.0, 2.0),
+        for name, lo, hi in (("speed", 1e-3, 2.0), ("approach__speed", 1e-3, 2.0), ("rear_follow_offset_m", 0.0, 2.0),
                              ("foot_length_m", 0.01, 2.0), ("foot_width_m", 0.01, 2.0),
                              ("magnet_timeout_service_s", 0.1, 60.0), ("server_wait_s", 0.0, 60.0),
                              ("tick_rate_hz", 1.0, 1000.0)):
@@ -119,10 +142,22 @@ _DESCRIPTIONS = {
     "two_step_jump": ("a transition is two inchworm_jump goals: the front foot, then the rear follows", None),
     "tick_rate_hz": ("[Hz] staleness check rate (read-only)", (1.0, 1000.0)),
     "speed": ("[m/s] cruise speed sent with track_path", (0.001, 2.0)),
-    "coverage__length": ("[m] coverage rectangle length along the start heading", (0.001, 1000.0)),
-    "coverage__width": ("[m] coverage rectangle width to the left (0 = one lane)", (0.0, 1000.0)),
+    "coverage__length": ("[m] longest lane along the start heading (the prior extent of the steel; "
+                         "lanes end short of every edge perception measures)", (0.001, 1000.0)),
+    "coverage__width": ("[m] lanes to the left of the start line (0 = one lane)", (0.0, 1000.0)),
     "coverage__lane_spacing": ("[m] distance between coverage lanes", (0.001, 1000.0)),
     "coverage__step": ("[m] distance between path points", (0.001, 1000.0)),
+    "approach__speed": ("[m/s] speed of the approach drive towards a foothold", (0.001, 2.0)),
+    "approach__tolerance_m": ("[m] approach_distance up to this counts as reachable now", (0.0, 0.2)),
+    "approach__front_wheel_offset_m": ("[m] front wheel contacts ahead of base_link", (0.0, 2.0)),
+    "approach__edge_margin_m": ("[m] the front wheels stop at least this short of a measured edge", (0.0, 1.0)),
+    "approach__max_distance_m": ("[m] a longer approach is refused (HOLD)", (0.0, 10.0)),
+    "approach__max_count": ("approaches in a row (each followed by a fresh ASSESS) before HOLD", (0, 20)),
+    "approach__debounce": ("bad assessments in a row while approaching before HOLD", (1, 100)),
+    "approach__stall_s": ("[s] no odometry progress for this long while approaching -> HOLD", (0.1, 600.0)),
+    "approach__overrun_m": ("[m] driven beyond the approach distance -> HOLD", (0.001, 1.0)),
+    "approach__creep_min_m": ("[m] a HOLD verdict with more room than this to the measured edge keeps driving",
+                              (0.0, 10.0)),
     "rear_follow_offset_m": ("[m] rear foot target behind the front foot (in foot_front) for the follow step",
                              (0.0, 2.0)),
     "foot_length_m": ("[m] perception's foot rectangle (its foot.length): bounds the jump's free yaw", (0.01, 2.0)),
@@ -183,6 +218,10 @@ class SwitchingControllerNode(Node):
         self._odom: Odometry | None = None
         self._path = None
         self._path_index = 0
+        self._region: SurfaceRegion | None = None  # where base_link may go on the standing surface
+        self._sent_end = None  # (x, y) of the end of the coverage goal last sent
+        # (stamp, x, y, yaw) of recent odometry: an edge is measured from where the cloud was taken
+        self._odom_history: deque = deque(maxlen=400)
         self._handles: dict[int, object] = {}  # token -> accepted goal handle
         self._cancelled: set[int] = set()  # tokens cancelled before their goal was accepted
         self._pending: list[tuple[float, object]] = []  # (deadline, command) waiting for a server
@@ -250,7 +289,7 @@ class SwitchingControllerNode(Node):
             changes[names[p.name]] = p.value
         try:
             new = replace(self.params, **changes).validate()
-        except (ConfigError, PathError, TypeError) as exc:
+        except (ConfigError, CoverageError, TypeError) as exc:
             self.get_logger().warn(f"refused parameter update {changes}: {exc}")
             return SetParametersResult(successful=False, reason=str(exc))
         self.params = new
@@ -268,7 +307,15 @@ class SwitchingControllerNode(Node):
         pose.pose = msg.foot_pose
         stale, late = self.machine.dropped_stale, self.machine.dropped_out_of_order
         foothold = Foothold(pose, float(msg.foot_clearance))  # opaque to the machine, back in SendJump
-        self._feed(Assessment(now, stamp, msg.mode, bool(msg.foot_pose_valid), foothold, msg.reason))
+        edge = float(msg.standing_edge_distance)
+        if edge <= 0.0:
+            # base_link stands on the surface, so its edge is ahead: 0 is a publisher that does
+            # not fill the field (the message default), not a measurement
+            edge = math.nan
+        self._feed(Assessment(now, stamp, msg.mode, bool(msg.foot_pose_valid), foothold, msg.reason,
+                              approach_distance=float(msg.approach_distance), standing_edge_distance=edge))
+        if math.isfinite(edge) and self.machine.state == State.MOBILE:
+            self._cut_region(edge, stamp)
         if self.machine.dropped_stale > stale:
             self.get_logger().warn(f"surface_assessment captured {now - stamp:.2f} s ago: stale, ignored",
                                    throttle_duration_sec=2.0)
@@ -285,7 +332,12 @@ class SwitchingControllerNode(Node):
             self.get_logger().warn(f"dropped odom with a non-finite position ({p.x}, {p.y}, {p.z})")
             return
         self._odom = msg
-        self._feed(OdomUpdate(self._now()))
+        q = msg.pose.pose.orientation
+        yaw = math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
+        t = _stamp_s(msg.header.stamp) or self._now()
+        if not self._odom_history or t > self._odom_history[-1][0]:
+            self._odom_history.append((t, float(p.x), float(p.y), yaw))
+        self._feed(OdomUpdate(self._now(), float(p.x), float(p.y)))
 
     def _on_tick(self) -> None:
         now = self._now()
@@ -304,7 +356,7 @@ class SwitchingControllerNode(Node):
         now = self._now()
         if deadline is None:
             deadline = now + self.params.server_wait_s
-        if isinstance(cmd, SendPath):
+        if isinstance(cmd, (SendPath, SendApproach)):
             self._send_path(cmd, now, deadline)
         elif isinstance(cmd, SendJump):
             self._send_jump(cmd, now, deadline)
@@ -321,21 +373,60 @@ class SwitchingControllerNode(Node):
         else:
             self._cancelled.add(token)
 
-    def _build_path(self, restart: bool) -> Path:
+    def _pose(self) -> tuple[float, float, float, str]:
         odom = self._odom
-        x = y = yaw = 0.0
-        frame = "odom"
-        if odom is not None:
-            p, q = odom.pose.pose.position, odom.pose.pose.orientation
-            x, y = p.x, p.y
-            yaw = math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
-            frame = odom.header.frame_id or "odom"
-        if restart or self._path is None:
-            self._path = coverage_path(self.params.coverage(), x, y, yaw)
-            self._path_index = 0
-            pts = self._path
+        if odom is None:
+            return 0.0, 0.0, 0.0, "odom"
+        p, q = odom.pose.pose.position, odom.pose.pose.orientation
+        yaw = math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
+        return p.x, p.y, yaw, odom.header.frame_id or "odom"
+
+    def _pose_at(self, stamp: float) -> tuple[float, float, float] | None:
+        """The odometry pose at ``stamp`` (the newest one not after it), None when none is that old."""
+        h = self._odom_history
+        i = bisect.bisect_right([e[0] for e in h], stamp) - 1
+        if i < 0:
+            return None
+        _, x, y, yaw = h[i]
+        return x, y, yaw
+
+    def _cut_region(self, edge: float, stamp: float) -> None:
+        """A measured edge of the standing surface: base_link may go no further than it less the
+        front wheels' offset and the margin; a running goal that goes further is replaced. The
+        edge is placed from the pose where the cloud was captured (the robot has moved since)."""
+        if self._region is None:
+            return
+        pose = self._pose_at(stamp)
+        if pose is None:
+            return  # older than the odometry kept: cannot be placed
+        x, y, yaw = pose
+        try:
+            changed = self._region.cut_ahead(x, y, yaw, edge - self.params.edge_stop())
+        except CoverageError as exc:
+            self.get_logger().warn(f"standing_edge_distance {edge!r} not used: {exc}")
+            return
+        if changed and self._sent_end is not None and not self._region.contains(*self._sent_end, tol=0.005):
+            self.get_logger().info(f"standing surface's edge measured {edge:.3f} m ahead: the path is shortened")
+            self._feed(PathBoundChanged(self._now()))
+
+    def _build_path(self, cmd) -> Path:
+        x, y, yaw, frame = self._pose()
+        if isinstance(cmd, SendApproach):
+            # straight along the heading: the approach the foothold's reach was computed for
+            n = max(2, int(math.ceil(cmd.distance / self.params.coverage__step)) + 1)
+            t = [cmd.distance * i / (n - 1) for i in range(n)]
+            pts = [(x + ti * math.cos(yaw), y + ti * math.sin(yaw), yaw) for ti in t]
         else:
-            self._path_index, pts = remaining_path(self._path, x, y, self._path_index)
+            spec = self.params.coverage()
+            if cmd.restart or self._path is None or self._region is None:
+                self._region = SurfaceRegion(spec, x, y, yaw)
+                self._path = surface_lanes(self._region, spec, x, y, yaw)
+                self._path_index = 0
+                pts = self._path
+            else:
+                self._path_index, pts = remaining_path(self._path, x, y, self._path_index)
+            pts = bound_path(pts, self._region)
+            self._sent_end = (float(pts[-1][0]), float(pts[-1][1])) if len(pts) else None
         msg = Path()
         msg.header.frame_id = frame
         msg.header.stamp = self.get_clock().now().to_msg()
@@ -349,7 +440,7 @@ class SwitchingControllerNode(Node):
             msg.poses.append(ps)
         return msg
 
-    def _send_path(self, cmd: SendPath, now: float, deadline: float) -> None:
+    def _send_path(self, cmd: SendPath | SendApproach, now: float, deadline: float) -> None:
         if not self.path_client.server_is_ready():
             if now < deadline:
                 self._pending.append((deadline, cmd))
@@ -358,14 +449,20 @@ class SwitchingControllerNode(Node):
             return
         goal = TrackPath.Goal()
         try:
-            goal.path = self._build_path(cmd.restart)
-        except PathError as exc:
-            self.get_logger().error(f"cannot build the coverage path: {exc}")
+            goal.path = self._build_path(cmd)
+        except CoverageError as exc:
+            self.get_logger().error(f"cannot build the path: {exc}")
             self._feed(PathFinished(now, cmd.token, False, f"no path: {exc}"))
             return
-        goal.speed = float(self.params.speed)
-        self.get_logger().info(f"track_path goal {cmd.token}: {len(goal.path.poses)} points "
-                               f"({'new coverage' if cmd.restart else 'rest of the path'})")
+        if len(goal.path.poses) < 2:
+            # already at the end of the (bounded) path: nothing to drive
+            self._feed(PathFinished(now, cmd.token, True, "at the end of the path bounded by the measured edge"))
+            return
+        approach = isinstance(cmd, SendApproach)
+        goal.speed = float(self.params.approach__speed if approach else self.params.speed)
+        what = (f"approach {cmd.distance:.3f} m" if approach else
+                ("new coverage" if cmd.restart else "rest of the path"))
+        self.get_logger().info(f"track_path goal {cmd.token}: {len(goal.path.poses)} points ({what})")
         fut = self.path_client.send_goal_async(goal)
         fut.add_done_callback(lambda f: self._on_accepted(f, cmd.token, PathFinished, "track_path"))
 

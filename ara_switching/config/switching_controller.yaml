@@ -17,10 +17,23 @@ switching_controller:
     foot_width_m: 0.24           # [m]   the clearance perception measured (yaw <= clearance / half diagonal)
     magnet_timeout_service_s: 5.0  # [s] timeout_s of each set_magnet_mode request
     server_wait_s: 2.0           # [s] a goal waits this long for its action server, then fails
-    # --- mobile transformation: the coverage path
+    # --- mobile transformation: the coverage lanes (ara_mobile.coverage), each ending short of every
+    #     edge of the standing surface perception measures (standing_edge_distance)
     speed: 0.05                  # [m/s] cruise speed sent with track_path
     coverage:
-      length: 1.0                # [m] along the start heading
-      width: 0.5                 # [m] to the left (0 = a single lane)
+      length: 3.0                # [m] longest lane along the start heading (the prior extent of the steel)
+      width: 0.0                 # [m] lanes to the left (0 = a single lane: the sides are not measured)
       lane_spacing: 0.25         # [m]
       step: 0.05                 # [m] between path points
+    # --- the approach step: a foothold the arm reaches only after a straight drive (approach_distance)
+    approach:
+      speed: 0.02                # [m/s]
+      tolerance_m: 0.01          # [m] approach_distance up to this counts as reachable now
+      front_wheel_offset_m: 0.17 # [m] front wheel contacts ahead of base_link
+      edge_margin_m: 0.01        # [m] the front wheels stop at least this short of a measured edge
+      max_distance_m: 1.0        # [m] a longer approach -> HOLD
+      max_count: 2               # approaches in a row (each followed by a fresh ASSESS) before HOLD
+      debounce: 2                # bad assessments in a row while approaching -> HOLD
+      stall_s: 4.0               # [s] no odometry progress while approaching -> HOLD
+      overrun_m: 0.03            # [m] driven beyond the approach distance -> HOLD
+      creep_min_m: 0.03          # [m] a HOLD verdict with more room than this to the edge keeps driving

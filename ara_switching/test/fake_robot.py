@@ -7,6 +7,7 @@ content the test sets. Everything crosses DDS to the switching_controller in its
 
 from __future__ import annotations
 
+import math
 import threading
 import time
 
@@ -42,6 +43,10 @@ class FakeRobot:
         self.jump_cancelled = threading.Event()
         self.jump_success = True
         self.jump_delay_s = 0.2
+        self.approach_distance = 0.0  # [m] what the assessments carry
+        self.standing_edge = math.nan  # [m]
+        self.odom_x = 0.0  # [m] the base's position along odom x (heading +x)
+        self.drive_paths = False  # True: a path goal moves odom_x to its end at 0.2 m/s, then succeeds
         self.pub_assess = node.create_publisher(SurfaceAssessment, p + "surface_assessment", 10)
         self.pub_magnet = node.create_publisher(MagnetState, p + "magnet_state", 10)
         self.pub_odom = node.create_publisher(Odometry, p + "odom", 10)
@@ -88,6 +93,7 @@ class FakeRobot:
             odom.header.stamp = stamp
             odom.header.frame_id = "odom"
             odom.pose.pose.orientation.w = 1.0
+            odom.pose.pose.position.x = self.odom_x
             self.pub_odom.publish(odom)
         if mode is not None:
             a = SurfaceAssessment()
@@ -100,6 +106,8 @@ class FakeRobot:
             a.foot_pose.position.z = -0.07
             a.foot_pose.orientation.w = 1.0
             a.reason = "fake"
+            a.approach_distance = self.approach_distance
+            a.standing_edge_distance = self.standing_edge
             self.pub_assess.publish(a)
 
     # -- servers -----------------------------------------------------------------------------
@@ -120,7 +128,12 @@ class FakeRobot:
     def _exec_path(self, goal_handle):
         self.path_goals.append(goal_handle.request)
         result = TrackPath.Result()
+        end_x = goal_handle.request.path.poses[-1].pose.position.x if goal_handle.request.path.poses else 0.0
         while True:
+            if self.drive_paths:
+                self.odom_x = min(end_x, self.odom_x + 0.2 * 0.02)
+                if self.odom_x >= end_x - 1e-9:
+                    self.path_outcome.set()
             if goal_handle.is_cancel_requested:
                 self.path_cancelled.set()
                 goal_handle.canceled()

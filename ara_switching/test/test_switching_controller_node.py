@@ -129,3 +129,62 @@ def test_failed_jump_fault_and_parameters(ros, launch_node, robot):
     assert not set_param("tick_rate_hz", ParameterType.PARAMETER_DOUBLE, double_value=5.0).successful
     assert not set_param("debounce", ParameterType.PARAMETER_INTEGER, integer_value=0).successful
     assert set_param("debounce", ParameterType.PARAMETER_INTEGER, integer_value=2).successful
+
+
+APPROACH = {**FAST, "approach.stall_s": 1.5}
+
+
+def test_approach_drives_straight_then_assesses_afresh_and_jumps(ros, launch_node, robot):
+    launch_node("switching_controller", params_file=CONFIG, params=APPROACH)
+    start(ros, robot)
+    robot.odom_x = 0.2
+    robot.approach_distance, robot.standing_edge = 0.12, 0.5  # room 0.5 - 0.17 - 0.01 = 0.32 m
+    robot.assessment_mode = SurfaceAssessment.INCHWORM
+    mode = robot.wait_state("APPROACH")
+    assert "approaching 0.120 m" in mode.reason
+    wait_until(lambda: len(robot.path_goals) >= 2, 10, message="no approach goal")
+    goal = robot.path_goals[-1]
+    xs = [p.pose.position.x for p in goal.path.poses]
+    ys = [p.pose.position.y for p in goal.path.poses]
+    assert xs[0] == pytest.approx(0.2, abs=1e-6) and xs[-1] == pytest.approx(0.32, abs=1e-6)
+    assert max(abs(y) for y in ys) < 1e-9  # straight along the heading
+    assert goal.speed == pytest.approx(0.02)
+    robot.drive_paths = True
+    wait_until(lambda: robot.odom_x > 0.25, 10, message="the fake never drove")
+    robot.approach_distance = 0.0  # from where it stopped, the foothold is in reach
+    done = robot.modes.wait_for(1, lambda m: m.state_name == "ASSESS" and m.event.startswith("approach"), 10)[-1]
+    assert done.event in ("approach_done", "approach_reached")
+    robot.wait_state("INCHWORM", timeout=10)
+    wait_until(lambda: robot.jump_goals, 10, message="no jump after the approach")
+    assert robot.odom_x <= 0.32 + 1e-6  # never beyond the approach
+
+
+def test_a_blocked_approach_holds_with_both_feet_held(ros, launch_node, robot):
+    launch_node("switching_controller", params_file=CONFIG, params=APPROACH)
+    start(ros, robot)
+    robot.approach_distance, robot.standing_edge = 0.12, 0.5
+    robot.assessment_mode = SurfaceAssessment.INCHWORM
+    robot.wait_state("APPROACH")
+    # the wheels never move (drive_paths off): no odometry progress
+    hold = robot.wait_state("HOLD", timeout=10)
+    assert hold.event == "approach_stalled" and "no odometry progress" in hold.reason
+    assert robot.path_cancelled.wait(5)
+    wait_until(lambda: [robot.feet[f][0] for f in (0, 1)] == [MagnetState.TOUCHED] * 2, 5,
+               message=f"feet {robot.feet}")
+    assert not robot.jump_goals
+
+
+def test_a_measured_edge_bounds_the_lane_and_a_hold_with_room_keeps_driving(ros, launch_node, robot):
+    launch_node("switching_controller", params_file=CONFIG, params=FAST)
+    start(ros, robot)
+    wait_until(lambda: robot.path_goals, 10, message="no track_path goal")
+    assert robot.path_goals[0].path.poses[-1].pose.position.x == pytest.approx(3.0, abs=1e-6)
+    # no foothold in view yet, the standing surface's edge 0.6 m ahead: drive on, shortened
+    robot.standing_edge = 0.6
+    robot.assessment_mode = SurfaceAssessment.HOLD
+    wait_until(lambda: len(robot.path_goals) >= 2, 10, message="the path was not shortened")
+    end = robot.path_goals[-1].path.poses[-1].pose.position.x
+    assert end == pytest.approx(0.6 - 0.17 - 0.01, abs=1e-3)  # the front wheels stop 1 cm short
+    assert robot.states()[-1] == "MOBILE"
+    robot.path_outcome.set()  # the shortened lane ends at the edge: judged there
+    assert robot.wait_state("ASSESS", timeout=10).event == "path_done"

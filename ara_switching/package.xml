@@ -15,6 +15,7 @@
   <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>action_msgs</exec_depend>
   <exec_depend>ara_mobile</exec_depend>
+  <exec_depend>ara_common</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 

@@ -38,44 +38,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from enum import IntEnum
 from typing import Any, Union
 
-
-class State(IntEnum):
-    """Mission states; the values are those of ``ara_msgs/RobotMode``."""
-
-    IDLE = 0
-    MOBILE = 1
-    ASSESS = 2
-    INCHWORM = 3
-    HOLD = 4
-    DONE = 5
-    APPROACH = 6
+from ara_common.enums import Foot, MagnetMode, MissionState, SurfaceMode
 
 
-class SurfaceMode(IntEnum):
-    """The mode an assessment implies; the values are those of ``ara_msgs/SurfaceAssessment``."""
-
-    MOBILE = 0
-    INCHWORM = 1
-    HOLD = 2
-
-
-class Foot(IntEnum):
-    """``ara_msgs/MagnetState`` FRONT / REAR."""
-
-    FRONT = 0
-    REAR = 1
-
-
-class MagnetMode(IntEnum):
-    """``ara_msgs/MagnetState`` modes."""
-
-    UNTOUCHED = 0
-    TOUCHED = 1
-    MOVING = 2
-    FAULT = 3
+# The mission states (RobotMode), assessment modes, feet and magnet modes are the shared codes of
+# ara_common (values pinned to ara_msgs there); ``State`` is this machine's name for the states.
+State = MissionState
 
 
 ACTIVE_STATES = (State.MOBILE, State.ASSESS, State.INCHWORM, State.APPROACH)

@@ -202,12 +202,14 @@ class Tick:
 
 @dataclass(frozen=True)
 class PathFinished:
-    """The track_path goal ``token`` ended (a rejected or unreachable goal is success=False)."""
+    """The track_path goal ``token`` ended (a rejected or unreachable goal is success=False).
+    ``bounded``: the path was shortened at a measured edge of the standing surface."""
 
     now: float
     token: int
     success: bool
     message: str = ""
+    bounded: bool = False
 
 
 @dataclass(frozen=True)
@@ -800,9 +802,9 @@ class SwitchingMachine:
                                      f"approach blocked: track_path failed: {ev.message or 'no reason given'}", now)
             return self._enter_assess(out, "approach_done", f"approach done ({self._approach_travelled():.3f} m of "
                                       f"{self._approach_distance:.3f} m): assessing afresh", now)
-        if ev.success and not self._mobile_last_drivable:
-            # the path ended short of the standing surface's edge with the surface ahead not
-            # drivable: the end of the lane is where the next surface is judged
+        if ev.success and (ev.bounded or not self._mobile_last_drivable):
+            # the path ended short of the standing surface's measured edge, or with the surface
+            # ahead not drivable: the end of the lane is where the next surface is judged
             return self._enter_assess(out, "path_done", "the path ended at the standing surface's edge: assessing",
                                       now)
         if ev.success:

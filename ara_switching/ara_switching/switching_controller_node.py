@@ -18,6 +18,7 @@ from collections import deque
 from dataclasses import dataclass, fields, replace
 from typing import NamedTuple
 
+import numpy as np
 import rclpy
 from action_msgs.msg import GoalStatus
 from ara_msgs.action import InchwormJump, TrackPath
@@ -218,8 +219,12 @@ class SwitchingControllerNode(Node):
         self._odom: Odometry | None = None
         self._path = None
         self._path_index = 0
-        self._region: SurfaceRegion | None = None  # where base_link may go on the standing surface
+        self._lanes_start: tuple[float, float, float] | None = None  # odom pose the lanes start from
+        # (x, y, yaw, distance) in odom: base_link goes no further than distance ahead of (x, y) along
+        # yaw (the newest measured edge of the standing surface, less the wheels' offset and margin)
+        self._bound: tuple[float, float, float, float] | None = None
         self._sent_end = None  # (x, y) of the end of the coverage goal last sent
+        self._bounded_tokens: set[int] = set()  # path goals shortened by the bound
         # (stamp, x, y, yaw) of recent odometry: an edge is measured from where the cloud was taken
         self._odom_history: deque = deque(maxlen=400)
         self._handles: dict[int, object] = {}  # token -> accepted goal handle
@@ -314,8 +319,8 @@ class SwitchingControllerNode(Node):
             edge = math.nan
         self._feed(Assessment(now, stamp, msg.mode, bool(msg.foot_pose_valid), foothold, msg.reason,
                               approach_distance=float(msg.approach_distance), standing_edge_distance=edge))
-        if math.isfinite(edge) and self.machine.state == State.MOBILE:
-            self._cut_region(edge, stamp)
+        if self.machine.state == State.MOBILE:
+            self._update_bound(int(msg.mode), edge, stamp)
         if self.machine.dropped_stale > stale:
             self.get_logger().warn(f"surface_assessment captured {now - stamp:.2f} s ago: stale, ignored",
                                    throttle_duration_sec=2.0)
@@ -390,24 +395,36 @@ class SwitchingControllerNode(Node):
         _, x, y, yaw = h[i]
         return x, y, yaw
 
-    def _cut_region(self, edge: float, stamp: float) -> None:
-        """A measured edge of the standing surface: base_link may go no further than it less the
-        front wheels' offset and the margin; a running goal that goes further is replaced. The
-        edge is placed from the pose where the cloud was captured (the robot has moved since)."""
-        if self._region is None:
+    def _update_bound(self, mode: int, edge: float, stamp: float) -> None:
+        """While driving: a verdict that is not MOBILE with a measured edge of the standing surface
+        bounds the lane there (base_link stops the front wheels' offset and the margin short of it);
+        a running goal that goes further is replaced. A MOBILE verdict (the surface goes on with room
+        for a foot) lifts the bound: perception's edge is then the end of its view, not of the steel."""
+        if mode == SurfaceAssessment.MOBILE:
+            self._bound = None
+            return
+        if not math.isfinite(edge):
             return
         pose = self._pose_at(stamp)
         if pose is None:
             return  # older than the odometry kept: cannot be placed
-        x, y, yaw = pose
-        try:
-            changed = self._region.cut_ahead(x, y, yaw, edge - self.params.edge_stop())
-        except CoverageError as exc:
-            self.get_logger().warn(f"standing_edge_distance {edge!r} not used: {exc}")
+        self._bound = (*pose, edge - self.params.edge_stop())
+        if self._sent_end is None or self._lanes_start is None:
             return
-        if changed and self._sent_end is not None and not self._region.contains(*self._sent_end, tol=0.005):
+        region = self._region()
+        if not region.contains(*self._sent_end, tol=0.01):
             self.get_logger().info(f"standing surface's edge measured {edge:.3f} m ahead: the path is shortened")
             self._feed(PathBoundChanged(self._now()))
+
+    def _region(self) -> SurfaceRegion:
+        """Where base_link may go: the lanes' box from their start, cut at the newest bound."""
+        region = SurfaceRegion(self.params.coverage(), *self._lanes_start)
+        if self._bound is not None:
+            try:
+                region.cut_ahead(*self._bound)
+            except CoverageError as exc:
+                self.get_logger().warn(f"measured edge {self._bound} not used: {exc}")
+        return region
 
     def _build_path(self, cmd) -> Path:
         x, y, yaw, frame = self._pose()
@@ -418,14 +435,18 @@ class SwitchingControllerNode(Node):
             pts = [(x + ti * math.cos(yaw), y + ti * math.sin(yaw), yaw) for ti in t]
         else:
             spec = self.params.coverage()
-            if cmd.restart or self._path is None or self._region is None:
-                self._region = SurfaceRegion(spec, x, y, yaw)
-                self._path = surface_lanes(self._region, spec, x, y, yaw)
+            if cmd.restart or self._path is None or self._lanes_start is None:
+                self._lanes_start = (x, y, yaw)
+                self._bound = None  # a new surface: nothing measured on it yet
+                self._path = surface_lanes(SurfaceRegion(spec, x, y, yaw), spec, x, y, yaw)
                 self._path_index = 0
                 pts = self._path
             else:
                 self._path_index, pts = remaining_path(self._path, x, y, self._path_index)
-            pts = bound_path(pts, self._region)
+            full = len(pts)
+            pts = bound_path(pts, self._region())
+            if len(pts) < full or (full and not np.allclose(pts[-1][:2], self._path[-1][:2])):
+                self._bounded_tokens.add(cmd.token)
             self._sent_end = (float(pts[-1][0]), float(pts[-1][1])) if len(pts) else None
         msg = Path()
         msg.header.frame_id = frame
@@ -456,7 +477,9 @@ class SwitchingControllerNode(Node):
             return
         if len(goal.path.poses) < 2:
             # already at the end of the (bounded) path: nothing to drive
-            self._feed(PathFinished(now, cmd.token, True, "at the end of the path bounded by the measured edge"))
+            self._bounded_tokens.discard(cmd.token)
+            self._feed(PathFinished(now, cmd.token, True, "at the end of the path bounded by the measured edge",
+                                    bounded=True))
             return
         approach = isinstance(cmd, SendApproach)
         goal.speed = float(self.params.approach__speed if approach else self.params.speed)
@@ -540,6 +563,11 @@ class SwitchingControllerNode(Node):
         names = {GoalStatus.STATUS_SUCCEEDED: "succeeded", GoalStatus.STATUS_ABORTED: "aborted",
                  GoalStatus.STATUS_CANCELED: "cancelled"}
         message = f"{names.get(status, f'status {status}')}: {res.result.message}"
+        if event_type is PathFinished:
+            bounded = token in self._bounded_tokens
+            self._bounded_tokens.discard(token)
+            self._feed(PathFinished(now, token, ok, message, bounded=bounded))
+            return
         self._feed(event_type(now, token, ok, message))
 
     def _set_magnets(self, cmd: SetMagnets, i: int, now: float) -> None:

@@ -867,3 +867,12 @@ def test_approach_config_and_event_errors():
             m.handle(Assessment(t1, t1, SurfaceMode.INCHWORM, True, POSE, **bad))
     with pytest.raises(EventError):
         m.handle(OdomUpdate(t1, math.inf, 0.0))
+
+
+def test_a_bounded_path_ending_is_judged_not_done():
+    m = machine_in(State.MOBILE)
+    m.handle(PathFinished(t1, m.active_path_token, True, "finished", bounded=True))
+    assert m.state == State.ASSESS and m.history[-1].event == "path_done"
+    m = machine_in(State.MOBILE)
+    m.handle(PathFinished(t1, m.active_path_token, True, "finished"))
+    assert m.state == State.DONE

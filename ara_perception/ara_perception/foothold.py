@@ -21,6 +21,7 @@ over gaps).  This search works on what was measured:
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
 
@@ -42,6 +43,9 @@ class Raster:
     origin: np.ndarray       # (2,) uv of cell (0, 0) centre
     cell: float
     edt: np.ndarray = field(repr=False, default=None)  # [m] distance to nearest empty centre
+    measured: np.ndarray | None = field(repr=False, default=None)  # cells holding points
+    bridged: np.ndarray | None = field(repr=False, default=None)   # filled dropouts / gaps
+    foreign: np.ndarray | None = field(repr=False, default=None)   # other surfaces' cells
     _tree: cKDTree | None = field(repr=False, default=None)
 
     def empty_tree(self) -> cKDTree:
@@ -75,14 +79,20 @@ class Foothold:
     candidates: list[tuple[np.ndarray, float, float]] = field(default_factory=list)
 
 
-def rasterize(uv: np.ndarray, cell: float, fill_cells: int = 2) -> Raster:
+def rasterize(uv: np.ndarray, cell: float, fill_cells: int = 2, max_gap: float = 0.0,
+              foreign_uv: np.ndarray | None = None) -> Raster:
     """Occupancy raster of plane points (k, 2) with a border of empty cells.
 
-    Sensor dropouts leave isolated empty cells inside the surface; empty 8-connected
-    components of at most ``fill_cells`` cells are filled.  A morphological closing would
-    also do that but bridges real gaps narrower than its diameter (a 1.5 cm slot between two
-    plates with a 3 x 3 closing); a component this small is at most ~2 cells across, so any
-    point of it is within one cell of measured surface.
+    Sensor dropouts leave empty cells inside the surface; two rules fill them:
+
+    * empty 8-connected specks of at most ``fill_cells`` cells are filled (such a speck is
+      at most ~2 cells across, so any point of it is within one cell of measured surface);
+    * ``max_gap > 0``: gaps are bridged (:func:`bridge_gaps`): an empty cell on a straight
+      run (rows, columns, both diagonals) between two measured cells whose measured points
+      are less than ``max_gap`` apart along the run.
+
+    ``foreign_uv``: plane coordinates of points that are NOT on this plane (clutter above it,
+    a surface seen through a hole below it): their cells are something else, never bridged.
     """
     uv = np.asarray(uv, dtype=np.float64)
     if uv.ndim != 2 or uv.shape[1] != 2 or uv.shape[0] == 0:
@@ -100,16 +110,148 @@ def rasterize(uv: np.ndarray, cell: float, fill_cells: int = 2) -> Raster:
     if w * h > 4e7:
         raise FootholdError(f'raster of {h} x {w} cells too large (cell {cell} m)')
     occ = np.zeros((h, w), dtype=bool)
-    occ[cv, cu] = True
-    if fill_cells > 0:
-        lab, _ = ndimage.label(~occ, structure=np.ones((3, 3), dtype=bool))
+    flat = cv * w + cu
+    occ.ravel()[flat] = True
+    measured = occ.copy()
+    foreign = np.zeros((h, w), dtype=bool)
+    if foreign_uv is not None and len(foreign_uv):
+        f = np.asarray(foreign_uv, dtype=np.float64)
+        fu = np.floor((f[:, 0] - lo[0]) * (1.0 / cell) + 0.5)
+        fv = np.floor((f[:, 1] - lo[1]) * (1.0 / cell) + 0.5)
+        ok = (fu >= 0) & (fu < w) & (fv >= 0) & (fv < h)
+        foreign.ravel()[fv[ok].astype(np.int64) * w + fu[ok].astype(np.int64)] = True
+        foreign &= ~occ
+    bridged = np.zeros((h, w), dtype=bool)
+    if fill_cells > 0 or max_gap > 0:
+        lab, _ = ndimage.label(~occ & ~foreign, structure=np.ones((3, 3), dtype=bool))
         sizes = np.bincount(lab.ravel())
-        small = sizes <= fill_cells
-        small[0] = False
-        small[lab[0, 0]] = False   # the outside (the padded border is always empty)
-        occ |= small[lab]
+        if fill_cells > 0:
+            small = sizes <= fill_cells
+            small[0] = False
+            small[lab[0, 0]] = False   # the outside (the padded border is always empty)
+            bridged |= small[lab]
+        if max_gap > 0:
+            bridged |= bridge_gaps(occ, foreign, lab, uv, flat, cell, max_gap)
+        occ = occ | bridged
     edt = ndimage.distance_transform_edt(occ) * cell
-    return Raster(occ, lo, cell, edt)
+    return Raster(occ, lo, cell, edt, measured=measured, bridged=bridged, foreign=foreign)
+
+
+_SQ = math.sqrt(0.5)
+# run directions (d_row, d_col), the unit vector in (u, v) their widths are measured along,
+# and the offset to the neighbouring parallel run (across the direction)
+_DIRECTIONS = (((0, 1), (1.0, 0.0), (1, 0)), ((1, 0), (0.0, 1.0), (0, 1)),
+               ((1, 1), (_SQ, _SQ), (1, -1)), ((1, -1), (-_SQ, _SQ), (1, 1)))
+
+
+@functools.lru_cache(maxsize=32)
+def _lines(h: int, w: int, d: tuple[int, int]) -> np.ndarray:
+    """Flat cell indices of every straight line of direction ``d`` across an (h, w) raster,
+    one line per row of the result, in order along ``d``; ``-1`` pads."""
+    idx = np.arange(h * w).reshape(h, w)
+    if d == (0, 1):
+        out = idx
+    elif d == (1, 0):
+        out = np.ascontiguousarray(idx.T)
+    else:
+        rr, cc = np.mgrid[0:h, 0:w]
+        out = np.full((h + w - 1, h), -1, dtype=np.int64)
+        out[cc - rr + (h - 1) if d == (1, 1) else rr + cc, rr] = idx
+    out.setflags(write=False)   # cached: shared between calls
+    return out
+
+
+def bridge_gaps(occ: np.ndarray, foreign: np.ndarray, lab: np.ndarray, uv: np.ndarray,
+                flat: np.ndarray, cell: float, max_gap: float) -> np.ndarray:
+    """Empty cells that lie inside a gap narrower than ``max_gap`` (returns an (H, W) mask).
+
+    A gap is bridged along a straight run of empty cells (rows, columns, both diagonals)
+    that is bounded at both ends by measured cells of this plane (never by a foreign cell
+    or the outside), when the measured *points* of those two end cells are less than
+    ``max_gap`` apart along the run.  A width measured on points is never less than the
+    true width there: a straight slot of width >= ``max_gap`` is never bridged, whatever
+    the raster's phase or its angle (a stripe oblique to all four directions reads up to
+    8 % wider, so is bridged from ``max_gap / 1.08``).  An end cell holds few points, so a
+    run also takes the width of the parallel runs up to two cells away across it when they
+    have the same length (+-1 cell): the sides of one gap are seen by several cells' points.
+    What then remains of a bridged gap (enclosed empty cells, each next to surface) is
+    filled.  Past the outer boundary
+    a run has measured surface on one side only and stays empty.  Enclosed empty regions
+    (holes) whose inscribed circle, measured between cell centres, is at least
+    ``max_gap - cell`` across stay empty as a whole: a hole's rim would otherwise be
+    bridged along its short chords.
+    """
+    h, w = occ.shape
+    # the points of measured cells next to an empty one: their extent along each direction
+    ring = occ & ndimage.binary_dilation(~occ, structure=np.ones((3, 3), dtype=bool))
+    sel = np.flatnonzero(ring.ravel()[flat])
+    pc = flat[sel]
+    pu, pv = np.take(uv[:, 0], sel), np.take(uv[:, 1], sel)
+    empty = ~occ & ~foreign
+    out = np.zeros(h * w, dtype=bool)
+    occ_ext = np.append(occ.ravel(), False)          # index -1: outside the raster
+    stop_ext = np.append((occ | foreign).ravel(), True)
+    empty_ext = np.append(empty.ravel(), False)
+    for d, (eu, ev), (ar, ac) in _DIRECTIONS:
+        proj = pu * eu + pv * ev
+        pmax = np.full(h * w + 1, -np.inf)
+        pmin = np.full(h * w + 1, np.inf)
+        np.maximum.at(pmax, pc, proj)
+        np.minimum.at(pmin, pc, proj)
+        lines = _lines(h, w, d)
+        n = lines.shape[1]
+        pos = np.arange(n)
+        stop = stop_ext[lines]
+        prev = np.maximum.accumulate(np.where(stop, pos, -1), axis=1)
+        nxt = np.minimum.accumulate(np.where(stop, pos, n)[:, ::-1], axis=1)[:, ::-1]
+        cand = empty_ext[lines] & (prev >= 0) & (nxt < n)
+        li, pi = np.nonzero(cand)
+        a = lines[li, prev[li, pi]]
+        b = lines[li, nxt[li, pi]]
+        ok = occ_ext[a] & occ_ext[b]
+        cells = lines[li[ok], pi[ok]]
+        width = np.full(h * w + 1, np.inf)      # index -1: outside the raster
+        width[cells] = pmin[b[ok]] - pmax[a[ok]]
+        runlen = np.full(h * w + 1, -10, dtype=np.int64)
+        runlen[cells] = (nxt - prev)[li[ok], pi[ok]]
+        best = width[cells]
+        rc, cc = np.divmod(cells, w)
+        for k in (1, -1, 2, -2):   # the parallel runs across, by flat index
+            r2, c2 = rc + k * ar, cc + k * ac
+            nb = np.where((r2 >= 0) & (r2 < h) & (c2 >= 0) & (c2 < w), r2 * w + c2, -1)
+            same = np.abs(runlen[nb] - runlen[cells]) <= 1
+            np.minimum(best, np.where(same, width[nb], np.inf), out=best)
+        out[cells[best < max_gap]] = True
+    out = out.reshape(h, w)
+    # holes: enclosed empty components with a wide inscribed circle stay whole (only a
+    # component of several cells can be one: the distance field is computed for those)
+    sizes = np.bincount(lab.ravel())
+    enclosed = sizes >= max(3, int((max_gap - cell) ** 2 / (2 * cell * cell)))
+    enclosed[0] = False
+    enclosed[np.concatenate([lab[0], lab[-1], lab[:, 0], lab[:, -1]])] = False
+    if enclosed.any():
+        d_occ = ndimage.distance_transform_edt(~occ) * cell
+        widest = np.zeros(sizes.size)
+        np.maximum.at(widest, lab.ravel(), d_occ.ravel())
+        hole = enclosed & (2 * widest >= max_gap - cell)
+        out &= ~hole[lab]
+    out &= empty
+    # remnants: enclosed empty components, away from foreign cells, every cell of which
+    # touches surface (measured or bridged), e.g. a gap cell whose runs all read a hair
+    # over max_gap between bridged neighbours along the gap
+    if max_gap >= 2 * cell:
+        surf = occ | out
+        rest = empty & ~out
+        lab2, n2 = ndimage.label(rest, structure=np.ones((3, 3), dtype=bool))
+        if n2:
+            eight = np.ones((3, 3), dtype=bool)
+            bad = np.zeros(n2 + 1, dtype=bool)
+            bad[lab2[~ndimage.binary_dilation(surf, structure=eight)]] = True  # no surface near
+            bad[lab2[ndimage.binary_dilation(foreign, structure=eight)]] = True
+            bad[np.concatenate([lab2[0], lab2[-1], lab2[:, 0], lab2[:, -1]])] = True
+            bad[0] = True
+            out |= ~bad[lab2]
+    return out
 
 
 def _rotated(edt: np.ndarray, theta: float) -> tuple[np.ndarray, dict]:
@@ -237,7 +379,8 @@ def _refine(r: Raster, center_uv: np.ndarray, theta: float, length: float, width
 def find_foothold(uv: np.ndarray, length: float, width: float, cell: float = 0.005,
                   yaw_step_deg: float = 15.0, min_clearance: float = 0.0,
                   fill_cells: int = 2, max_verify: int = 8,
-                  raster: Raster | None = None) -> tuple[Foothold | None, Raster]:
+                  raster: Raster | None = None, max_gap: float = 0.0,
+                  foreign_uv: np.ndarray | None = None) -> tuple[Foothold | None, Raster]:
     """Largest-clearance placement of a ``length`` x ``width`` foot on measured surface.
 
     Args:
@@ -246,6 +389,10 @@ def find_foothold(uv: np.ndarray, length: float, width: float, cell: float = 0.0
         cell: raster cell [m]; yaw_step_deg: yaw search step; min_clearance: required
             conservative clearance [m]; fill_cells: largest dropout speck filled [cells];
             max_verify: candidates (best yaws) refined and verified at most.
+        raster: a raster of ``uv`` made before (``uv`` is then not used).
+        max_gap: [m] unmeasured gaps narrower than this, measured on both sides, are
+            bridged (:func:`bridge_gaps`); 0 = never.
+        foreign_uv: ``(j, 2)`` plane coordinates of points off this plane (never bridged).
 
     Returns:
         ``(foothold or None, raster)``; the foothold has the largest verified clearance
@@ -254,7 +401,7 @@ def find_foothold(uv: np.ndarray, length: float, width: float, cell: float = 0.0
     if not (length > 0 and width > 0 and cell > 0 and yaw_step_deg > 0):
         raise FootholdError(f'bad sizes: length {length}, width {width}, cell {cell}, '
                             f'yaw step {yaw_step_deg}')
-    r = raster if raster is not None else rasterize(uv, cell, fill_cells)
+    r = raster if raster is not None else rasterize(uv, cell, fill_cells, max_gap, foreign_uv)
     # a rectangle holds its inscribed circle: no position can fit if the EDT never reaches
     # half the shorter side (cheap early exit for small planes)
     if r.edt.max() < min(length, width) / 2:

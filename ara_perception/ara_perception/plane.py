@@ -1,4 +1,10 @@
-"""Plane availability (S_pa): pass-through box, voxel downsample, RANSAC planes (Open3D).
+"""Plane availability (S_pa): pass-through box, voxel downsample, RANSAC planes.
+
+Two plane extractors: :func:`extract_planes_sampled` (default) runs RANSAC on a fixed-size
+subsample of the full-resolution points and selects each plane's inliers among all points
+with one vectorised test (no voxel grid: the foothold raster is already a 2-D grid);
+:func:`extract_planes` runs Open3D's RANSAC on all (voxel-downsampled) points, the previous
+pipeline, kept as the baseline (``ransac.sample_points: 0``).
 
 The lab code refitted the same plane in its multi-plane loop and averaged per-point normals
 (NaN for isolated points).  Here each plane's inliers are removed before the next RANSAC run,
@@ -25,18 +31,21 @@ class Plane:
     normal: np.ndarray      # (3,) unit, pointing towards the sensor
     centroid: np.ndarray    # (3,)
     offset: float           # d of n.p + d = 0
-    points: np.ndarray      # (k, 3) inlier points
+    points: np.ndarray      # (k, 3) inlier points (a subsample of them: see ``count``)
     u: np.ndarray           # (3,) in-plane axis
     v: np.ndarray           # (3,) in-plane axis, v = n x u
+    count: int = -1         # inliers at full resolution (-1: ``points`` are all of them)
+    index: np.ndarray | None = None  # indices of the full-resolution inliers in the input
 
     @property
     def inlier_count(self) -> int:
-        return int(self.points.shape[0])
+        return int(self.points.shape[0]) if self.count < 0 else int(self.count)
 
     def to_plane_coords(self, pts: np.ndarray) -> np.ndarray:
         """2-D coordinates ``(k, 2)`` of points in the plane frame (origin at the centroid)."""
-        d = np.asarray(pts) - self.centroid
-        return np.stack([d @ self.u, d @ self.v], axis=1)
+        # one (N, 3) x (3, 2) product; no (N, 3) temporary
+        axes = np.stack([self.u, self.v], axis=1)
+        return np.asarray(pts, dtype=np.float64) @ axes - self.centroid @ axes
 
     def from_plane_coords(self, uv: np.ndarray) -> np.ndarray:
         """3-D points on the plane from plane coordinates ``(k, 2)``."""
@@ -160,4 +169,88 @@ def extract_planes(points: np.ndarray, distance_threshold: float, iterations: in
         mask = np.ones(rest.shape[0], dtype=bool)
         mask[idx] = False
         rest = np.take(rest, np.flatnonzero(mask), axis=0)
+    return planes
+
+
+def _fit_lsq(pts: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
+    """``(unit normal, centroid, second-smallest / largest eigenvalue)`` of points (PCA)."""
+    c = np.ones(pts.shape[0]) @ pts / pts.shape[0]
+    d = pts - c
+    w, vecs = np.linalg.eigh(d.T @ d)
+    return vecs[:, 0], c, float(w[1] / max(w[2], 1e-300))
+
+
+def extract_planes_sampled(points: np.ndarray, distance_threshold: float, iterations: int,
+                           seed: int, max_planes: int = 4, min_remaining_ratio: float = 0.3,
+                           min_inliers: int = 100, sample_points: int = 4096) -> list[Plane]:
+    """Planes in turn, largest first: RANSAC on a fixed-size subsample, inliers at full res.
+
+    The subsample is every k-th point (``sample_points`` of them); ``iterations`` random
+    triples (seeded numpy generator: bit-reproducible) are scored against all of it in one
+    vectorised product; the best model is refined by two least-squares refits on its
+    subsample inliers.  Then one vectorised test selects the plane's inliers among all
+    ``points`` (``Plane.index``, ``Plane.count``; ``Plane.points`` holds the subsample
+    inliers).  Each plane's inliers are removed before the next, which is extracted while
+    more than ``min_remaining_ratio`` of the subsample remains, up to ``max_planes``.
+    Planes with fewer than ``min_inliers`` full-resolution inliers are not returned.
+    """
+    pts = np.asarray(points, dtype=np.float64)
+    n_all = pts.shape[0]
+    if n_all < 3:
+        raise PlaneError(f'a plane needs 3 points, got {n_all}')
+    step = max(1, n_all // max(int(sample_points), 3))
+    sample = np.ascontiguousarray(pts[::step])
+    n0 = sample.shape[0]
+    rng = np.random.default_rng(int(seed))
+    free = np.ones(n_all, dtype=bool)     # full-resolution points not yet on a plane
+    planes: list[Plane] = []
+    rest = sample
+    while len(planes) < max_planes and rest.shape[0] >= 3:
+        if planes and rest.shape[0] <= min_remaining_ratio * n0:
+            break
+        m = rest.shape[0]
+        tri = rng.integers(0, m, size=(int(iterations), 3))
+        a, b, c = rest[tri[:, 0]], rest[tri[:, 1]], rest[tri[:, 2]]
+        nrm = np.cross(b - a, c - a)
+        ln = np.sqrt(np.einsum('ij,ij->i', nrm, nrm))
+        good = ln > 1e-12
+        if not good.any():
+            break
+        nrm = nrm[good] / ln[good, None]
+        off = -np.einsum('ij,ij->i', nrm, a[good])
+        score = np.count_nonzero(np.abs(rest @ nrm.T + off) <= distance_threshold, axis=0)
+        best = int(np.argmax(score))
+        n, d0 = nrm[best], off[best]
+        sel = np.flatnonzero(np.abs(rest @ n + d0) <= distance_threshold)
+        ok = sel.size >= 3
+        for _ in range(2):   # least-squares refinement on the subsample inliers
+            if not ok:
+                break
+            n_new, cen, ratio = _fit_lsq(rest[sel])
+            if ratio <= 1e-12:
+                ok = False
+                break
+            n, d0 = n_new, float(-n_new @ cen)
+            s2 = np.flatnonzero(np.abs(rest @ n + d0) <= distance_threshold)
+            if s2.size < 3:
+                break
+            sel = s2
+        if not ok:
+            break
+        try:
+            plane = fit_plane(rest[sel])
+        except PlaneError:
+            break
+        near = np.abs(pts @ plane.normal + plane.offset) <= distance_threshold
+        near &= free
+        idx = np.flatnonzero(near)
+        keep = np.ones(m, dtype=bool)
+        keep[sel] = False
+        rest = rest[keep]
+        if idx.size < max(3, min_inliers):
+            break
+        free[idx] = False
+        plane.count = int(idx.size)
+        plane.index = idx
+        planes.append(plane)
     return planes

@@ -41,6 +41,7 @@ from dataclasses import dataclass, field
 
 import cv2
 import numpy as np
+from ara_common.transforms import make_transform, yaw_matrix
 
 
 class MarkerLocalizationError(ValueError):
@@ -89,51 +90,13 @@ class CameraIntrinsics:
         return CameraIntrinsics(K=K, D=D if D.size else np.zeros(5), width=int(width), height=int(height))
 
 
-def pose_matrix(R: np.ndarray, t) -> np.ndarray:
-    """4x4 homogeneous transform from a rotation matrix and a translation."""
-    T = np.eye(4)
-    T[:3, :3] = R
-    T[:3, 3] = np.asarray(t, dtype=float).reshape(3)
-    return T
-
-
-def quat_to_matrix(q) -> np.ndarray:
-    """Rotation matrix of a quaternion (x, y, z, w); normalised, zero norm refused."""
-    x, y, z, w = (float(v) for v in q)
-    n = math.sqrt(x * x + y * y + z * z + w * w)
-    if not (n > 1e-9 and math.isfinite(n)):
-        raise MarkerLocalizationError(f"invalid quaternion {q}")
-    x, y, z, w = x / n, y / n, z / n, w / n
-    return np.array([
-        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
-    ])
-
-
-def matrix_to_quat(R: np.ndarray) -> tuple[float, float, float, float]:
-    """Quaternion (x, y, z, w) of a rotation matrix."""
-    m = R
-    tr = m[0, 0] + m[1, 1] + m[2, 2]
-    if tr > 0:
-        s = math.sqrt(tr + 1.0) * 2
-        w, x, y, z = 0.25 * s, (m[2, 1] - m[1, 2]) / s, (m[0, 2] - m[2, 0]) / s, (m[1, 0] - m[0, 1]) / s
-    elif m[0, 0] > m[1, 1] and m[0, 0] > m[2, 2]:
-        s = math.sqrt(1.0 + m[0, 0] - m[1, 1] - m[2, 2]) * 2
-        w, x, y, z = (m[2, 1] - m[1, 2]) / s, 0.25 * s, (m[0, 1] + m[1, 0]) / s, (m[0, 2] + m[2, 0]) / s
-    elif m[1, 1] > m[2, 2]:
-        s = math.sqrt(1.0 + m[1, 1] - m[0, 0] - m[2, 2]) * 2
-        w, x, y, z = (m[0, 2] - m[2, 0]) / s, (m[0, 1] + m[1, 0]) / s, 0.25 * s, (m[1, 2] + m[2, 1]) / s
-    else:
-        s = math.sqrt(1.0 + m[2, 2] - m[0, 0] - m[1, 1]) * 2
-        w, x, y, z = (m[1, 0] - m[0, 1]) / s, (m[0, 2] + m[2, 0]) / s, (m[1, 2] + m[2, 1]) / s, 0.25 * s
-    return float(x), float(y), float(z), float(w)
+# 4x4 transform of (R, t); quaternions are (x, y, z, w) under ara_common's one validation rule.
+pose_matrix = make_transform
 
 
 def marker_on_surface(x: float, y: float, yaw: float = 0.0, z: float = 0.0) -> np.ndarray:
     """Pose of a marker lying flat on the surface (its normal along odom z), centre (x, y, z), rotated by yaw."""
-    c, s = math.cos(yaw), math.sin(yaw)
-    return pose_matrix(np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]), (x, y, z))
+    return pose_matrix(yaw_matrix(yaw), (x, y, z))
 
 
 def marker_corners_local(length: float) -> np.ndarray:

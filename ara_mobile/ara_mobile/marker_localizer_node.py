@@ -15,9 +15,10 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-import rclpy
+from ara_common.params import ParamError, Spec
+from ara_common.ros_node import declare, on_set, run_node
+from ara_common.transforms import TransformError, matrix_to_quat, pose_to_matrix
 from geometry_msgs.msg import PoseStamped
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import CameraInfo, Image
@@ -27,12 +28,8 @@ from ara_mobile.marker_localization import (
     MarkerLocalizationError,
     MarkerLocalizer,
     image_to_gray,
-    matrix_to_quat,
-    pose_matrix,
-    quat_to_matrix,
     supported_encoding,
 )
-from ara_mobile.node_params import Spec, declare, on_set
 
 
 @dataclass
@@ -78,11 +75,17 @@ def build_localizer(p: MarkerLocalizerParams) -> MarkerLocalizer:
     mmap = {}
     for k, mid in enumerate(ids):
         v = poses[7 * k: 7 * k + 7]
-        mmap[int(mid)] = pose_matrix(quat_to_matrix(v[3:7]), v[0:3])
+        try:
+            mmap[int(mid)] = pose_to_matrix(v[0:3], v[3:7])
+        except TransformError as exc:
+            raise MarkerLocalizationError(f"marker_poses of id {mid}: {exc}") from exc
     t, q = list(p.camera_to_base__translation), list(p.camera_to_base__rotation)
     if len(t) != 3 or len(q) != 4:
         raise MarkerLocalizationError(f"camera_to_base needs translation [3] and rotation [4], got {t} and {q}")
-    T = pose_matrix(quat_to_matrix(q), t)
+    try:
+        T = pose_to_matrix(t, q)
+    except TransformError as exc:
+        raise MarkerLocalizationError(f"camera_to_base: {exc}") from exc
     return MarkerLocalizer(mmap, p.marker_length, T, p.dictionary, p.max_reprojection_error_px, p.min_marker_side_px,
                            planar=bool(p.planar), corner_refinement=str(p.corner_refinement))
 
@@ -94,7 +97,7 @@ class MarkerLocalizerNode(Node):
         try:
             self.localizer = build_localizer(self.params)
         except MarkerLocalizationError as exc:
-            raise SystemExit(f"marker_localizer: invalid parameters: {exc}") from exc
+            raise ParamError(f"invalid parameters: {exc}") from exc
         self.add_on_set_parameters_callback(on_set(self, MarkerLocalizerParams, SPECS, self._apply))
         self.camera: CameraIntrinsics | None = None
         self._bad_encodings: set[str] = set()
@@ -153,19 +156,9 @@ class MarkerLocalizerNode(Node):
         self.pub.publish(out)
 
 
-def main(args=None) -> None:
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = MarkerLocalizerNode()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+def main(args=None) -> int:
+    return run_node(MarkerLocalizerNode, args=args, name="marker_localizer")
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(main())

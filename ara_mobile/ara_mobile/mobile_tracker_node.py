@@ -21,17 +21,18 @@ from dataclasses import dataclass
 
 import numpy as np
 import rclpy
+from ara_common.params import ParamError, Spec
+from ara_common.ros_node import declare, on_set, run_node
+from ara_common.transforms import QuaternionError, yaw_from_quaternion
 from ara_msgs.action import TrackPath
 from geometry_msgs.msg import Twist
 from nav_msgs.msg import Odometry
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.callback_groups import ReentrantCallbackGroup
-from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from std_srvs.srv import SetBool
 
-from ara_mobile.node_params import Spec, declare, on_set
 from ara_mobile.paths import Path, PathError
 from ara_mobile.tracker import MixedPidTracker, PidGains, TrackerError, TrackerParams
 
@@ -117,10 +118,6 @@ def tracker_params(p: MobileTrackerParams) -> TrackerParams:
     return tp
 
 
-def yaw_from_quaternion(q) -> float:
-    return math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
-
-
 @dataclass
 class _ActiveGoal:
     handle: object
@@ -143,7 +140,7 @@ class MobileTrackerNode(Node):
         try:
             self._tp = tracker_params(self.params)
         except TrackerError as exc:
-            raise SystemExit(f"mobile_tracker: invalid parameters: {exc}") from exc
+            raise ParamError(f"invalid parameters: {exc}") from exc
         self.add_on_set_parameters_callback(on_set(self, MobileTrackerParams, SPECS, self._apply))
         self._lock = threading.Lock()
         self._goal: _ActiveGoal | None = None
@@ -174,7 +171,11 @@ class MobileTrackerNode(Node):
     # ---- inputs -----------------------------------------------------------------------------
     def _on_odom(self, msg: Odometry) -> None:
         p = msg.pose.pose
-        x, y, yaw = p.position.x, p.position.y, yaw_from_quaternion(p.orientation)
+        try:
+            x, y, yaw = p.position.x, p.position.y, yaw_from_quaternion(p.orientation)
+        except QuaternionError as exc:
+            self.get_logger().warning(f"ignored odometry: {exc}", throttle_duration_sec=2.0)
+            return
         if not all(math.isfinite(v) for v in (x, y, yaw)):
             self.get_logger().warning(f"ignored non-finite odometry ({x}, {y}, {yaw})", throttle_duration_sec=2.0)
             return
@@ -326,23 +327,14 @@ class MobileTrackerNode(Node):
                 g.handle.publish_feedback(fb)
 
 
-def main(args=None) -> None:
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = MobileTrackerNode()
-        executor = MultiThreadedExecutor(num_threads=4)
-        executor.add_node(node)
-        executor.spin()
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            if rclpy.ok():
-                node._stop()  # leave the wheels stopped
-            node.destroy_node()
-        rclpy.try_shutdown()
+def _stop_wheels(node: MobileTrackerNode) -> None:
+    if rclpy.ok():
+        node._stop()  # leave the wheels stopped
+
+
+def main(args=None) -> int:
+    return run_node(MobileTrackerNode, args=args, name="mobile_tracker", num_threads=4, on_stop=_stop_wheels)
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(main())

@@ -9,19 +9,19 @@ Subscribes ``wheel_joint_states`` (sensor_msgs/JointState from the arduino_bridg
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
-import rclpy
+from ara_common.params import ParamError, Spec
+from ara_common.ros_node import declare, on_set, run_node
+from ara_common.stamps import stamp_to_seconds
+from ara_common.transforms import QuaternionError, yaw_from_quaternion, yaw_to_quaternion
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Odometry
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Imu, JointState
 from std_srvs.srv import Trigger
 
-from ara_mobile.node_params import Spec, declare, on_set
 from ara_mobile.odometry import OdometryError, OdometryParams, WheelImuOdometry
 
 
@@ -65,20 +65,16 @@ def _core_params(p: OdometryNodeParams) -> OdometryParams:
     return op
 
 
-def _stamp_s(stamp) -> float:
-    return stamp.sec + stamp.nanosec * 1e-9
-
-
 class OdometryNode(Node):
     def __init__(self) -> None:
         super().__init__("odometry")
         self.params: OdometryNodeParams = declare(self, OdometryNodeParams, SPECS)
         if not self.params.left_joints or not self.params.right_joints:
-            raise SystemExit("odometry: left_joints and right_joints must name at least one joint each")
+            raise ParamError("left_joints and right_joints must name at least one joint each")
         try:
             self.odo = WheelImuOdometry(_core_params(self.params))
         except OdometryError as exc:
-            raise SystemExit(f"odometry: invalid parameters: {exc}") from exc
+            raise ParamError(f"invalid parameters: {exc}") from exc
         self.odo.localized = False
         self.add_on_set_parameters_callback(on_set(self, OdometryNodeParams, SPECS, self._apply))
         sensor = QoSProfile(depth=20, reliability=ReliabilityPolicy.BEST_EFFORT)
@@ -96,7 +92,7 @@ class OdometryNode(Node):
             raise ValueError(str(exc)) from exc
 
     def _now(self, stamp) -> float:
-        t = _stamp_s(stamp)
+        t = stamp_to_seconds(stamp)
         return t if t > 0.0 else self.get_clock().now().nanoseconds * 1e-9
 
     def _on_imu(self, msg: Imu) -> None:
@@ -148,7 +144,7 @@ class OdometryNode(Node):
         if self.odo.gaps > gaps:
             self.get_logger().warning(f"wheel samples {t - last:.2f} s apart: integrated with the encoder heading",
                                       throttle_duration_sec=5.0)
-        self._publish(msg.header.stamp if _stamp_s(msg.header.stamp) > 0 else self.get_clock().now().to_msg())
+        self._publish(msg.header.stamp if stamp_to_seconds(msg.header.stamp) > 0 else self.get_clock().now().to_msg())
 
     def _on_marker(self, msg: PoseStamped) -> None:
         if not self.params.use_markers:
@@ -157,8 +153,11 @@ class OdometryNode(Node):
             self.get_logger().warning(f"marker_pose in frame {msg.header.frame_id!r} ignored (want "
                                       f"{self.params.odom_frame!r})", throttle_duration_sec=5.0)
             return
-        q = msg.pose.orientation
-        yaw = math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
+        try:
+            yaw = yaw_from_quaternion(msg.pose.orientation)
+        except QuaternionError as exc:
+            self.get_logger().warning(f"marker fix ignored: {exc}", throttle_duration_sec=2.0)
+            return
         try:
             res = self.odo.correct(self._now(msg.header.stamp), msg.pose.position.x, msg.pose.position.y, yaw)
         except OdometryError as exc:
@@ -182,8 +181,7 @@ class OdometryNode(Node):
         msg.child_frame_id = self.params.base_frame
         msg.pose.pose.position.x = o.x
         msg.pose.pose.position.y = o.y
-        msg.pose.pose.orientation.z = math.sin(0.5 * o.yaw)
-        msg.pose.pose.orientation.w = math.cos(0.5 * o.yaw)
+        _, _, msg.pose.pose.orientation.z, msg.pose.pose.orientation.w = yaw_to_quaternion(o.yaw)
         cov = [0.0] * 36
         cov[0] = cov[7] = o.var_xy + 1e-6
         cov[14] = cov[21] = cov[28] = 1e6  # z, roll, pitch: not estimated (planar odometry)
@@ -198,19 +196,9 @@ class OdometryNode(Node):
         self.pub.publish(msg)
 
 
-def main(args=None) -> None:
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = OdometryNode()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+def main(args=None) -> int:
+    return run_node(OdometryNode, args=args, name="odometry")
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(main())

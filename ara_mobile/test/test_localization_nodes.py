@@ -11,7 +11,8 @@ from rcl_interfaces.srv import SetParameters
 from sensor_msgs.msg import CameraInfo, Image, Imu, JointState
 
 from ara_harness import wait_until
-from ara_mobile.marker_localization import marker_on_surface, matrix_to_quat
+from ara_common.transforms import matrix_to_quat
+from ara_mobile.marker_localization import marker_on_surface
 from ara_mobile.marker_render import look_at, render_markers
 
 CONFIG = FsPath(__file__).resolve().parents[1] / "config"
@@ -135,7 +136,7 @@ def test_marker_localizer_node_publishes_the_base_pose(ros, launch_node):
         "marker_poses": [0.45, 0.06, 0.0, 0.0, 0.0, math.sin(0.15), math.cos(0.15),
                          0.45, -0.08, 0.0, 0.0, 0.0, math.sin(-0.1), math.cos(-0.1)],
         "camera_to_base.translation": [0.05, 0.0, 0.25],
-        "camera_to_base.rotation": list(q),
+        "camera_to_base.rotation": q.tolist(),
     }
     node = launch_node("marker_localizer", namespace=ns, params_file=CONFIG / "marker_localizer.yaml", params=params)
     info_pub = ros.publisher(CameraInfo, f"{ns}/camera_info")

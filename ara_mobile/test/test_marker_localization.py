@@ -5,6 +5,7 @@ import math
 import numpy as np
 import pytest
 
+from ara_common.transforms import matrix_to_quat, quat_to_matrix
 from ara_mobile.marker_localization import (
     CameraIntrinsics,
     CameraModelError,
@@ -13,8 +14,6 @@ from ara_mobile.marker_localization import (
     MarkerLocalizer,
     image_to_gray,
     marker_on_surface,
-    matrix_to_quat,
-    quat_to_matrix,
 )
 from ara_mobile.marker_render import look_at, render_markers
 

@@ -17,6 +17,7 @@ import numpy as np
 import pytest
 import yaml
 
+from ara_common.transforms import pose_to_matrix
 from ara_sim.camera import CameraIntrinsics, DepthNoise, VirtualRgbdCamera
 from ara_sim.geometry import extrinsic_transform, invert_transform, make_transform, yaw_pitch_camera_rotation
 from ara_sim.mission_demo import parse_args, write_params_dir
@@ -73,11 +74,11 @@ def localizer_params(tmp_path: Path, world_path: Path, markers: bool = True) -> 
 def localizer(prm: dict, T_base_cam=None, **kw):
     """The localizer the node builds from these parameters (as marker_localizer_node.build_localizer)."""
     ids, poses = prm["marker_ids"], prm["marker_poses"]
-    mmap = {int(i): ml.pose_matrix(ml.quat_to_matrix(poses[7 * k + 3:7 * k + 7]), poses[7 * k:7 * k + 3])
+    mmap = {int(i): pose_to_matrix(poses[7 * k:7 * k + 3], poses[7 * k + 3:7 * k + 7])
             for k, i in enumerate(ids)}
     if T_base_cam is None:  # the node's default extrinsic is ara_sim's default mount
         cam = prm.get("camera_to_base") or {"translation": DEFAULT_MOUNT[0], "rotation": DEFAULT_MOUNT[1]}
-        T_base_cam = ml.pose_matrix(ml.quat_to_matrix(cam["rotation"]), cam["translation"])
+        T_base_cam = pose_to_matrix(cam["translation"], cam["rotation"])
     return ml.MarkerLocalizer(mmap, prm["marker_length"], T_base_cam, prm.get("dictionary", "DICT_4X4_50"), **kw)
 
 

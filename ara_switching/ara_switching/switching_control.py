@@ -719,6 +719,11 @@ class SwitchingMachine:
                                           f"the standing surface's edge is {ev.standing_edge_distance:.3f} m ahead "
                                           "(no room left): stopping to assess afresh", now)
             return out
+        if mode == SurfaceMode.HOLD and ev.foot_pose_valid and math.isnan(float(ev.standing_edge_distance)):
+            # a foothold still fits on the next surface, out of reach from here, and the standing
+            # surface is out of view (the camera's blind zone near the edge): perception cannot
+            # allow an approach it cannot measure, but this one was measured before it began
+            return out
         self._approach_bad += 1
         if self._approach_bad < cfg.approach_debounce:
             return out

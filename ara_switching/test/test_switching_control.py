@@ -876,3 +876,18 @@ def test_a_bounded_path_ending_is_judged_not_done():
     m = machine_in(State.MOBILE)
     m.handle(PathFinished(t1, m.active_path_token, True, "finished"))
     assert m.state == State.DONE
+
+
+def test_near_the_edge_an_out_of_reach_foothold_with_the_standing_surface_out_of_view_is_no_alarm():
+    """The camera no longer sees the standing surface close to its edge: perception says HOLD (a foot
+    fits, out of reach, no approach it can measure); the approach measured before goes on."""
+    m, cmd, now = approaching()
+    fresh(m, now)
+    for i in range(5):
+        m.handle(far(now + 0.1 * (i + 1), now + 0.1 * (i + 1), d=math.nan, edge=math.nan,
+                     mode=SurfaceMode.HOLD, valid=True))
+    assert m.state == State.APPROACH
+    # but no foothold at all (the next surface lost) is
+    m.handle(far(now + 0.7, now + 0.7, d=math.nan, edge=math.nan, mode=SurfaceMode.HOLD, valid=False))
+    m.handle(far(now + 0.8, now + 0.8, d=math.nan, edge=math.nan, mode=SurfaceMode.HOLD, valid=False))
+    assert m.state == State.HOLD and "flipped to HOLD" in m.history[-1].reason

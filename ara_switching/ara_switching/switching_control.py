@@ -620,7 +620,7 @@ class SwitchingMachine:
                 # the floor, delivered after jump_done, stopped the robot on the wall).
                 return out
             self._mobile_last_drivable = mode == SurfaceMode.MOBILE
-            if mode == SurfaceMode.MOBILE or (mode == SurfaceMode.HOLD and self._room(ev) > self.config.creep_min_m):
+            if mode == SurfaceMode.MOBILE or self._creep(ev, mode):
                 # drivable, or no foothold in view yet while the standing surface measurably goes
                 # on: keep going towards the next surface (the path ends short of the edge)
                 self._mobile_bad = 0
@@ -650,7 +650,7 @@ class SwitchingMachine:
             if mode == SurfaceMode.INCHWORM:
                 return self._decide_inchworm(out, ev, f"{k} consistent INCHWORM assessments{detail}", now)
             room = self._room(ev)
-            if room > self.config.creep_min_m:
+            if self._creep(ev, mode):
                 return self._enter_mobile(out, "assessment", f"{k} consistent HOLD assessments{detail}, but the "
                                           f"standing surface goes on ({room:.2f} m of room to its edge): "
                                           "driving on towards the next surface", now, restart=False)
@@ -663,6 +663,12 @@ class SwitchingMachine:
         edge of the standing surface less the margin (NaN when the edge is not measured)."""
         cfg = self.config
         return float(ev.standing_edge_distance) - cfg.front_wheel_offset_m - cfg.edge_margin_m
+
+    def _creep(self, ev: Assessment, mode: SurfaceMode) -> bool:
+        """No foothold in view *yet* (a HOLD verdict without one) while the standing surface measurably
+        goes on for more than ``creep_min_m``: drive on towards the next surface. A HOLD with a
+        foothold (one the arm cannot reach) is the next surface assessed: no creeping."""
+        return mode == SurfaceMode.HOLD and not ev.foot_pose_valid and self._room(ev) > self.config.creep_min_m
 
     def _decide_inchworm(self, out: Outcome, ev: Assessment, why: str, now: float) -> Outcome:
         """k consistent INCHWORM assessments: jump now, approach first, or hold (with the reason)."""

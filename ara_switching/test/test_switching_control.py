@@ -891,3 +891,13 @@ def test_near_the_edge_an_out_of_reach_foothold_with_the_standing_surface_out_of
     m.handle(far(now + 0.7, now + 0.7, d=math.nan, edge=math.nan, mode=SurfaceMode.HOLD, valid=False))
     m.handle(far(now + 0.8, now + 0.8, d=math.nan, edge=math.nan, mode=SurfaceMode.HOLD, valid=False))
     assert m.state == State.HOLD and "flipped to HOLD" in m.history[-1].reason
+
+
+def test_a_foothold_out_of_reach_is_the_next_surface_assessed_no_creeping():
+    m = machine_in(State.MOBILE)
+    m.handle(Assessment(t1, t1, SurfaceMode.HOLD, True, POSE, reason="out of reach", standing_edge_distance=0.6))
+    assert m.state == State.ASSESS
+    for i in range(3):
+        m.handle(Assessment(t1, t1 + 0.01 * (i + 1), SurfaceMode.HOLD, True, POSE, reason="out of reach",
+                            standing_edge_distance=0.6))
+    assert m.state == State.HOLD and "out of reach" in m.history[-1].reason

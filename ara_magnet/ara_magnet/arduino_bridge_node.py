@@ -14,14 +14,13 @@ import threading
 import time
 from dataclasses import dataclass, fields
 
-import rclpy
+from ara_common.params import Spec
+from ara_common.ros_node import declare, on_set, run_node
 from ara_msgs.msg import MagnetState
 from ara_msgs.srv import SetMagnetMode
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Twist
-from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
-from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
 from rclpy.node import Node
 from sensor_msgs.msg import Imu, JointState
 
@@ -30,9 +29,9 @@ from .bridge import WHEEL_NAMES, BridgeError, FootView, Geometry, MagnetBridge, 
 from .link import ArduinoLink, LinkConfig, LinkError
 
 
-@dataclass
+@dataclass(frozen=True)
 class BridgeParams:
-    """Every parameter of the node (see config/arduino_bridge.yaml for units)."""
+    """Every parameter of the node (units and ranges in SPECS and config/arduino_bridge.yaml)."""
 
     port: str = '/tmp/ara_arduino'
     baud: int = 115200
@@ -54,63 +53,41 @@ class BridgeParams:
     magnet_tilt_kp: float = 60.0
 
 
-_RANGES = {
-    'baud': (1200, 2000000),
-    'wheel_radius': (0.005, 0.5),
-    'track_width': (0.05, 2.0),
-    'max_wheel_speed': (0.1, 100.0),
-    'cmd_vel_timeout': (0.05, 10.0),
-    'wheel_refresh_period': (0.01, 0.2),   # must stay below the firmware watchdog (0.25 s)
-    'magnet_timeout': (0.1, 60.0),
-    'telemetry_stale': (0.05, 10.0),
-    'reconnect_backoff_min': (0.01, 10.0),
-    'reconnect_backoff_max': (0.01, 60.0),
-    'link_liveness_periods': (5.0, 1000.0),  # x 16 ms: 0.08 .. 16 s of silence
-    'diagnostics_period': (0.1, 60.0),
-    'magnet_kp': (0.0, 1000.0),          # the firmware accepts 0..1000
-    'magnet_ki': (0.0, 1000.0),
-    'magnet_kd': (0.0, 1000.0),
-    'magnet_tilt_kp': (0.0, 1000.0),
+SPECS = {
+    'port': Spec('serial device or symlink (e.g. the link of ara-fake-arduino)', read_only=True),
+    'baud': Spec('serial baud rate', 1200, 2000000, read_only=True),
+    'wheel_radius': Spec('[m] wheel radius', 0.005, 0.5),
+    'track_width': Spec('[m] distance between the left and right wheels', 0.05, 2.0),
+    'max_wheel_speed': Spec('[rad/s] wheel speed limit; twists are scaled to respect it', 0.1, 100.0),
+    'cmd_vel_timeout': Spec('[s] a cmd_vel older than this stops the wheels', 0.05, 10.0),
+    # must stay below the firmware watchdog (0.25 s)
+    'wheel_refresh_period': Spec('[s] wheel command refresh (also the heartbeat)', 0.01, 0.2),
+    'magnet_timeout': Spec('[s] default wait for a magnet mode to be reached', 0.1, 60.0),
+    'telemetry_stale': Spec('[s] telemetry older than this: the host interlock refuses releases', 0.05, 10.0),
+    'reconnect_backoff_min': Spec('[s] first reconnect delay', 0.01, 10.0, read_only=True),
+    'reconnect_backoff_max': Spec('[s] longest reconnect delay (doubling backoff)', 0.01, 60.0, read_only=True),
+    # x 16 ms: 0.08 .. 16 s of silence
+    'link_liveness_periods': Spec('[telemetry periods] no valid frame for this long -> link lost, reopened',
+                                  5.0, 1000.0),
+    'diagnostics_period': Spec('[s] diagnostics publication period', 0.1, 60.0),
+    'imu_frame_id': Spec('frame of the imu message'),
+    # the firmware accepts 0..1000
+    'magnet_kp': Spec('[PWM/mm] array distance PID proportional gain (lab: 40)', 0.0, 1000.0),
+    'magnet_ki': Spec('[PWM/(mm s)] integral gain (lab: 10)', 0.0, 1000.0),
+    'magnet_kd': Spec('[PWM/(mm/s)] derivative gain, on the measurement (lab: 0)', 0.0, 1000.0),
+    'magnet_tilt_kp': Spec('[PWM/mm] tilt correction from the two side sensors', 0.0, 1000.0),
 }
 # Node parameter -> firmware parameter id: pushed on every (re)connect and on change.
 _FW_PARAMS = {'magnet_kp': p.PARAM_KP, 'magnet_ki': p.PARAM_KI, 'magnet_kd': p.PARAM_KD,
               'magnet_tilt_kp': p.PARAM_TILT_KP}
-_DESCRIPTIONS = {
-    'port': 'serial device or symlink (e.g. the link of ara-fake-arduino)',
-    'baud': 'serial baud rate',
-    'wheel_radius': '[m] wheel radius',
-    'track_width': '[m] distance between the left and right wheels',
-    'max_wheel_speed': '[rad/s] wheel speed limit; twists are scaled to respect it',
-    'cmd_vel_timeout': '[s] a cmd_vel older than this stops the wheels',
-    'wheel_refresh_period': '[s] wheel command refresh (also the heartbeat)',
-    'magnet_timeout': '[s] default wait for a magnet mode to be reached',
-    'telemetry_stale': '[s] telemetry older than this: the host interlock refuses releases',
-    'reconnect_backoff_min': '[s] first reconnect delay',
-    'reconnect_backoff_max': '[s] longest reconnect delay (doubling backoff)',
-    'link_liveness_periods': '[telemetry periods] no valid frame for this long -> link lost, reopened',
-    'diagnostics_period': '[s] diagnostics publication period',
-    'imu_frame_id': 'frame of the imu message',
-    'magnet_kp': '[PWM/mm] array distance PID proportional gain (lab: 40)',
-    'magnet_ki': '[PWM/(mm s)] integral gain (lab: 10)',
-    'magnet_kd': '[PWM/(mm/s)] derivative gain, on the measurement (lab: 0)',
-    'magnet_tilt_kp': '[PWM/mm] tilt correction from the two side sensors',
-}
-_READ_ONLY = {'port', 'baud', 'reconnect_backoff_min', 'reconnect_backoff_max'}
 
 
-def validate(params: BridgeParams) -> str:
-    """Return why ``params`` are unusable, or '' when they are fine."""
-    for name, (lo, hi) in _RANGES.items():
-        v = getattr(params, name)
-        if isinstance(v, float) and not math.isfinite(v):
-            return f'{name}={v} is not finite'
-        if not lo <= v <= hi:
-            return f'{name}={v} outside [{lo}, {hi}]'
+def check_combination(params: BridgeParams) -> None:
+    """Raise ``ValueError`` for values that are fine alone but not together."""
     if params.reconnect_backoff_max < params.reconnect_backoff_min:
-        return 'reconnect_backoff_max < reconnect_backoff_min'
+        raise ValueError('reconnect_backoff_max < reconnect_backoff_min')
     if not params.port:
-        return 'port is empty'
-    return ''
+        raise ValueError('port is empty')
 
 
 class ArduinoBridgeNode(Node):
@@ -118,22 +95,8 @@ class ArduinoBridgeNode(Node):
 
     def __init__(self, **kwargs) -> None:
         super().__init__('arduino_bridge', **kwargs)
-        defaults = BridgeParams()
-        for f in fields(BridgeParams):
-            d = getattr(defaults, f.name)
-            desc = ParameterDescriptor(description=_DESCRIPTIONS[f.name], read_only=f.name in _READ_ONLY)
-            if f.name in _RANGES:
-                lo, hi = _RANGES[f.name]
-                if isinstance(d, int):
-                    desc.integer_range = [IntegerRange(from_value=lo, to_value=hi, step=1)]
-                else:
-                    desc.floating_point_range = [FloatingPointRange(from_value=float(lo), to_value=float(hi))]
-            self.declare_parameter(f.name, d, desc)
-        self.params = BridgeParams(**{f.name: self.get_parameter(f.name).value for f in fields(BridgeParams)})
-        why = validate(self.params)
-        if why:
-            raise ValueError(f'arduino_bridge: bad parameters: {why}')
-        self.add_on_set_parameters_callback(self._on_set_parameters)
+        self.params: BridgeParams = declare(self, BridgeParams, SPECS, check=check_combination)
+        self.add_on_set_parameters_callback(on_set(self, BridgeParams, SPECS, self._apply))
 
         self.pub_magnet = self.create_publisher(MagnetState, 'magnet_state', 20)
         self.pub_imu = self.create_publisher(Imu, 'imu', 20)
@@ -165,33 +128,19 @@ class ArduinoBridgeNode(Node):
         return Geometry(self.params.wheel_radius, self.params.track_width, self.params.max_wheel_speed)
 
     # ---- parameters -------------------------------------------------------------------------
-    def _on_set_parameters(self, plist) -> SetParametersResult:
-        cand = BridgeParams(**{f.name: getattr(self.params, f.name) for f in fields(BridgeParams)})
-        for prm in plist:
-            if not hasattr(cand, prm.name):
-                return SetParametersResult(successful=False, reason=f'unknown parameter {prm.name}')
-            old = getattr(cand, prm.name)
-            val = prm.value
-            if isinstance(old, float) and isinstance(val, int):
-                val = float(val)
-            if type(val) is not type(old):
-                return SetParametersResult(successful=False,
-                                           reason=f'{prm.name} must be {type(old).__name__}, got {val!r}')
-            setattr(cand, prm.name, val)
-        why = validate(cand)
-        if why:
-            self.get_logger().warning(f'refused parameter update: {why}')
-            return SetParametersResult(successful=False, reason=why)
-        self.params = cand
+    def _apply(self, cand: BridgeParams) -> None:
+        """Take an accepted update into the bridge, the link and the timers (ValueError refuses it)."""
+        check_combination(cand)
+        changed = {f.name for f in fields(BridgeParams) if getattr(cand, f.name) != getattr(self.params, f.name)}
+        self.params = cand  # _geometry() reads it
         self.bridge.geom = self._geometry()
         self.bridge.stale_s = cand.telemetry_stale
         self.link.cfg.heartbeat_period_s = cand.wheel_refresh_period
         self.link.cfg.liveness_periods = cand.link_liveness_periods
-        if any(prm.name in _FW_PARAMS for prm in plist):
+        if changed & set(_FW_PARAMS):
             self._gains_pending = True
         self._wheel_timer.timer_period_ns = int(cand.wheel_refresh_period * 1e9)
         self._diag_timer.timer_period_ns = int(cand.diagnostics_period * 1e9)
-        return SetParametersResult(successful=True)
 
     # ---- telemetry -> topics ---------------------------------------------------------------------
     def _on_link_state(self, up: bool, why: str) -> None:
@@ -367,21 +316,9 @@ class ArduinoBridgeNode(Node):
         super().destroy_node()
 
 
-def main(args=None) -> None:
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = ArduinoBridgeNode()
-        executor = MultiThreadedExecutor(num_threads=4)
-        executor.add_node(node)
-        executor.spin()
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+def main(args=None) -> int:
+    return run_node(ArduinoBridgeNode, args=args, name='arduino_bridge', num_threads=4)
 
 
 if __name__ == '__main__':
-    main()
+    raise SystemExit(main())

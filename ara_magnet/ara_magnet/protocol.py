@@ -14,6 +14,8 @@ from __future__ import annotations
 import struct
 from dataclasses import dataclass
 
+from ara_common.enums import Foot, MagnetMode
+
 # ---- link ----------------------------------------------------------------------------------
 PROTO_VERSION = 1
 BAUD = 115200
@@ -63,12 +65,13 @@ ACK_NAMES = {
 }
 
 # ---- feet and modes ------------------------------------------------------------------------
-FOOT_FRONT = 0
-FOOT_REAR = 1
-MODE_UNTOUCHED = 0
-MODE_TOUCHED = 1
-MODE_MOVING = 2
-MODE_FAULT = 3
+# The same codes as ara_msgs/MagnetState (ara_common.enums, pinned to the messages by its tests).
+FOOT_FRONT = Foot.FRONT
+FOOT_REAR = Foot.REAR
+MODE_UNTOUCHED = MagnetMode.UNTOUCHED
+MODE_TOUCHED = MagnetMode.TOUCHED
+MODE_MOVING = MagnetMode.MOVING
+MODE_FAULT = MagnetMode.FAULT
 MODE_NONE = 0xFF
 MODE_NAMES = {MODE_UNTOUCHED: 'UNTOUCHED', MODE_TOUCHED: 'TOUCHED', MODE_MOVING: 'MOVING',
               MODE_FAULT: 'FAULT', MODE_NONE: 'NONE'}

@@ -1,15 +1,23 @@
 """``ara-bringup``: the whole suite, one process per node (what ``ros2 launch`` does on a robot).
 
     ara-bringup [--sim] [--params DIR] [--namespace NS] [--respawn] [--only N ...] [--skip N ...]
+                [--domain N]
 
 Prints one line per node as it comes up (graph query), then watches them: Ctrl-C (or SIGTERM)
 stops all cleanly; a node that dies stops all and its last log lines are printed, unless
-``--respawn`` restarts it.
+``--respawn`` restarts it. A node whose name is already in the graph (another suite on this
+domain) is not started: bringup stops with that reason.
+
+With ``--sim`` the suite runs on loopback-only discovery in a free private ROS domain
+(``ara_sim.ros_domain``: never another suite's, never a robot's on the network) unless
+``--domain N`` or ``ROS_DOMAIN_ID`` names one; the domain is printed with the line that joins it.
+Without ``--sim`` the ROS environment is the caller's (``--domain N`` sets ``ROS_DOMAIN_ID``).
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import signal
 import sys
 import tempfile
@@ -53,8 +61,28 @@ def parse_args(argv=None) -> argparse.Namespace:
     ap.add_argument("--skip", nargs="+", metavar="NODE", help="do not start these nodes")
     ap.add_argument("--log-dir", metavar="DIR", help="node log files (default: a new temp folder)")
     ap.add_argument("--start-timeout", type=float, default=30.0, metavar="S", help="per node [s]")
+    ap.add_argument("--domain", type=int, metavar="N",
+                    help="ROS domain ID (default: ROS_DOMAIN_ID; with --sim, if unset: a free private domain)")
     ap.add_argument("--list", action="store_true", help="print the node table and exit")
     return ap.parse_args(argv)
+
+
+def choose_ros_domain(args):
+    """Set this process's (and so every node's) ROS domain; the choice (None: the caller's)."""
+    if not args.sim:
+        if args.domain is not None:
+            if not 0 <= args.domain <= 232:
+                raise ValueError(f"domain {args.domain} is not a ROS domain ID (0..232)")
+            os.environ["ROS_DOMAIN_ID"] = str(args.domain)
+        return None
+    from ara_sim.ros_domain import DomainError, choose_domain
+
+    try:
+        choice = choose_domain(args.domain)
+    except DomainError as exc:
+        raise ValueError(str(exc)) from exc
+    os.environ.update(choice.env())  # before rclpy; the supervisor's children inherit it
+    return choice  # (the lock, if one was taken, is held while bringup runs)
 
 
 def main(argv=None) -> int:
@@ -76,6 +104,13 @@ def main(argv=None) -> int:
         print("ara-bringup: nothing to start", file=sys.stderr)
         return 1
 
+    try:
+        domain = choose_ros_domain(args)
+    except ValueError as exc:
+        print(f"ara-bringup: {exc}", file=sys.stderr)
+        return 2
+    if domain is not None:
+        print(f"[ara-bringup] {domain.describe()}", flush=True)
     stop = threading.Event()
 
     def on_signal(signum, frame):  # noqa: ARG001

@@ -103,6 +103,11 @@ class Supervisor:
     def start_all(self, should_stop: Callable[[], bool] = lambda: False) -> None:
         """Start every launch in order, each waited for; on a failure stop what runs and raise."""
         for launch in self.launches:
+            if launch.spec.ros and self.is_up(launch.spec.name, launch.namespace):
+                # another suite on this domain: two nodes of one name would mix two graphs
+                self.stop_all()
+                raise SupervisorError(f"{launch.full_name} is already in the ROS graph before it was started: "
+                                      f"another suite runs on this ROS domain (use another domain)")
             r = self._spawn(launch)
             self.running.append(r)
             try:

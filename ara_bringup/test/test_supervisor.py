@@ -105,3 +105,18 @@ def test_start_timeout(tmp_path):
     with pytest.raises(SupervisorError, match="not up within"):
         sup.start_all()
     assert time.monotonic() - t < 10 and not sup.running
+
+
+def test_a_node_name_already_in_the_graph_is_not_started_twice(tmp_path):
+    """Another suite on this domain already has a node of that name: bringup stops with the reason
+    and starts nothing of its own after it (two nodes of one name would mix two graphs)."""
+    lines = []
+    first = make_launch(tmp_path, "a")
+    spec = NodeSpec("pkg", "taken", "surface_assessor", None)  # a ROS node; the graph already has one
+    taken = Launch(spec, [sys.executable, "-c", "raise SystemExit(9)"], "/", [])
+    in_graph = {("surface_assessor", "/")}
+    sup = Supervisor([first, taken], tmp_path / "logs", lambda n, ns: (n, ns) in in_graph, out=lines.append)
+    with pytest.raises(SupervisorError, match="already in the ROS graph.*another suite"):
+        sup.start_all()
+    assert sup.running == [] and not (tmp_path / "logs" / "surface_assessor.log").exists()
+    assert "clean exit" in (tmp_path / "logs" / "a.log").read_text()  # what it had started is stopped

@@ -8,6 +8,10 @@ Success is judged on the world, not on the controller's word: the mission succee
 inch-worm jump finished (``INCHWORM -> MOBILE`` with event ``jump_done``), the simulated base is
 then standing on another surface than the one it started on, and it drove on there (at least
 ``drive_on_m`` along the ground truth) or finished its coverage path.
+
+Every run ends in one of ``ENDINGS`` and writes a report: :meth:`MissionLog.close` closes every
+phase and freezes the log (a ``robot_mode`` change that arrives later, such as the HOLD of the
+demo's own stop, is kept under ``after_stop``, never as a phase without a duration).
 """
 
 from __future__ import annotations
@@ -21,6 +25,12 @@ from typing import Any
 
 class ReportError(ValueError):
     """A report that does not have the documented shape (see ``validate_report``)."""
+
+
+# How a run can end (the report's ``ending``); only the first three can be a success.
+ENDINGS = ("success", "hold", "done", "time_limit", "node_died", "interrupted", "cross_talk", "not_started",
+           "error")
+SUCCESS_ENDINGS = ("success", "hold", "done")
 
 
 @dataclass
@@ -69,6 +79,8 @@ class MissionLog:
     jumps_done: int = 0
     faults: list[str] = field(default_factory=list)
     stop_reason: str = ""
+    closed: bool = False
+    after_stop: list[Decision] = field(default_factory=list)  # robot_mode changes after close()
     _jump_done_at: float | None = None
     _start_surface: str | None = None
 
@@ -85,7 +97,13 @@ class MissionLog:
         return self.phases[-1].name if self.phases else ""
 
     def on_mode(self, t: float, state: str, previous: str, event: str, reason: str) -> Phase | None:
-        """A ``robot_mode`` message; returns the new phase when the state changed (else None)."""
+        """A ``robot_mode`` message; returns the new phase when the state changed (else None).
+        After :meth:`close` a change is only kept in ``after_stop``."""
+        if self.closed:
+            last = self.after_stop[-1].to_state if self.after_stop else self.state
+            if state != last:
+                self.after_stop.append(Decision(self.rel(t), previous, state, event, reason))
+            return None
         if self.phases and self.phases[-1].name == state:
             return None  # a repeat of the latched value
         if self.phases:
@@ -104,7 +122,7 @@ class MissionLog:
 
     def on_pose(self, t: float, xyz: tuple[float, float, float], surface: str | None = None) -> None:
         """A ground-truth base position in the world frame, and the surface it stands on (if known)."""
-        if not all(math.isfinite(v) for v in xyz):
+        if self.closed or not all(math.isfinite(v) for v in xyz):
             return
         self.trajectory.append((self.rel(t), float(xyz[0]), float(xyz[1]), float(xyz[2])))
         if surface is not None:
@@ -115,7 +133,7 @@ class MissionLog:
 
     def on_defects(self, t: float, fraction: float, region_px: list[int], robot_xy: list[float] | None) -> None:
         """A defect summary; only images with at least one corroded region are kept."""
-        if not region_px:
+        if self.closed or not region_px:
             return
         self.defects.append(Defect(self.rel(t), round(float(fraction), 5), len(region_px), int(max(region_px)),
                                    None if robot_xy is None else [round(float(v), 3) for v in robot_xy]))
@@ -146,17 +164,25 @@ class MissionLog:
         return self.driven_since_jump() >= self.drive_on_m or self.state == "DONE"
 
     def close(self, t: float, why: str) -> None:
-        """End the log: the running phase gets its duration and the demo's reason for stopping."""
+        """End the log: every open phase gets its duration (never negative) and the demo's reason
+        for stopping; later input is ignored (robot_mode changes: ``after_stop``). Idempotent."""
+        if self.closed:
+            return
+        self.closed = True
         self.stop_reason = why
-        if self.phases and self.phases[-1].duration_s is None:
-            last = self.phases[-1]
-            last.duration_s = round(self.rel(t) - last.start_s, 3)
-            last.result = last.result or f"demo stopped: {why}"
+        for i, p in enumerate(self.phases):
+            if p.duration_s is None:
+                end = self.phases[i + 1].start_s if i + 1 < len(self.phases) else self.rel(t)
+                p.duration_s = max(0.0, round(end - p.start_s, 3))
+                p.result = p.result or f"demo stopped: {why}"
 
-    def report(self, **extra: Any) -> dict:
-        """The ``report.json`` content (``validate_report`` checks its shape)."""
+    def report(self, ending: str, **extra: Any) -> dict:
+        """The ``report.json`` content (``validate_report`` checks its shape); the log must be closed."""
+        if not self.closed:
+            raise ReportError("report of a mission log that was not closed (MissionLog.close)")
         out = {
             "success": self.succeeded(),
+            "ending": ending,
             "stop_reason": self.stop_reason,
             "phases": [asdict(p) for p in self.phases],
             "decisions": [asdict(d) for d in self.decisions],
@@ -165,6 +191,7 @@ class MissionLog:
             "surfaces": [{"t_s": t, "surface": s} for t, s in self.surfaces],
             "driven_after_jump_m": round(self.driven_since_jump(), 3),
             "faults": list(self.faults),
+            "after_stop": [asdict(d) for d in self.after_stop],
         }
         out.update(extra)
         return out
@@ -213,6 +240,12 @@ def validate_report(doc: Any) -> None:
     starts = [p["start_s"] for p in doc["phases"]]
     if starts != sorted(starts):
         raise ReportError(f"phases are not in time order: {starts}")
+    if doc.get("ending") not in ENDINGS:
+        raise ReportError(f"report['ending'] must be one of {ENDINGS}, got {doc.get('ending')!r:.60}")
+    if not isinstance(doc.get("stop_reason"), str) or not doc["stop_reason"]:
+        raise ReportError(f"report['stop_reason'] must be a non-empty string, got {doc.get('stop_reason')!r:.60}")
+    if doc["success"] and doc["ending"] not in SUCCESS_ENDINGS:
+        raise ReportError(f"a run that ended '{doc['ending']}' cannot be a success")
 
 
 def write_report(path: str | Path, doc: dict) -> Path:

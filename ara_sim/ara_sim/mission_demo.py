@@ -2,6 +2,7 @@
 
     ara-demo [--world two_slabs|step_down|ibeam|PATH] [--out demo_output] [--timeout S]
              [--drive-on M] [--fault stale_clouds|link_drop|refuse_release] [--fault-after S]
+             [--domain N] [--start-timeout S]
 
 Starts ``ara-bringup --sim`` (sim_world, the fake Arduino on a pty, the bridge, perception,
 odometry, marker localizer, tracker, arm driver, jump planner, inspector, switching controller),
@@ -10,6 +11,13 @@ prints one line per phase as the controller changes state, and stops when the cy
 in the world (a jump done, the base on the new surface, driven on), the robot went to HOLD, or
 the time ran out. Then it writes ``OUT/report.json``, the figures and prints the summary.
 
+The suite runs on loopback-only discovery in a free private ROS domain (``ara_sim.ros_domain``;
+``--domain N`` or ``ROS_DOMAIN_ID`` to choose one), and the demo watches the graph for a second
+instance of the suite's nodes, servers or publishers (``ara_sim.demo_graph``): cross-talk stops
+the run in HOLD. Every ending (never started, time limit, a node died, Ctrl-C, cross-talk, an
+error) writes ``report.json`` with ``success: false``, the ``ending`` and the ``stop_reason``
+(``ara_sim.demo_verdict``).
+
 Exit code 0 only when the mission succeeded (with ``--fault``: when it ended in HOLD with both
 feet held, the expected safe outcome), 1 otherwise, 2 for bad arguments.
 """
@@ -17,6 +25,7 @@ feet held, the expected safe outcome), 1 otherwise, 2 for bad arguments.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import math
 import os
 import queue
@@ -30,7 +39,11 @@ from pathlib import Path
 
 import numpy as np
 
-from ara_sim.demo_report import MissionLog, write_report
+from ara_sim.demo_graph import GraphGuard, GraphWatch, SuiteNames, take_snapshot
+from ara_sim.demo_report import MissionLog
+from ara_sim.demo_start import StartReporter, not_started_reason
+from ara_sim.demo_verdict import RunEnded, conclude, held_as_expected, write_final_report  # noqa: F401
+from ara_sim.ros_domain import DomainError, choose_domain
 from ara_sim.world import WorldError, load_world, resolve_world
 
 FAULTS = ("stale_clouds", "link_drop", "refuse_release")
@@ -38,12 +51,15 @@ RECORD_TOPICS = ("robot_mode", "surface_assessment", "magnet_state", "odom", "gr
                  "wheel_joint_states", "defect_summary", "marker_pose", "camera_info", "joint_states",
                  "diagnostics")
 UP_RE = re.compile(r"\bup\s+(\S+)\s+.*pid (\d+)")
+UP_NAME_RE = re.compile(r"\bup\s+\S+\s+(/\S*)\s+pid \d+")
+GRAPH_CHECK_S = 1.0  # [s] between two graph checks (cross-talk, lost nodes)
+FRESH_PERCEPTION_S = 3.0  # [s] an assessment newer than this: ask the controller to start
 # While the arm jumps nothing needs the camera (the controller ignores assessments mid-jump), but
 # the planner's IK and search budgets are wall-clock seconds: on a shared CPU the renderer,
 # perception and the inspector's network would eat them. These run nicer during INCHWORM.
 YIELD_DURING_JUMP = ("ara_sim/sim_world", "ara_perception/surface_assessor", "ara_inspection/inspector",
                      "ara_mobile/marker_localizer")
-STATE_NAMES = {0: "IDLE", 1: "MOBILE", 2: "ASSESS", 3: "INCHWORM", 4: "HOLD", 5: "DONE"}
+STATE_NAMES = {0: "IDLE", 1: "MOBILE", 2: "ASSESS", 3: "INCHWORM", 4: "HOLD", 5: "DONE", 6: "APPROACH"}
 
 
 def log(msg: str) -> None:
@@ -255,6 +271,14 @@ class DemoNode:
         finally:
             self.node.destroy_client(cli)
 
+    def last_assessment(self) -> float | None:
+        """When (monotonic) the newest surface_assessment arrived; None: never."""
+        with self.lock:
+            return self.assessments[-1][0] if self.assessments else None
+
+    def graph(self, names: SuiteNames):
+        return take_snapshot(self.node, names)
+
     def feet(self) -> dict:
         """foot -> (mode, on_surface) of the newest magnet_state per foot."""
         with self.lock:
@@ -409,6 +433,11 @@ def parse_args(argv=None) -> argparse.Namespace:
                          "the mission is reset first (abort_mission, reset_base)")
     ap.add_argument("--bringup-log", metavar="PATH",
                     help="with --attach: ara-bringup's output, for the nodes' pids (faults, priorities)")
+    ap.add_argument("--domain", type=int, default=None, metavar="N",
+                    help="ROS domain of the suite (default: ROS_DOMAIN_ID if set, else a free private domain); "
+                         "discovery is on loopback only either way")
+    ap.add_argument("--start-timeout", type=float, default=60.0, metavar="S",
+                    help="[s] the mission must have started this long after the suite is up")
     ap.add_argument("--start-x", type=float, default=None,
                     help="[m] start this far along the world's start heading (a shortened mission): the "
                          "world is copied into OUT with the moved start")
@@ -431,12 +460,15 @@ def shortened_world(src: Path, out: Path, start_x: float) -> Path:
     return path
 
 
-def start_suite(args, out: Path, params: Path, pids: dict, stopping: threading.Event) -> Process | None:
-    """``ara-bringup --sim`` with the run's parameters; the process once all nodes are up, else None."""
+def start_suite(args, out: Path, params: Path, pids: dict, stopping: threading.Event,
+                names: list | None = None) -> Process | None:
+    """``ara-bringup --sim`` with the run's parameters, on this process's domain; the process once
+    all nodes are up (their pids and graph names in ``pids``, ``names``), else None."""
     bindir = Path(sys.executable).parent
     log("starting ara-bringup --sim (one process per node) ...")
     bringup = Process("bringup", [str(bindir / "ara-bringup"), "--sim", "--params", str(params),
-                                  "--log-dir", str(out / "logs"), "--start-timeout", "60"],
+                                  "--log-dir", str(out / "logs"), "--start-timeout", "60",
+                                  "--domain", os.environ["ROS_DOMAIN_ID"]],
                       out / "bringup.log")
     while not stopping.is_set():
         try:
@@ -445,9 +477,7 @@ def start_suite(args, out: Path, params: Path, pids: dict, stopping: threading.E
             if not bringup.alive():
                 return bringup
             continue
-        m = UP_RE.search(line)
-        if m:
-            pids[m.group(1)] = int(m.group(2))
+        read_up_lines([line], pids, names if names is not None else [])
         if re.search(r"\] (up|skip|FAILED|died)", line):
             log(line.split("] ", 1)[-1])
         if "all " in line and " up" in line:
@@ -476,9 +506,15 @@ def run(argv=None) -> int:
         if args.start_x is not None:
             world_path = shortened_world(world_path, out, args.start_x)
         world = load_world(world_path)
-    except (WorldError, OSError, ValueError) as exc:
+        domain = choose_domain(args.domain)
+    except (WorldError, DomainError, OSError, ValueError) as exc:
         print(f"ara-demo: {exc}", file=sys.stderr)
         return 2
+    if args.attach and domain.source == "free":
+        print("ara-demo: --attach needs the suite's domain: --domain N or ROS_DOMAIN_ID (ara-bringup prints it)",
+              file=sys.stderr)
+        return 2
+    os.environ.update(domain.env())  # this process (before rclpy) and every process it starts
     for old in ("report.json", "trajectory.png", "assessment.png", "inspection_overlays.png"):
         (out / old).unlink(missing_ok=True)
     bindir = Path(sys.executable).parent
@@ -493,28 +529,33 @@ def run(argv=None) -> int:
     signal.signal(signal.SIGINT, on_signal)
     signal.signal(signal.SIGTERM, on_signal)
     log(f"world '{world.name}' ({world_path}); output in {out}/")
+    log(domain.describe())
     pids: dict[str, int] = {}
+    names: list[str] = []
     if args.bringup_log:
-        for line in Path(args.bringup_log).read_text().splitlines():
-            m = UP_RE.search(line)
-            if m:
-                pids[m.group(1)] = int(m.group(2))
+        read_up_lines(Path(args.bringup_log).read_text().splitlines(), pids, names)
     bringup = None
     recorder = None
     node = None
-    verdict = "not started"
-    extra: dict = {"world": world.name, "fault": args.fault}
+    ending, verdict = "not_started", "not started"
+    extra: dict = {"world": world.name, "ros_domain": domain.domain, "ros_domain_source": domain.source}
     mission_t0 = time.monotonic()
     try:
         if not args.attach:
-            bringup = start_suite(args, out, params, pids, stopping)
+            bringup = start_suite(args, out, params, pids, stopping, names)
+            if stopping.is_set():
+                raise RunEnded("interrupted", "interrupted while the suite came up")
             if bringup is None or not bringup.alive():
-                verdict = "ara-bringup did not bring the suite up (see bringup.log and logs/)"
-                raise RuntimeError(verdict)
+                raise RunEnded("not_started", "ara-bringup did not bring the suite up (see bringup.log and logs/)")
             extra["startup_s"] = round(time.monotonic() - t_start, 1)
             log(f"suite up in {extra['startup_s']} s")
         node = DemoNode(mission, world, out)
+        watch = GraphWatch(SuiteNames(own=tuple(names)))
+        guard = GraphGuard(watch, lambda: node.graph(watch.names), None if bringup is None else bringup.alive,
+                           GRAPH_CHECK_S)
         if args.attach:
+            node.restart()  # robot_mode's latched history is an earlier run's
+            wait_for_suite(node, guard, args.start_timeout, stopping)
             log(f"attached; reset: {reset_mission(node)}")
             node.restart()
         if not args.no_bag:
@@ -525,17 +566,34 @@ def run(argv=None) -> int:
                 shutil.rmtree(bag)
             recorder = Process("record", [str(bindir / "ara-record"), str(bag), "--topics", *RECORD_TOPICS],
                                out / "record.log")
-        verdict, mission_t0 = run_mission(args, node, mission, bringup, pids, stopping, extra)
-    except RuntimeError:
-        pass
+        ending, verdict, mission_t0 = run_mission(args, node, mission, guard, pids, stopping, extra)
+    except RunEnded as end:
+        ending, verdict = end.ending, end.reason
+    except Exception as exc:  # noqa: BLE001 (whatever went wrong, the run still ends with its report)
+        import traceback
+
+        ending, verdict = "error", f"{type(exc).__name__}: {exc}"
+        (out / "error.log").write_text(traceback.format_exc())
+        log(f"ERROR {verdict} (traceback in {out / 'error.log'})")
     finally:
+        if ending in ("not_started", "cross_talk", "interrupted", "error") and node is not None \
+                and "feet_at_end" not in extra:
+            hold_and_record_feet(node, mission, extra)  # cross-talk (or Ctrl-C) before the start
         t_end = time.monotonic()
         extra["mission_s"] = round(t_end - mission_t0, 1)
-        mission.close(t_end, verdict)
-        if recorder is not None:
-            recorder.stop()
+        if ending == "not_started" and stopping.is_set():
+            ending, verdict = "interrupted", f"interrupted (Ctrl-C) before the mission started: {verdict}"
+        with node.lock if node is not None else contextlib.nullcontext():
+            concl = conclude(mission, ending, verdict, t_end, fault=args.fault, expect=world.expect,
+                             expect_why=world.expect_why, **extra)
+        concl.doc.pop("refuse_toggled", None)
+        concl.doc.update({"total_s": round(time.monotonic() - t_start, 1), "figures": [],
+                          "bag": None if args.no_bag else str(out / "bag")})
+        err = write_final_report(out / "report.json", concl)  # now: whatever the clean-up below does
         made: list[str] = []
         try:
+            if recorder is not None:
+                recorder.stop()
             made = figures(out, world, mission, node)
         except (ValueError, RuntimeError, OSError) as exc:
             log(f"figure failed: {exc}")
@@ -548,64 +606,83 @@ def run(argv=None) -> int:
         if bringup is not None:
             log("stopping the suite ...")
             bringup.stop(timeout=30)
-    success = mission.succeeded() and not args.fault
-    why = None
-    expect = world.expect
-    extra["expected"] = "hold" if args.fault else expect
-    if args.fault:
-        # a fault must end in HOLD with both feet held: that is the demo's success then
-        success = mission.state == "HOLD" and extra.get("both_feet_held", False)
-        why = "the fault ended in HOLD with both feet held" if success else None
-    elif expect == "hold":
-        success, why = held_as_expected(mission, extra)
-        why = f"{why}; this world expects HOLD: {world.expect_why}"
-    extra.pop("refuse_toggled", None)
-    extra.update({"total_s": round(time.monotonic() - t_start, 1), "figures": made,
-                  "bag": None if args.no_bag else str(out / "bag")})
-    doc = mission.report(**extra)
-    doc["success"] = bool(success)
-    write_report(out / "report.json", doc)
-    print(mission.summary(success, why), flush=True)
-    log(f"{'SUCCESS' if success else 'FAILED'}: {verdict}; report {out / 'report.json'}; total {extra['total_s']} s")
+    concl.doc.update({"total_s": round(time.monotonic() - t_start, 1), "figures": made})
+    err = write_final_report(out / "report.json", concl) or err
+    success = concl.success and err is None
+    print(mission.summary(success, concl.why), flush=True)
+    log(f"{'SUCCESS' if success else 'FAILED'} ({ending}): {verdict}; report {out / 'report.json'}; "
+        f"total {concl.doc['total_s']} s")
     return 0 if success else 1
 
 
-def held_as_expected(mission: MissionLog, extra: dict) -> tuple[bool, str]:
-    """The verdict for a world that expects HOLD (a crossing this robot cannot make).
-
-    Success: the robot decided so itself and stayed safe: HOLD reached from an assessment (the surface
-    ahead offers no foothold) or a refused jump (the planner found no way), never a jump done, still on
-    the start surface, both feet TOUCHED.
-    """
-    last = mission.decisions[-1] if mission.decisions else None
-    if mission.state != "HOLD" or last is None:
-        return False, f"ended in {mission.state or 'no state'}, not HOLD"
-    if last.event not in ("assessment", "jump_failed"):
-        return False, f"HOLD for another reason ({last.event}: {last.reason})"
-    if mission.jumps_done or mission.on_new_surface():
-        return False, "a jump was made"
-    if not extra.get("both_feet_held", False):
-        return False, f"HOLD without both feet held ({extra.get('feet_at_end')})"
-    return True, f"held at the crossing, both feet TOUCHED ({last.event}: {last.reason})"
+def read_up_lines(lines, pids: dict, names: list) -> None:
+    """ara-bringup's "up" lines: each node's pid (by key) and graph name."""
+    for line in lines:
+        m = UP_RE.search(line)
+        if m:
+            pids[m.group(1)] = int(m.group(2))
+        m = UP_NAME_RE.search(line)
+        if m and m.group(1) not in names:
+            names.append(m.group(1))
 
 
-def run_mission(args, node: DemoNode, mission: MissionLog, bringup: Process | None, pids: dict,
-                stopping: threading.Event, extra: dict) -> tuple[str, float]:
-    """Start the mission and watch it until success, HOLD, DONE, a dead suite or the time limit."""
-    # start once perception streams (start is refused until the controller has fresh input)
-    end = time.monotonic() + 60
-    res = None
-    while time.monotonic() < end and not stopping.is_set():
-        if node.assessments:
+def wait_for_suite(node: DemoNode, guard: GraphGuard, timeout: float, stopping: threading.Event) -> None:
+    """Attached: the suite's controller is in the graph, and the graph checks after it showed up
+    (``confirm`` of them: discovery of a foreign node takes as long) found it alone."""
+    end = time.monotonic() + timeout
+    up_at = None
+    while up_at is None or guard.checks - up_at < guard.watch.confirm:
+        if up_at is None and guard.controller_up():
+            up_at = guard.checks
+        if stopping.is_set():
+            raise RunEnded("interrupted", "interrupted while waiting for the suite")
+        if time.monotonic() > end:
+            raise RunEnded("not_started", f"no suite on ROS domain {os.environ.get('ROS_DOMAIN_ID')}: "
+                           f"switching_controller not in the graph within {timeout:.0f} s")
+        guard.check(time.monotonic())
+        time.sleep(0.1)
+
+
+def start_when_ready(args, node: DemoNode, guard: GraphGuard, stopping: threading.Event) -> str:
+    """Call start_mission once perception streams; until it is accepted, say why not (a line per
+    change). Returns the controller's answer; raises RunEnded when the run ends first."""
+    reporter = StartReporter()
+    end = time.monotonic() + args.start_timeout
+    refused = None
+    while True:
+        if stopping.is_set():
+            raise RunEnded("interrupted", "interrupted before the mission started"
+                           + (f" ({reporter.last})" if reporter.last else ""))
+        now = time.monotonic()
+        guard.check(now)
+        reason = not_started_reason(now, node.last_assessment(), FRESH_PERCEPTION_S, guard.controller_up())
+        if reason is None and guard.checks >= guard.watch.confirm:  # (the graph watched long enough)
             res = node.trigger("start_mission", timeout=5)
-            if res is not None and (res.success or "cannot start" not in res.message):
-                break
+            if res is not None and res.success:
+                return res.message
+            if res is not None and "cannot start" not in res.message:
+                raise RunEnded("not_started", f"start_mission refused: {res.message}")
+            refused = res.message if res is not None else "no answer from start_mission"
+            reason = not_started_reason(time.monotonic(), node.last_assessment(), FRESH_PERCEPTION_S,
+                                        guard.controller_up(), refused)
+        line = reporter.update(now, reason)
+        if line:
+            log(line)
+        if time.monotonic() > end:
+            raise RunEnded("not_started", f"the mission did not start within {args.start_timeout:.0f} s: "
+                           f"{reporter.last or reason}")
         time.sleep(0.5)
+
+
+def run_mission(args, node: DemoNode, mission: MissionLog, guard: GraphGuard, pids: dict,
+                stopping: threading.Event, extra: dict) -> tuple[str, str, float]:
+    """Start the mission and watch it until success, HOLD, DONE, cross-talk, a dead suite, Ctrl-C or
+    the time limit; returns (ending, reason, mission start). The robot is left in HOLD (or as the
+    controller left it: IDLE, DONE), the feet recorded in ``extra``."""
+    msg = start_when_ready(args, node, guard, stopping)
     mission_t0 = time.monotonic()
-    if res is None or not res.success:
-        return f"start_mission refused: {res.message if res else 'no answer / no perception'}", mission_t0
-    log(f"mission started: {res.message}")
-    verdict = ""
+    log(f"mission started: {msg}")
+    ending, verdict = "", ""
     entered: dict[str, float] = {}
     fault_done = False
     while not stopping.is_set():
@@ -616,8 +693,11 @@ def run_mission(args, node: DemoNode, mission: MissionLog, bringup: Process | No
         except queue.Empty:
             pass
         now = time.monotonic()
-        if bringup is not None and not bringup.alive():
-            verdict = "a node died: ara-bringup stopped the suite (see logs/)"
+        try:
+            guard.check(now)
+        except RunEnded as end:
+            ending, verdict = end.ending, end.reason
+            log(f"STOP {verdict}")
             break
         if ph_changed := entered.get("_last") != mission.state:
             entered["_last"] = mission.state
@@ -637,30 +717,43 @@ def run_mission(args, node: DemoNode, mission: MissionLog, bringup: Process | No
             state = mission.state
             ok = mission.succeeded()
         if ok:
-            verdict = (f"cycle completed: jump done, on '{mission.current_surface()}', driven "
-                       f"{mission.driven_since_jump():.2f} m on it")
+            ending, verdict = "success", (f"cycle completed: jump done, on '{mission.current_surface()}', driven "
+                                          f"{mission.driven_since_jump():.2f} m on it")
             break
         if state == "HOLD" and (not args.fault or fault_done):
             # HOLD is final without an operator; the magnets settle to TOUCHED (the link may be back first)
             wait_feet_held(node, 10.0)
+            ending = "hold"
             verdict = f"HOLD: {mission.decisions[-1].reason if mission.decisions else mission.phases[-1].result}"
             break
         if state == "DONE":
-            verdict = "coverage path finished" + ("" if mission.jumps_done else " without a jump")
+            ending, verdict = "done", "coverage path finished" + ("" if mission.jumps_done else " without a jump")
             break
         if now - mission_t0 > args.timeout:
-            verdict = f"time limit {args.timeout:.0f} s reached in {state}"
+            ending, verdict = "time_limit", f"time limit {args.timeout:.0f} s reached in {state}"
             break
-    if stopping.is_set():
-        verdict = "interrupted"
+    if stopping.is_set() and ending not in ("success", "hold", "done"):
+        ending, verdict = "interrupted", f"interrupted (Ctrl-C) in {mission.state}"
+    hold_and_record_feet(node, mission, extra)
+    return ending, verdict, mission_t0
+
+
+def hold_and_record_feet(node: DemoNode, mission: MissionLog, extra: dict) -> None:
+    """Stop the robot safely before the suite stops: an active mission is paused (HOLD: wheels
+    stopped, magnets held), then the feet are recorded in ``extra``."""
+    if mission.state in ("MOBILE", "ASSESS", "INCHWORM", "APPROACH"):
+        r = node.trigger("pause_mission", timeout=5)
+        extra["paused"] = r.message if r is not None else "pause_mission: no answer"
+        end = time.monotonic() + 5.0
+        while time.monotonic() < end and mission.state != "HOLD":
+            time.sleep(0.05)  # the HOLD is the report's last phase, not a change after the stop
+        wait_feet_held(node, 10.0)
     feet = node.feet()
     names = {0: "UNTOUCHED", 1: "TOUCHED"}
     extra["feet_at_end"] = {("front" if f == 0 else "rear"): {"mode": names.get(md, md), "on_surface": bool(on)}
                             for f, (md, on) in feet.items()}
     extra["both_feet_held"] = len(feet) == 2 and all(md == 1 for md, _ in feet.values())
-    if mission.state in ("MOBILE", "ASSESS"):
-        node.trigger("pause_mission", timeout=5)  # stop the wheels, hold the magnets before shutdown
-    return verdict, mission_t0
+    extra["state_at_end"] = mission.state or None
 
 
 def wait_feet_held(node: DemoNode, timeout: float) -> bool:

@@ -80,7 +80,7 @@ def test_hold_is_a_failed_mission_with_its_reason_in_the_report(tmp_path):
     log.on_defects(3.2, 0.0, [], [0.2, 0.0])  # images without corrosion are not defects
     log.on_pose(4.0, (float("nan"), 0.0, 0.0), "floor")  # ignored, never in the figure
     log.close(10.0, "HOLD")
-    doc = log.report(world="two_slabs")
+    doc = log.report("hold", world="two_slabs")
     assert doc["success"] is False and doc["world"] == "two_slabs"
     assert doc["decisions"][-1]["event"] == "jump_failed" and "unreachable" in doc["decisions"][-1]["reason"]
     assert doc["defects"] == [{"t_s": 3.0, "defect_fraction": 0.04, "regions": 2, "largest_region_px": 900,
@@ -120,3 +120,41 @@ def test_surface_of_the_ground_truth_pose():
     assert surface_of(world, wall) == "wall"
     T[2, 3] = 0.2  # in the air
     assert surface_of(world, T) is None
+
+
+def test_a_mode_change_after_the_log_is_closed_is_no_phase_without_a_duration(tmp_path):
+    """The demo's own pause (or another suite's robot_mode) can arrive after close(): it was once
+    appended as a phase with duration None ("phases[7]: duration_s must be a number >= 0, got None")."""
+    log = MissionLog(t0=0.0)
+    _cycle(log, 0.0)
+    log.close(10.0, "time limit 10 s reached in INCHWORM")
+    assert log.on_mode(10.5, "HOLD", "INCHWORM", "pause", "mission paused by the operator") is None
+    assert log.on_mode(10.6, "HOLD", "INCHWORM", "pause", "again") is None  # latched repeat: once
+    log.on_pose(10.7, (9.0, 9.0, 9.0), "wall")
+    log.close(11.0, "a second close changes nothing")
+    doc = log.report("time_limit")
+    write_report(tmp_path / "report.json", doc)
+    assert [p["name"] for p in doc["phases"]] == ["IDLE", "MOBILE", "ASSESS", "INCHWORM"]
+    assert doc["phases"][-1]["duration_s"] == pytest.approx(2.0)
+    assert doc["stop_reason"] == "time limit 10 s reached in INCHWORM"
+    assert [(d["to_state"], d["event"]) for d in doc["after_stop"]] == [("HOLD", "pause")]
+    assert doc["surfaces"] == [{"t_s": 0.0, "surface": "floor"}]
+
+
+def test_a_report_of_an_open_log_is_refused():
+    log = MissionLog(t0=0.0)
+    _cycle(log, 0.0)
+    with pytest.raises(ReportError, match="not closed"):
+        log.report("time_limit")
+
+
+@pytest.mark.parametrize("patch, why", [
+    ({"ending": "crashed"}, "ending"),
+    ({"stop_reason": ""}, "stop_reason"),
+    ({"success": True, "ending": "cross_talk"}, "cannot be a success"),
+])
+def test_reports_without_a_valid_ending_are_refused(patch, why):
+    doc = {"success": False, "phases": [], "decisions": [], "defects": [], "ending": "hold", "stop_reason": "x"}
+    doc.update(patch)
+    with pytest.raises(ReportError, match=why):
+        validate_report(doc)

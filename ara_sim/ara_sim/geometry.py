@@ -1,74 +1,19 @@
 """Small exact 2-D/3-D geometry used by the world, the camera and the robot plant.
 
 Quaternions are (x, y, z, w), the ROS order. Homogeneous transforms are 4x4 numpy arrays;
-``T_a_b`` maps points of frame b into frame a (p_a = T_a_b @ p_b).
+``T_a_b`` maps points of frame b into frame a (p_a = T_a_b @ p_b); the quaternion and transform
+helpers are :mod:`ara_common.transforms`, re-exported here for the simulator's modules.
 """
 
 from __future__ import annotations
 
 import numpy as np
+from ara_common.transforms import TransformError, invert_transform, make_transform, matrix_to_quat, quat_to_matrix
 
 
-class GeometryError(ValueError):
-    """A transform, quaternion or polygon that cannot be used (non-finite, degenerate)."""
-
-
-def quat_to_matrix(q) -> np.ndarray:
-    """Rotation matrix of the quaternion ``q`` = (x, y, z, w).
-
-    Raises :class:`GeometryError` for a non-finite quaternion or one whose norm is not 1 within 1 %
-    (a wrong element order or a typo, not rounding); a near-unit one is normalised.
-    """
-    q = np.asarray(q, dtype=float).reshape(-1)
-    if q.shape != (4,) or not np.all(np.isfinite(q)):
-        raise GeometryError(f"quaternion must be 4 finite numbers [qx, qy, qz, qw], got {q.tolist()}")
-    norm = float(np.linalg.norm(q))
-    if abs(norm - 1.0) > 0.01:
-        raise GeometryError(f"quaternion {q.tolist()} has norm {norm:.4f}, not 1 (order is [qx, qy, qz, qw])")
-    x, y, z, w = q / norm
-    return np.array(
-        [
-            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
-        ]
-    )
-
-
-def matrix_to_quat(R: np.ndarray) -> np.ndarray:
-    """Quaternion (x, y, z, w), w >= 0, of a rotation matrix (Shepperd's method: stable everywhere)."""
-    R = np.asarray(R, dtype=float)
-    tr = np.trace(R)
-    if tr > 0:
-        s = 2.0 * np.sqrt(tr + 1.0)
-        q = [(R[2, 1] - R[1, 2]) / s, (R[0, 2] - R[2, 0]) / s, (R[1, 0] - R[0, 1]) / s, 0.25 * s]
-    elif R[0, 0] > R[1, 1] and R[0, 0] > R[2, 2]:
-        s = 2.0 * np.sqrt(1.0 + R[0, 0] - R[1, 1] - R[2, 2])
-        q = [0.25 * s, (R[0, 1] + R[1, 0]) / s, (R[0, 2] + R[2, 0]) / s, (R[2, 1] - R[1, 2]) / s]
-    elif R[1, 1] > R[2, 2]:
-        s = 2.0 * np.sqrt(1.0 + R[1, 1] - R[0, 0] - R[2, 2])
-        q = [(R[0, 1] + R[1, 0]) / s, 0.25 * s, (R[1, 2] + R[2, 1]) / s, (R[0, 2] - R[2, 0]) / s]
-    else:
-        s = 2.0 * np.sqrt(1.0 + R[2, 2] - R[0, 0] - R[1, 1])
-        q = [(R[0, 2] + R[2, 0]) / s, (R[1, 2] + R[2, 1]) / s, 0.25 * s, (R[1, 0] - R[0, 1]) / s]
-    q = np.array(q)
-    q /= np.linalg.norm(q)
-    return -q if q[3] < 0 else q
-
-
-def make_transform(R: np.ndarray, t) -> np.ndarray:
-    """4x4 homogeneous transform from a rotation matrix and a translation."""
-    T = np.eye(4)
-    T[:3, :3] = R
-    T[:3, 3] = np.asarray(t, dtype=float).reshape(3)
-    return T
-
-
-def invert_transform(T: np.ndarray) -> np.ndarray:
-    """Inverse of a rigid 4x4 transform (R^T, -R^T t)."""
-    R = T[:3, :3]
-    return make_transform(R.T, -R.T @ T[:3, 3])
-
+# Quaternions and rigid transforms are ara_common's (one validation rule for the whole stack);
+# GeometryError is its TransformError, so a bad quaternion and a bad polygon are caught alike.
+GeometryError = TransformError
 
 def extrinsic_transform(translation, rotation) -> np.ndarray:
     """T_base_cam of the ``camera_to_base`` parameters: p_base = R(rotation) p_cam + translation."""
@@ -179,3 +124,19 @@ def circle_ring(center2d, radius: float, segments: int = 32) -> np.ndarray:
     ang = np.linspace(0.0, 2.0 * np.pi, segments, endpoint=False)
     c = np.asarray(center2d, dtype=float)
     return np.stack([c[0] + radius * np.cos(ang), c[1] + radius * np.sin(ang)], axis=1)
+
+
+__all__ = [
+    "GeometryError",
+    "circle_ring",
+    "extrinsic_transform",
+    "invert_transform",
+    "make_transform",
+    "matrix_to_quat",
+    "points_in_rings",
+    "polygon_area",
+    "quat_to_matrix",
+    "rings_cross",
+    "self_intersection",
+    "yaw_pitch_camera_rotation",
+]

@@ -54,8 +54,8 @@ def bag_checks(bag: Path, world) -> dict:
     contacts = np.array([[x, y, 0.0, 1.0] for x, y in DEFAULT_WHEEL_CONTACTS])
     feet: dict[int, tuple[int, bool]] = {}
     try:
-        for m in read_messages(bag, ["ground_truth_pose", "magnet_state"]):
-            if m.topic == "ground_truth_pose":
+        for m in read_messages(bag, ["/ground_truth_pose", "/magnet_state"]):
+            if m.topic == "/ground_truth_pose":
                 msg = deserialize_message(m.data, PoseStamped)
                 p, q = msg.pose.position, msg.pose.orientation
                 T = make_transform(quat_to_matrix([q.x, q.y, q.z, q.w]), [p.x, p.y, p.z])

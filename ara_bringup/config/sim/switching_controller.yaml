@@ -8,6 +8,9 @@
 switching_controller:
   ros__parameters:
     perception_timeout_s: 4.0    # [s]
+    # k = 3 clouds captured after the stop, at 2-3.5 s latency and ~0.7 Hz when the 2-core machine
+    # is shared (measured on step_down): the package's 5 s timed out with 2 of 3 in hand
+    assess_timeout_s: 12.0       # [s]
     magnet_timeout_s: 1.5        # [s] telemetry through the pty, bridge and DDS on a loaded CPU
     odom_timeout_s: 1.5          # [s]
     # Slower than the package's 0.05 m/s: the robot covers (speed x perception latency) between

@@ -514,6 +514,10 @@ def run(argv=None) -> int:
         print("ara-demo: --attach needs the suite's domain: --domain N or ROS_DOMAIN_ID (ara-bringup prints it)",
               file=sys.stderr)
         return 2
+    out_lock = lock_output(out)
+    if out_lock is None:
+        print(f"ara-demo: {out}/ is in use by another ara-demo run: pass another --out", file=sys.stderr)
+        return 2
     os.environ.update(domain.env())  # this process (before rclpy) and every process it starts
     for old in ("report.json", "trajectory.png", "assessment.png", "inspection_overlays.png"):
         (out / old).unlink(missing_ok=True)
@@ -576,9 +580,11 @@ def run(argv=None) -> int:
         (out / "error.log").write_text(traceback.format_exc())
         log(f"ERROR {verdict} (traceback in {out / 'error.log'})")
     finally:
-        if ending in ("not_started", "cross_talk", "interrupted", "error") and node is not None \
-                and "feet_at_end" not in extra:
-            hold_and_record_feet(node, mission, extra)  # cross-talk (or Ctrl-C) before the start
+        if node is not None and "feet_at_end" not in extra:  # the run ended before or outside run_mission
+            try:
+                hold_and_record_feet(node, mission, extra)
+            except Exception as exc:  # noqa: BLE001 (the report comes first)
+                log(f"could not pause the mission / read the feet: {exc}")
         t_end = time.monotonic()
         extra["mission_s"] = round(t_end - mission_t0, 1)
         if ending == "not_started" and stopping.is_set():
@@ -613,6 +619,20 @@ def run(argv=None) -> int:
     log(f"{'SUCCESS' if success else 'FAILED'} ({ending}): {verdict}; report {out / 'report.json'}; "
         f"total {concl.doc['total_s']} s")
     return 0 if success else 1
+
+
+def lock_output(out: Path):
+    """An flock on OUT/.ara-demo.lock (held while this run lives: two runs never write one OUT);
+    None when another run holds it."""
+    import fcntl
+
+    f = open(out / ".ara-demo.lock", "w")
+    try:
+        fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        f.close()
+        return None
+    return f
 
 
 def read_up_lines(lines, pids: dict, names: list) -> None:

@@ -370,6 +370,7 @@ class SwitchingMachine:
         self._approach_best = 0.0  # [m] furthest progress seen
         self._approach_progress_at = 0.0
         self._approach_bad = 0
+        self._approach_closer = False  # approaching the edge to see the next surface from nearer
 
     # -- public helpers ------------------------------------------------------------------------
     @property
@@ -503,9 +504,13 @@ class SwitchingMachine:
         self._approaches = 0
         return self._enter_drive(out, State.MOBILE, event, reason, now)
 
-    def _enter_approach(self, out: Outcome, distance: float, event: str, reason: str, now: float) -> Outcome:
-        """APPROACH: release the arrays if needed (after a resume they are TOUCHED), then drive."""
+    def _enter_approach(self, out: Outcome, distance: float, event: str, reason: str, now: float,
+                        closer: bool = False) -> Outcome:
+        """APPROACH: release the arrays if needed (after a resume they are TOUCHED), then drive.
+        ``closer``: no foothold is in reach even after an approach, so the robot drives to the measured
+        edge (less the margin) to see the next surface from nearer (less of it hidden by the edge)."""
         self._approaches += 1
+        self._approach_closer = closer
         self._approach_distance = distance
         self._approach_since = now
         self._approach_start = self._odom_xy
@@ -654,6 +659,14 @@ class SwitchingMachine:
                 return self._enter_mobile(out, "assessment", f"{k} consistent HOLD assessments{detail}, but the "
                                           f"standing surface goes on ({room:.2f} m of room to its edge): "
                                           "driving on towards the next surface", now, restart=False)
+            if (mode == SurfaceMode.HOLD and ev.foot_pose_valid and room > self.config.creep_min_m
+                    and room <= self.config.max_approach_m and self._approaches < self.config.max_approaches):
+                # a foothold fits but the arm does not reach it, even after the approach perception
+                # can measure: seen from nearer, less of the next surface hides behind the edge
+                self._cancel_goals(out)
+                return self._enter_approach(out, room, "assessment", f"{k} consistent HOLD assessments{detail}; "
+                                            f"a foothold out of reach: approaching {room:.3f} m to the measured "
+                                            "edge (less the margin) to assess from nearer", now, closer=True)
             return self._to_hold(out, "assessment", f"{k} consistent HOLD assessments{detail}", now)
         # INCHWORM (late or mid-jump assessments), HOLD, IDLE, DONE: freshness only.
         return out
@@ -725,7 +738,8 @@ class SwitchingMachine:
                                           f"the standing surface's edge is {ev.standing_edge_distance:.3f} m ahead "
                                           "(no room left): stopping to assess afresh", now)
             return out
-        if mode == SurfaceMode.HOLD and ev.foot_pose_valid and math.isnan(float(ev.standing_edge_distance)):
+        if mode == SurfaceMode.HOLD and ev.foot_pose_valid and (
+                self._approach_closer or math.isnan(float(ev.standing_edge_distance))):
             # a foothold still fits on the next surface, out of reach from here, and the standing
             # surface is out of view (the camera's blind zone near the edge): perception cannot
             # allow an approach it cannot measure, but this one was measured before it began

@@ -893,11 +893,50 @@ def test_near_the_edge_an_out_of_reach_foothold_with_the_standing_surface_out_of
     assert m.state == State.HOLD and "flipped to HOLD" in m.history[-1].reason
 
 
-def test_a_foothold_out_of_reach_is_the_next_surface_assessed_no_creeping():
+def test_a_foothold_out_of_reach_stops_the_drive_and_is_looked_at_from_the_edge_then_held():
+    """A foot fits on the next surface but the arm does not reach it, even after the approach
+    perception can measure: no creeping on; the robot approaches the measured edge (less the
+    margin) to assess from nearer, and holds with perception's reason if it is still out of reach."""
     m = machine_in(State.MOBILE)
     m.handle(Assessment(t1, t1, SurfaceMode.HOLD, True, POSE, reason="out of reach", standing_edge_distance=0.6))
     assert m.state == State.ASSESS
+    out = None
     for i in range(3):
-        m.handle(Assessment(t1, t1 + 0.01 * (i + 1), SurfaceMode.HOLD, True, POSE, reason="out of reach",
-                            standing_edge_distance=0.6))
-    assert m.state == State.HOLD and "out of reach" in m.history[-1].reason
+        out = m.handle(Assessment(t1, t1 + 0.01 * (i + 1), SurfaceMode.HOLD, True, POSE, reason="out of reach",
+                                  standing_edge_distance=0.6))
+    assert m.state == State.APPROACH and "to assess from nearer" in m.history[-1].reason
+    cmd = [c for c in out.commands if isinstance(c, SendApproach)][0]
+    assert cmd.distance == pytest.approx(0.6 - 0.17 - 0.01)
+    now = t1 + 0.1
+    fresh(m, now)
+    for i in range(4):  # the same verdict on the way is no alarm
+        m.handle(Assessment(now + 0.1 * (i + 1), now + 0.1 * (i + 1), SurfaceMode.HOLD, True, POSE,
+                            reason="out of reach", standing_edge_distance=0.5 - 0.1 * i))
+    assert m.state == State.APPROACH
+    m.handle(PathFinished(now + 1.0, cmd.token, True))
+    assert m.state == State.ASSESS
+    for i in range(3):  # at the edge the standing surface is out of view: no further approach
+        m.handle(Assessment(now + 1.1, now + 1.0 + 0.01 * (i + 1), SurfaceMode.HOLD, True, POSE,
+                            reason="out of reach: beyond reach 0.44 m", standing_edge_distance=math.nan))
+    assert m.state == State.HOLD and "beyond reach 0.44 m" in m.history[-1].reason
+
+
+def test_looking_from_nearer_can_find_the_foothold_in_reach():
+    m = machine_in(State.ASSESS)
+    for i in range(3):
+        m.handle(Assessment(t1, T0 + 0.01 * (i + 1), SurfaceMode.HOLD, True, POSE, standing_edge_distance=0.4))
+    assert m.state == State.APPROACH
+    fresh(m, t1)
+    m.handle(far(t1 + 0.1, t1 + 0.1, d=0.0, edge=math.nan))
+    assert m.state == State.ASSESS and m.history[-1].event == "approach_reached"
+    for i in range(3):
+        out = m.handle(far(t1 + 0.2, t1 + 0.1 + 0.01 * (i + 1), d=0.0, edge=math.nan))
+    assert m.state == State.INCHWORM and any(isinstance(c, SendJump) for c in out.commands)
+
+
+def test_no_room_to_look_closer_holds_at_once():
+    m = machine_in(State.ASSESS)
+    for i in range(3):
+        m.handle(Assessment(t1, T0 + 0.01 * (i + 1), SurfaceMode.HOLD, True, POSE, reason="out of reach",
+                            standing_edge_distance=0.2))
+    assert m.state == State.HOLD and m.history[-1].event == "assessment"

@@ -1,7 +1,7 @@
 """``ara-bringup``: the whole suite, one process per node (what ``ros2 launch`` does on a robot).
 
-    ara-bringup [--sim] [--params DIR] [--namespace NS] [--respawn] [--only N ...] [--skip N ...]
-                [--domain N]
+    ara-bringup [--sim] [--fake-dynamixel] [--params DIR] [--namespace NS] [--respawn] [--only N ...]
+                [--skip N ...] [--domain N]
 
 Prints one line per node as it comes up (graph query), then watches them: Ctrl-C (or SIGTERM)
 stops all cleanly; a node that dies stops all and its last log lines are printed, unless
@@ -54,6 +54,9 @@ class GraphProbe:
 def parse_args(argv=None) -> argparse.Namespace:
     ap = argparse.ArgumentParser(prog="ara-bringup", description=__doc__.split("\n\n")[0])
     ap.add_argument("--sim", action="store_true", help="start ara_sim's sim_world and the fake Arduino too")
+    ap.add_argument("--fake-dynamixel", action="store_true",
+                    help="run the arm on ara-fake-dynamixel (Protocol 2.0 servo bus on a pty) with the dynamixel "
+                         "backend instead of SimulatedArm")
     ap.add_argument("--params", metavar="DIR", help="folder of <node>.yaml files overriding the defaults")
     ap.add_argument("--namespace", metavar="NS", default="/", help="run the whole suite under NS (e.g. /ara1)")
     ap.add_argument("--respawn", action="store_true", help="restart a node that dies instead of stopping all")
@@ -94,7 +97,7 @@ def main(argv=None) -> int:
     run_dir = Path(tempfile.mkdtemp(prefix="ara_bringup_"))
     try:
         plan = build_plan(sim=args.sim, params_dir=args.params, namespace=args.namespace, only=args.only,
-                          skip=args.skip, run_dir=run_dir)
+                          skip=args.skip, run_dir=run_dir, fake_dynamixel=args.fake_dynamixel)
     except PlanError as exc:
         print(f"ara-bringup: {exc}", file=sys.stderr)
         return 2

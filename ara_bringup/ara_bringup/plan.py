@@ -54,6 +54,7 @@ NODES: tuple[NodeSpec, ...] = (
     NodeSpec("ara_mobile", "odometry", "odometry", "odometry.yaml"),
     NodeSpec("ara_mobile", "marker_localizer", "marker_localizer", "marker_localizer.yaml"),
     NodeSpec("ara_mobile", "mobile_tracker", "mobile_tracker", "mobile_tracker.yaml"),
+    NodeSpec("ara_inchworm", "ara-fake-dynamixel", "fake_dynamixel", None, mode="fake_dynamixel", ros=False),
     NodeSpec("ara_inchworm", "arm_driver", "arm_driver", "arm_driver.yaml"),
     NodeSpec("ara_inchworm", "inchworm_planner", "inchworm_planner", "inchworm_planner.yaml"),
     NodeSpec("ara_inspection", "inspector", "inspector", "inspector.yaml"),
@@ -166,8 +167,13 @@ def build_plan(
     skip: list[str] | None = None,
     search: list[Path] | None = None,
     run_dir: Path | None = None,
+    fake_dynamixel: bool = False,
 ) -> Plan:
-    """Resolve the node table into command lines; nodes not installed go to ``skipped``."""
+    """Resolve the node table into command lines; nodes not installed go to ``skipped``.
+
+    ``fake_dynamixel``: the arm runs on ``ara-fake-dynamixel`` (a Protocol 2.0 servo bus on a pty,
+    fault commands on ``<link>.control``) with ``arm_driver``'s ``backend: dynamixel``, not SimulatedArm.
+    """
     ns = normalize_namespace(namespace)
     pdir = Path(params_dir) if params_dir else None
     if pdir is not None and not pdir.is_dir():
@@ -178,9 +184,12 @@ def build_plan(
             raise PlanError(f"unknown node {n!r}: one of {sorted({s.name for s in NODES})}")
     run_dir = run_dir or Path(tempfile.mkdtemp(prefix="ara_bringup_"))
     link = run_dir / ("arduino" + ns.replace("/", "_").rstrip("_"))
+    dxl_link = run_dir / ("dynamixel" + ns.replace("/", "_").rstrip("_"))
     plan = Plan()
     for spec in NODES:
         if spec.mode == "sim" and not sim or spec.mode == "robot" and sim:
+            continue
+        if spec.mode == "fake_dynamixel" and not fake_dynamixel:
             continue
         if only and spec.name not in only and spec.executable not in only:
             continue
@@ -192,6 +201,10 @@ def build_plan(
             plan.skipped.append((spec, f"not installed (no executable {spec.executable})"))
             continue
         if not spec.ros:
+            if spec.mode == "fake_dynamixel":
+                cmd = [str(exe), "--link", str(dxl_link), "--control", f"{dxl_link}.control"]
+                plan.launches.append(Launch(spec, cmd, ns, [], ready_file=dxl_link))
+                continue
             plan.launches.append(Launch(spec, [str(exe), "--link", str(link)], ns, [], ready_file=link))
             continue
         params = find_params(spec, pdir, sim)
@@ -202,5 +215,7 @@ def build_plan(
             cmd += ["--params-file", str(p)]
         if sim and spec.name == "arduino_bridge":
             cmd += ["-p", f"port:={link}"]
+        if fake_dynamixel and spec.name == "arm_driver":
+            cmd += ["-p", "backend:=dynamixel", "-p", f"port:={dxl_link}"]
         plan.launches.append(Launch(spec, cmd, ns, params))
     return plan

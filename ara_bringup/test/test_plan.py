@@ -90,3 +90,16 @@ def test_unknown_node_and_missing_params_dir(tmp_path):
         build_plan(only=["nope"], run_dir=tmp_path)
     with pytest.raises(PlanError, match="no such folder"):
         build_plan(params_dir=tmp_path / "missing", run_dir=tmp_path)
+
+
+def test_fake_dynamixel_runs_the_arm_on_the_fake_servo_bus(tmp_path, monkeypatch):
+    monkeypatch.setenv("AMENT_PREFIX_PATH", "")
+    d = fake_bin(tmp_path, ["ara-fake-dynamixel", "arm_driver"])
+    assert [x.spec.name for x in build_plan(search=[d], run_dir=tmp_path).launches] == ["arm_driver"]
+    plan = build_plan(search=[d], fake_dynamixel=True, namespace="/ara3", run_dir=tmp_path)
+    fake, arm = plan.launches
+    assert fake.spec.name == "fake_dynamixel" and not fake.spec.ros
+    link = fake.command[fake.command.index("--link") + 1]
+    assert fake.ready_file == Path(link) and "--control" in fake.command
+    i = arm.command.index("backend:=dynamixel")
+    assert arm.command[i - 1] == "-p" and f"port:={link}" in arm.command

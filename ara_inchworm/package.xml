@@ -8,6 +8,7 @@
   <maintainer email="ara@example.org">ARA team</maintainer>
   <license>BSD-2-Clause</license>
 
+  <exec_depend>ara_common</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>ara_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>

@@ -30,8 +30,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 from enum import Enum
 
-FRONT, REAR = 0, 1
-UNTOUCHED, TOUCHED, MOVING, FAULT = 0, 1, 2, 3
+from ara_common.enums import Foot, MagnetMode
+
+# The ara_msgs codes (ara_common.enums), under the short names this module's tables use.
+FRONT, REAR = Foot.FRONT, Foot.REAR
+UNTOUCHED, TOUCHED, MOVING, FAULT = MagnetMode.UNTOUCHED, MagnetMode.TOUCHED, MagnetMode.MOVING, MagnetMode.FAULT
 
 
 class SequenceError(RuntimeError):

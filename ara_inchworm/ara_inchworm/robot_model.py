@@ -14,6 +14,8 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
+# Quaternions, poses and URDF rpy are ara_common's (one validation rule); re-exported for the package.
+from ara_common.transforms import matrix_to_quat, pose_to_matrix, quat_to_matrix, rpy_to_matrix  # noqa: F401
 
 from .paths import share_path
 
@@ -28,22 +30,9 @@ class JointLimitError(ValueError):
     """A joint vector has the wrong length, is not finite or leaves the joint limits."""
 
 
-def rpy_to_matrix(roll: float, pitch: float, yaw: float) -> np.ndarray:
-    """URDF convention: R = Rz(yaw) Ry(pitch) Rx(roll)."""
-    cr, sr = math.cos(roll), math.sin(roll)
-    cp, sp = math.cos(pitch), math.sin(pitch)
-    cy, sy = math.cos(yaw), math.sin(yaw)
-    return np.array(
-        [
-            [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
-            [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
-            [-sp, cp * sr, cp * cr],
-        ]
-    )
-
-
 def axis_angle_matrix(axis: np.ndarray, angle: float) -> np.ndarray:
-    """Rodrigues rotation about a unit axis."""
+    """Rodrigues rotation about a unit axis (hand-written: forward kinematics calls it per joint per
+    IK iteration, where a scipy Rotation costs several times more)."""
     x, y, z = axis
     c, s = math.cos(angle), math.sin(angle)
     t = 1.0 - c
@@ -57,56 +46,11 @@ def axis_angle_matrix(axis: np.ndarray, angle: float) -> np.ndarray:
 
 
 def make_transform(rotation: np.ndarray, translation) -> np.ndarray:
-    """4x4 homogeneous transform from a 3x3 rotation and a translation."""
+    """4x4 homogeneous transform from a 3x3 rotation and a translation (no checks: the FK hot path)."""
     t = np.eye(4)
     t[:3, :3] = rotation
     t[:3, 3] = translation
     return t
-
-
-def quat_to_matrix(q) -> np.ndarray:
-    """Quaternion (x, y, z, w) -> 3x3 rotation; the quaternion is normalised first."""
-    x, y, z, w = (float(v) for v in q)
-    n = math.sqrt(x * x + y * y + z * z + w * w)
-    if not math.isfinite(n) or n < 1e-9:
-        raise ValueError(f"quaternion {list(q)} is not a rotation")
-    x, y, z, w = x / n, y / n, z / n, w / n
-    return np.array(
-        [
-            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
-        ]
-    )
-
-
-def matrix_to_quat(r: np.ndarray) -> np.ndarray:
-    """3x3 rotation -> quaternion (x, y, z, w) with w >= 0."""
-    m = r
-    tr = m[0, 0] + m[1, 1] + m[2, 2]
-    if tr > 0:
-        s = math.sqrt(tr + 1.0) * 2
-        q = [(m[2, 1] - m[1, 2]) / s, (m[0, 2] - m[2, 0]) / s, (m[1, 0] - m[0, 1]) / s, 0.25 * s]
-    elif m[0, 0] > m[1, 1] and m[0, 0] > m[2, 2]:
-        s = math.sqrt(1.0 + m[0, 0] - m[1, 1] - m[2, 2]) * 2
-        q = [0.25 * s, (m[0, 1] + m[1, 0]) / s, (m[0, 2] + m[2, 0]) / s, (m[2, 1] - m[1, 2]) / s]
-    elif m[1, 1] > m[2, 2]:
-        s = math.sqrt(1.0 + m[1, 1] - m[0, 0] - m[2, 2]) * 2
-        q = [(m[0, 1] + m[1, 0]) / s, 0.25 * s, (m[1, 2] + m[2, 1]) / s, (m[0, 2] - m[2, 0]) / s]
-    else:
-        s = math.sqrt(1.0 + m[2, 2] - m[0, 0] - m[1, 1]) * 2
-        q = [(m[0, 2] + m[2, 0]) / s, (m[1, 2] + m[2, 1]) / s, 0.25 * s, (m[1, 0] - m[0, 1]) / s]
-    q = np.array(q)
-    q /= np.linalg.norm(q)
-    return -q if q[3] < 0 else q
-
-
-def pose_to_matrix(position, orientation) -> np.ndarray:
-    """(position [3], quaternion xyzw [4]) -> 4x4 transform, validating finiteness."""
-    p = np.asarray(position, dtype=float)
-    if p.shape != (3,) or not np.all(np.isfinite(p)):
-        raise ValueError(f"position {position!r} is not 3 finite numbers")
-    return make_transform(quat_to_matrix(orientation), p)
 
 
 def rotation_angle(r: np.ndarray) -> float:

@@ -18,6 +18,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
+from ara_common.transforms import quat_to_matrix
 
 from ara_bringup.bag import BagWriter, typestore
 
@@ -28,15 +29,6 @@ CAM_Q = (0.6830127, -0.6830127, 0.1830127, -0.1830127)  # x, y, z, w (camera -> 
 STEP_DOWN = 0.07  # [m] the paper's d = 7 cm lower surface
 
 
-def quat_matrix(q) -> np.ndarray:
-    x, y, z, w = q
-    return np.array([
-        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
-    ])
-
-
 def render(height: float, rng: np.random.Generator, width: int = 220, rows: int = 165, fov_deg=(58.0, 45.0),
            depth_range=(0.49, 0.73), noise: float = 0.001) -> np.ndarray:
     """Ray-cast a ``rows`` x ``width`` depth camera onto the plane z = ``height`` (base frame).
@@ -44,7 +36,7 @@ def render(height: float, rng: np.random.Generator, width: int = 220, rows: int 
     Returns an organized (rows, width, 3) float32 array in the camera frame, NaN where a ray
     misses the plane or falls outside ``depth_range`` (like a real sensor's invalid pixels).
     """
-    R = quat_matrix(CAM_Q)
+    R = quat_to_matrix(CAM_Q)
     tx = math.tan(math.radians(fov_deg[0]) / 2)
     ty = math.tan(math.radians(fov_deg[1]) / 2)
     u = np.linspace(-tx, tx, width)

@@ -12,6 +12,8 @@ import time
 from pathlib import Path
 from typing import Iterable, Mapping
 
+from ara_common.process import escalation, stop_processes
+
 
 class NodeStartError(RuntimeError):
     """A node process exited, or never appeared in the ROS graph; carries its log tail."""
@@ -73,17 +75,7 @@ def ros_args(
 def stop_process(proc: subprocess.Popen, grace: float = 5.0, kill_wait: float = 5.0) -> int | None:
     """Stop a plain process (not a :class:`NodeProcess`): SIGINT, its clean shutdown, then
     SIGKILL after ``grace`` seconds. Returns its exit code (None if it outlived the kill too)."""
-    if proc.poll() is None:
-        proc.send_signal(signal.SIGINT)
-        try:
-            proc.wait(grace)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            try:
-                proc.wait(kill_wait)
-            except subprocess.TimeoutExpired:
-                pass
-    return proc.returncode
+    return stop_processes([proc], ((signal.SIGINT, grace), (signal.SIGKILL, kill_wait)), group=False)[0]
 
 
 class NodeProcess:
@@ -158,17 +150,8 @@ class NodeProcess:
             pass
 
     def stop(self, timeout: float = 5.0) -> int | None:
-        """Stop the process (and its group) and return its exit code."""
-        for sig, wait in ((signal.SIGINT, timeout), (signal.SIGTERM, 2.0), (signal.SIGKILL, 2.0)):
-            if not self.alive():
-                break
-            self._signal(sig)
-            try:
-                self.proc.wait(wait)
-            except subprocess.TimeoutExpired:
-                continue
-        # Children left in the group (a node's own helpers) go too.
-        self._signal(signal.SIGKILL)
+        """Stop the process (and its group: a node's own helpers go too) and return its exit code."""
+        stop_processes([self.proc], escalation(timeout, 2.0, 2.0), group=True)
         if not self._log.closed:
             self._log.close()
         return self.proc.returncode

@@ -28,7 +28,9 @@ from .height import HeightResult, height_check
 from .params import AssessorParams
 
 MOBILE, INCHWORM, HOLD = 'mobile', 'inchworm', 'hold'
-_OCCUPANCY_POINTS = 80000  # points rasterised for the footprint search (at most ~)
+_OCCUPANCY_POINTS = 80000  # points rasterised for the footprint search (at most ~), baseline
+_OCCUPANCY_POINTS_FULL = 120000  # the same without the voxel grid (a few per cell)
+_FOREIGN_POINTS = 30000    # off-plane points projected onto the raster (at most ~)
 
 
 @dataclass
@@ -157,20 +159,28 @@ def assess(points: np.ndarray, params: AssessorParams | None = None,
         out.timing_ms = {'total': (time.perf_counter() - t0) * 1e3}
         return out
     out.input_points = int(pts_in.shape[0])
-    out.dropped_points = plane.count_invalid(pts_in)
+    cols = plane.columns(pts_in)
+    out.dropped_points = plane.count_invalid(pts_in, cols)
     tm.lap('finite')
-    box = plane.passthrough(pts_in, p.passthrough_min, p.passthrough_max)
+    box = plane.passthrough(pts_in, p.passthrough_min, p.passthrough_max, cols)
     tm.lap('passthrough')
     try:
         if box.shape[0] < 3:
             raise plane.PlaneError(
                 f'{box.shape[0]} valid points in the pass-through box (of {out.input_points}, '
                 f'{out.dropped_points} NaN/inf): need at least 3')
-        down = plane.voxel_downsample(box, p.voxel_size)
+        down = plane.voxel_downsample(box, p.voxel_size) if p.voxel_size > 0 else box
         tm.lap('voxel')
-        planes = plane.extract_planes(down, p.ransac_distance_threshold, p.ransac_iterations,
-                                      p.ransac_seed, p.plane_max_planes,
-                                      p.plane_min_remaining_ratio, p.plane_min_inliers)
+        if p.ransac_sample_points > 0:
+            planes = plane.extract_planes_sampled(
+                down, p.ransac_distance_threshold, p.ransac_iterations, p.ransac_seed,
+                p.plane_max_planes, p.plane_min_remaining_ratio, p.plane_min_inliers,
+                p.ransac_sample_points)
+        else:
+            planes = plane.extract_planes(down, p.ransac_distance_threshold,
+                                          p.ransac_iterations, p.ransac_seed,
+                                          p.plane_max_planes, p.plane_min_remaining_ratio,
+                                          p.plane_min_inliers)
         tm.lap('planes')
     except plane.PlaneError as exc:
         out.reason = f'no plane: {exc}'
@@ -263,14 +273,30 @@ def _area(ev: _Eval, box: np.ndarray, p: AssessorParams, tm: _Timer,
         return
     # footprint: the full-resolution points on this plane are the measured surface (denser
     # than the voxel centroids, whose spacing on an oblique plane leaves spurious empty
-    # cells); evenly thinned to a few points per raster cell for speed
-    idx = np.flatnonzero(pl.distance(box) <= p.ransac_distance_threshold)
-    near = np.take(box, idx[::max(1, idx.size // _OCCUPANCY_POINTS)], axis=0)
-    uv = pl.to_plane_coords(near if near.shape[0] >= pl.inlier_count else pl.points)
+    # cells), evenly thinned when there are many; the other points seen over the plane
+    # (clutter, a surface below seen through a hole) mark cells that are never bridged
+    if pl.index is not None and p.voxel_size <= 0:
+        # selected among the full-resolution points already (a point nearer an earlier
+        # plane stays off this one: foreign)
+        idx = pl.index
+        near_mask = np.zeros(box.shape[0], dtype=bool)
+        near_mask[idx] = True
+    else:
+        near_mask = pl.distance(box) <= p.ransac_distance_threshold
+        idx = np.flatnonzero(near_mask)
+    cap = _OCCUPANCY_POINTS if p.voxel_size > 0 else _OCCUPANCY_POINTS_FULL
+    near = np.take(box, idx[::max(1, idx.size // cap)], axis=0)
+    uv = pl.to_plane_coords(near if near.shape[0] >= pl.points.shape[0] else pl.points)
+    foreign_uv = None
+    if p.foothold_max_gap > 0:
+        far = np.flatnonzero(~near_mask)
+        foreign_uv = pl.to_plane_coords(
+            np.take(box, far[::max(1, far.size // _FOREIGN_POINTS)], axis=0))
     try:
         fh, _ = foothold.find_foothold(uv, p.foot_length, p.foot_width, p.foothold_cell_size,
                                        p.foothold_yaw_step_deg, p.foothold_min_clearance,
-                                       p.foothold_fill_cells)
+                                       p.foothold_fill_cells, max_gap=p.foothold_max_gap,
+                                       foreign_uv=foreign_uv)
     except foothold.FootholdError as exc:
         ev.area_reason = str(exc)
         tm.lap('area')

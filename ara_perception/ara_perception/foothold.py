@@ -54,8 +54,8 @@ class Raster:
             ring = ~self.occupied & ndimage.binary_dilation(self.occupied,
                                                             structure=np.ones((3, 3), bool))
             rc = np.argwhere(ring)
-            if rc.size == 0:
-                rc = np.zeros((1, 2))
+            if rc.size == 0:   # no edge anywhere: one far away keeps the queries finite
+                rc = np.array([[-1e6, -1e6]])
             self._tree = cKDTree(self.origin + rc[:, ::-1] * self.cell)
         return self._tree
 
@@ -284,19 +284,30 @@ def rect_clearance(raster: Raster, center_uv, yaw: float, length: float,
                    width: float) -> float:
     """Conservative clearance [m] of a rectangle; negative when it leaves measured cells.
 
-    Samples at half a cell cover the rectangle and must all fall in occupied cells.  Then the
-    nearest unmeasured cell lies outside the (convex) rectangle, so its distance to the
-    rectangle is attained on the rectangle's outline: only outline samples are measured
-    (exact KD-tree distance to the unmeasured cells next to measured ones).  The result is
-    reduced by half a cell diagonal (cell extent), half a cell (an occupied edge cell may be
-    only partly covered) and the outline sampling gap.
+    The empty cells next to measured ones (the measured edge, :meth:`Raster.empty_tree`)
+    bound every unmeasured region.  The rectangle must hold none of them and its centre
+    must be measured: an empty cell the rectangle overlaps then has such an edge cell
+    inside the rectangle or near its outline.  The nearest edge cell outside the (convex)
+    rectangle is nearest to its outline: only outline samples are measured (exact KD-tree
+    distance).  The result is reduced by half a cell diagonal (cell extent), half a cell (an
+    occupied edge cell may be only partly covered) and the outline sampling gap, so a
+    clearance >= 0 keeps the outline >= ~1.3 cells from every edge cell.
     """
     spacing = raster.cell / 2
-    pts = rect_samples(center_uv, yaw, length, width, spacing)
-    if not raster.is_occupied(pts).all():
+    c0 = np.asarray(center_uv, dtype=np.float64).reshape(2)
+    if not raster.is_occupied(c0[None])[0]:
         return -1.0
-    outline = rect_outline(center_uv, yaw, length, width, spacing)
-    d, _ = raster.empty_tree().query(outline, k=1)
+    tree = raster.empty_tree()
+    half = 0.5 * math.hypot(length, width)
+    near = tree.query_ball_point(c0, half + raster.cell)
+    if near:
+        q = tree.data[near] - c0
+        c, s = math.cos(yaw), math.sin(yaw)
+        x, y = q[:, 0] * c + q[:, 1] * s, -q[:, 0] * s + q[:, 1] * c
+        if np.any((np.abs(x) <= length / 2) & (np.abs(y) <= width / 2)):
+            return -1.0
+    outline = rect_outline(c0, yaw, length, width, spacing)
+    d, _ = tree.query(outline, k=1)
     margin = raster.cell * (math.sqrt(0.5) + 0.5) + spacing / 2
     return float(d.min() - margin)
 
@@ -316,7 +327,7 @@ def rect_outline(center_uv, yaw: float, length: float, width: float,
     return np.asarray(center_uv) + pts @ np.array([[c, s], [-s, c]])
 
 
-def _pooled_edt(r: Raster, target: int = 110) -> tuple[np.ndarray, float, np.ndarray]:
+def _pooled_edt(r: Raster, target: int = 80) -> tuple[np.ndarray, float, np.ndarray]:
     """Block-minimum of the EDT so the search image is at most ~``target`` cells a side.
 
     The minimum keeps the search conservative (never more clearance than the fine field);

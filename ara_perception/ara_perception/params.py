@@ -39,10 +39,11 @@ class AssessorParams:
     camera_to_base_rotation: list[float] = field(default_factory=_default_rotation)
     passthrough_min: list[float] = field(default_factory=lambda: [-1.0, -1.0, 0.5])
     passthrough_max: list[float] = field(default_factory=lambda: [1.0, 1.0, 0.72])
-    voxel_size: float = 0.005
+    voxel_size: float = 0.0
     ransac_distance_threshold: float = 0.01
     ransac_iterations: int = 100
     ransac_seed: int = 42
+    ransac_sample_points: int = 4096
     plane_max_planes: int = 4
     plane_min_remaining_ratio: float = 0.3
     plane_min_inliers: int = 100
@@ -57,6 +58,7 @@ class AssessorParams:
     foothold_yaw_step_deg: float = 15.0
     foothold_min_clearance: float = 0.0
     foothold_fill_cells: int = 2
+    foothold_max_gap: float = 0.02
     height_base_height: float = 0.0
     height_tolerance: float = 0.02
     height_max_tilt_deg: float = 10.0
@@ -91,7 +93,8 @@ class AssessorParams:
                 f'{self.passthrough_max} on every axis')
         if self.area_method not in AREA_METHODS:
             raise ParameterError(f'area.method={self.area_method!r} not one of {AREA_METHODS}')
-        for name in ('ransac.iterations', 'ransac.seed', 'plane.max_planes', 'plane.min_inliers',
+        for name in ('ransac.iterations', 'ransac.seed', 'ransac.sample_points',
+                     'plane.max_planes', 'plane.min_inliers',
                      'area.candidates', 'area.neighbors', 'foothold.fill_cells'):
             v = getattr(self, PARAM_NAMES[name])
             if not isinstance(v, int) or isinstance(v, bool):
@@ -123,6 +126,7 @@ PARAM_NAMES: dict[str, str] = {
     'ransac.distance_threshold': 'ransac_distance_threshold',
     'ransac.iterations': 'ransac_iterations',
     'ransac.seed': 'ransac_seed',
+    'ransac.sample_points': 'ransac_sample_points',
     'plane.max_planes': 'plane_max_planes',
     'plane.min_remaining_ratio': 'plane_min_remaining_ratio',
     'plane.min_inliers': 'plane_min_inliers',
@@ -137,6 +141,7 @@ PARAM_NAMES: dict[str, str] = {
     'foothold.yaw_step_deg': 'foothold_yaw_step_deg',
     'foothold.min_clearance': 'foothold_min_clearance',
     'foothold.fill_cells': 'foothold_fill_cells',
+    'foothold.max_gap': 'foothold_max_gap',
     'height.base_height': 'height_base_height',
     'height.tolerance': 'height_tolerance',
     'height.max_tilt_deg': 'height_max_tilt_deg',
@@ -148,6 +153,7 @@ RANGES: dict[str, tuple[float, float]] = {
     'ransac.distance_threshold': (1e-4, 0.2),
     'ransac.iterations': (1, 100000),
     'ransac.seed': (0, 2**31 - 1),
+    'ransac.sample_points': (0, 10**6),
     'plane.max_planes': (1, 20),
     'plane.min_remaining_ratio': (0.0, 1.0),
     'plane.min_inliers': (3, 10**7),
@@ -161,6 +167,7 @@ RANGES: dict[str, tuple[float, float]] = {
     'foothold.yaw_step_deg': (1.0, 90.0),
     'foothold.min_clearance': (0.0, 0.5),
     'foothold.fill_cells': (0, 10),
+    'foothold.max_gap': (0.0, 0.1),
     'height.base_height': (-10.0, 10.0),
     'height.tolerance': (1e-4, 1.0),
     'height.max_tilt_deg': (0.0, 90.0),
@@ -171,13 +178,16 @@ DESCRIPTIONS: dict[str, str] = {
     'camera_to_base.rotation': '[qx,qy,qz,qw] camera -> base_link rotation',
     'passthrough.min': '[m] lower corner of the pass-through box, camera frame',
     'passthrough.max': '[m] upper corner of the pass-through box, camera frame',
-    'voxel_size': '[m] voxel leaf for downsampling (0 = off)',
+    'voxel_size': '[m] voxel leaf for downsampling (0 = off: the foothold raster is the grid)',
     'ransac.distance_threshold': '[m] RANSAC inlier distance',
     'ransac.iterations': 'RANSAC iterations per plane',
-    'ransac.seed': 'seed of Open3D RANSAC (reproducible planes)',
+    'ransac.seed': 'seed of the RANSAC sampling (reproducible planes)',
+    'ransac.sample_points': 'RANSAC on a subsample of this many points, inliers selected at '
+                            'full resolution (0 = Open3D RANSAC on all points)',
     'plane.max_planes': 'most planes extracted in turn',
     'plane.min_remaining_ratio': 'extract another plane while this fraction of points remains',
-    'plane.min_inliers': 'planes with fewer inliers (after voxel) are ignored',
+    'plane.min_inliers': 'planes with fewer inliers (full resolution; after the voxel grid '
+                         'when voxel_size > 0) are ignored',
     'boundary.slice_width': '[m] slice width alpha_s of Algorithm 1',
     'foot.length': '[m] foot rectangle length (foot pose x axis)',
     'foot.width': '[m] foot rectangle width',
@@ -189,6 +199,8 @@ DESCRIPTIONS: dict[str, str] = {
     'foothold.yaw_step_deg': '[deg] foot yaw search step (footprint)',
     'foothold.min_clearance': '[m] required clearance from foot to surface edge (footprint)',
     'foothold.fill_cells': 'empty specks up to this many cells are dropouts, filled (footprint)',
+    'foothold.max_gap': '[m] unmeasured gaps narrower than this, measured on both sides on '
+                        'the plane, are bridged (footprint; 0 = never)',
     'height.base_height': '[m] standing surface height in base_link',
     'height.tolerance': '[m] allowed plane height difference for S_hc',
     'height.max_tilt_deg': '[deg] allowed plane normal tilt from base z for S_hc',

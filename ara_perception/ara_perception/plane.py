@@ -57,31 +57,43 @@ class Plane:
         return np.abs(np.asarray(pts) @ self.normal + self.offset)
 
 
-def passthrough(points: np.ndarray, lo, hi) -> np.ndarray:
+def columns(points: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Contiguous copies of the x, y, z columns of ``(N, 3)`` points.
+
+    Element-wise tests on a strided column of an (N, 3) array are several times slower than
+    on a contiguous one: copying the columns once pays for itself in the first pass."""
+    p = np.asarray(points)
+    return tuple(np.ascontiguousarray(p[:, i]) for i in range(3))
+
+
+def passthrough(points: np.ndarray, lo, hi, cols=None) -> np.ndarray:
     """Keep the points inside the axis-aligned box ``lo <= p <= hi`` (camera frame).
 
     NaN compares false, so invalid points never pass (no separate finite filter needed).
+    ``cols``: the :func:`columns` of ``points`` when already made.
     """
     lo = np.asarray(lo, dtype=np.float64)
     hi = np.asarray(hi, dtype=np.float64)
     p = np.asarray(points)
-    # depth first: on a camera frame it is the most selective test, the rest run on fewer
-    # (np.take with indices is several times faster than boolean row indexing of (N, 3))
-    z = p[:, 2]
-    sub = np.take(p, np.flatnonzero((z >= lo[2]) & (z <= hi[2])), axis=0)
-    x, y = sub[:, 0], sub[:, 1]
-    m = (x >= lo[0]) & (x <= hi[0])
-    m &= (y >= lo[1]) & (y <= hi[1])
-    return np.ascontiguousarray(np.take(sub, np.flatnonzero(m), axis=0), dtype=np.float64)
+    x, y, z = cols if cols is not None else columns(p)
+    m = z >= lo[2]
+    m &= z <= hi[2]
+    m &= x >= lo[0]
+    m &= x <= hi[0]
+    m &= y >= lo[1]
+    m &= y <= hi[1]
+    # np.take with indices is several times faster than boolean row indexing of (N, 3)
+    return np.ascontiguousarray(np.take(p, np.flatnonzero(m), axis=0), dtype=np.float64)
 
 
-def count_invalid(points: np.ndarray) -> int:
-    """Number of rows holding a NaN or inf (one pass over the columns, no (N, 3) mask)."""
+def count_invalid(points: np.ndarray, cols=None) -> int:
+    """Number of rows holding a NaN or inf (one sum of the columns, no (N, 3) mask)."""
     p = np.asarray(points)
     if p.shape[0] == 0:
         return 0
-    s = p[:, 0] + p[:, 1]
-    s += p[:, 2]
+    x, y, z = cols if cols is not None else (p[:, 0], p[:, 1], p[:, 2])
+    s = x + y
+    s += z
     return int(s.size - np.count_nonzero(np.isfinite(s)))
 
 
@@ -190,8 +202,10 @@ def extract_planes_sampled(points: np.ndarray, distance_threshold: float, iterat
     vectorised product; the best model is refined by two least-squares refits on its
     subsample inliers.  Then one vectorised test selects the plane's inliers among all
     ``points`` (``Plane.index``, ``Plane.count``; ``Plane.points`` holds the subsample
-    inliers).  Each plane's inliers are removed before the next, which is extracted while
-    more than ``min_remaining_ratio`` of the subsample remains, up to ``max_planes``.
+    inliers).  Each plane's inliers are removed before the next, which is kept while more
+    than ``min_remaining_ratio`` of the area seen remained for it (the share the lab's rule
+    measured on a voxel grid: a point weighs the area its pixel covers), up to
+    ``max_planes``.
     Planes with fewer than ``min_inliers`` full-resolution inliers are not returned.
     """
     pts = np.asarray(points, dtype=np.float64)
@@ -200,14 +214,18 @@ def extract_planes_sampled(points: np.ndarray, distance_threshold: float, iterat
         raise PlaneError(f'a plane needs 3 points, got {n_all}')
     step = max(1, n_all // max(int(sample_points), 3))
     sample = np.ascontiguousarray(pts[::step])
-    n0 = sample.shape[0]
+    # The remaining share is one of area, as the lab's rule on voxel centroids was.  A
+    # camera pixel at p covers an area ~ z^3 / |n . p| on a surface of normal n: points
+    # weigh that once their plane is known, z^3 / |p| (seen face-on) before.
+    zc = np.abs(sample[:, 2]) ** 3
+    rng_ = np.sqrt(np.einsum('ij,ij->i', sample, sample))
+    weight = zc / np.maximum(rng_, 1e-9)
+    taken = 0.0                            # area of the accepted planes
     rng = np.random.default_rng(int(seed))
     free = np.ones(n_all, dtype=bool)     # full-resolution points not yet on a plane
     planes: list[Plane] = []
     rest = sample
     while len(planes) < max_planes and rest.shape[0] >= 3:
-        if planes and rest.shape[0] <= min_remaining_ratio * n0:
-            break
         m = rest.shape[0]
         tri = rng.integers(0, m, size=(int(iterations), 3))
         a, b, c = rest[tri[:, 0]], rest[tri[:, 1]], rest[tri[:, 2]]
@@ -218,7 +236,11 @@ def extract_planes_sampled(points: np.ndarray, distance_threshold: float, iterat
             break
         nrm = nrm[good] / ln[good, None]
         off = -np.einsum('ij,ij->i', nrm, a[good])
-        score = np.count_nonzero(np.abs(rest @ nrm.T + off) <= distance_threshold, axis=0)
+        # hypotheses are ranked on a quarter of the subsample (spread over it): plenty to
+        # tell the planes apart, a quarter of the (m x iterations) distance products
+        score_pts = rest[::4] if m >= 2048 else rest
+        score = np.count_nonzero(np.abs(score_pts @ nrm.T + off) <= distance_threshold,
+                                 axis=0)
         best = int(np.argmax(score))
         n, d0 = nrm[best], off[best]
         sel = np.flatnonzero(np.abs(rest @ n + d0) <= distance_threshold)
@@ -241,12 +263,20 @@ def extract_planes_sampled(points: np.ndarray, distance_threshold: float, iterat
             plane = fit_plane(rest[sel])
         except PlaneError:
             break
+        # the candidate's inliers weigh with its normal; stop once what remained before it
+        # (it included) is no more than min_remaining_ratio of all the area seen
+        w_sel = zc[sel] / np.maximum(np.abs(rest[sel] @ plane.normal),
+                                     0.05 * rng_[sel])
+        w_rest = float(weight.sum() - weight[sel].sum() + w_sel.sum())
+        if planes and w_rest <= min_remaining_ratio * (taken + w_rest):
+            break
         near = np.abs(pts @ plane.normal + plane.offset) <= distance_threshold
         near &= free
         idx = np.flatnonzero(near)
         keep = np.ones(m, dtype=bool)
         keep[sel] = False
-        rest = rest[keep]
+        rest, weight, zc, rng_ = rest[keep], weight[keep], zc[keep], rng_[keep]
+        taken += float(w_sel.sum())
         if idx.size < max(3, min_inliers):
             break
         free[idx] = False

@@ -9,12 +9,13 @@ surface_assessor:
     passthrough:
       min: [-1.0, -1.0, 0.5]        # [m] box lower corner (lab: depth z in [0.5, 0.72])
       max: [1.0, 1.0, 0.72]         # [m] box upper corner
-    voxel_size: 0.005               # [m] voxel leaf (lab: 5 mm)
+    voxel_size: 0.0                 # [m] voxel leaf (lab: 5 mm; 0 = none: the foothold raster is the grid)
     # --- stage 2: planes (S_pa)
     ransac:
       distance_threshold: 0.01      # [m] (lab: 0.01)
       iterations: 100               # [-] (lab: 100)
-      seed: 42                      # [-] Open3D RNG seed: reproducible planes
+      seed: 42                      # [-] RNG seed: reproducible planes
+      sample_points: 4096           # [-] RANSAC on this many points, inliers at full resolution (0 = Open3D on all)
     plane:
       max_planes: 4                 # [-] planes extracted in turn
       min_remaining_ratio: 0.3      # [-] go on while > 30 % of the points remain (lab rule)
@@ -35,6 +36,7 @@ surface_assessor:
       yaw_step_deg: 15.0            # [deg] yaw search step over [0, 180)
       min_clearance: 0.0            # [m] conservative clearance required to the edge
       fill_cells: 2                 # [cells] empty specks this small are dropouts, filled
+      max_gap: 0.02                 # [m] unmeasured gaps narrower than this (seen on both sides) are bridged
     # --- stage 4: height (S_hc)
     height:
       base_height: 0.0              # [m] standing surface z in base_link

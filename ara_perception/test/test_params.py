@@ -15,8 +15,9 @@ CONFIG = Path(__file__).resolve().parents[1] / 'config' / 'surface_assessor.yaml
 def test_shipped_config_holds_the_lab_defaults():
     p = load_yaml(CONFIG)
     assert p == AssessorParams()
-    assert (p.foot_length, p.foot_width, p.boundary_slice_width, p.voxel_size) == \
-        (0.24, 0.28, 0.02, 0.005)
+    assert (p.foot_length, p.foot_width, p.boundary_slice_width) == (0.24, 0.28, 0.02)
+    # no voxel grid (the foothold raster is the grid), RANSAC on a subsample, 2 cm gaps bridged
+    assert (p.voxel_size, p.ransac_sample_points, p.foothold_max_gap) == (0.0, 4096, 0.02)
     assert (p.ransac_distance_threshold, p.area_candidates, p.area_neighbors,
             p.area_tolerance) == (0.01, 5, 3, 0.02)
     assert p.area_method == 'footprint'
@@ -46,6 +47,10 @@ def test_nested_and_dotted_yaml_agree(tmp_path):
     ({'fooot.length': 0.3}, 'unknown parameter'),
     ({'foot.width': 'wide'}, 'number'),
     ({'foothold.cell_size': 0.05, 'foot.length': 0.1}, 'too coarse'),
+    ({'foothold.max_gap': 0.5}, r'foothold.max_gap=0.5 outside \[0.0, 0.1\]'),
+    ({'foothold.max_gap': -0.01}, 'foothold.max_gap'),
+    ({'ransac.sample_points': 1.5}, 'integer'),
+    ({'ransac.sample_points': -1}, 'ransac.sample_points'),
 ])
 def test_absurd_values_are_refused(values, match):
     with pytest.raises(ParameterError, match=match):

@@ -5,9 +5,17 @@ Subscribes ``arm_trajectory`` (JointTrajectory; an empty one stops the arm where
 (diagnostic_msgs/DiagnosticStatus: OK 'executing'/'done'/'idle', ERROR 'rejected: <why>'; the key
 ``stamp`` carries the trajectory's header stamp so a client can match it).
 
-The backend is ``SimulatedArm`` (``backend: sim``): it follows the commanded positions within the
-joint velocity limits. ``sim_speed`` runs the simulated world faster than the wall clock (tests and
-demos); a Dynamixel backend would implement ``ArmBackend`` (ticks = rad * 500000 / pi).
+Backends: ``sim`` (``SimulatedArm``: follows the commanded positions within the joint velocity
+limits) and ``dynamixel`` (``DynamixelArm``: the servos on ``port`` through ROBOTIS's dynamixel_sdk;
+``joint_states`` then carries the present velocities and, as ``effort``, the present currents [A]).
+``sim_speed`` plays trajectories faster than the wall clock (tests and demos, with the simulated arm
+or ``ara-fake-dynamixel --speed``); on the robot it stays 1.
+
+A servo fault (missing servo, hardware error, position outside the limits, lost communication) stops
+the running trajectory, holds the arm and is reported as ``arm_status`` ERROR ``fault: <why>`` with
+the trajectory's stamp (the planner's action fails with it) and on ``diagnostics``
+(diagnostic_msgs/DiagnosticArray, 1 Hz: connection, fault, per-servo hardware error and current).
+Nothing moves again until a new trajectory arrives and the cause is gone.
 """
 
 from __future__ import annotations
@@ -16,7 +24,7 @@ import math
 from dataclasses import dataclass, fields
 
 import rclpy
-from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParametersResult
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
@@ -25,7 +33,11 @@ from trajectory_msgs.msg import JointTrajectory
 
 from ara_inchworm.arm_backend import Limits, SimulatedArm, TrajectoryFollower, TrajectoryRejected, accept_trajectory
 from ara_inchworm.configurations import MOBILE
+from ara_inchworm.dynamixel_protocol import ProtocolError, load_model
 from ara_inchworm.robot_model import JointLimitError, default_model
+
+BACKENDS = ("sim", "dynamixel")
+BAUDS = (57600, 115200, 1000000, 2000000, 3000000, 4000000)
 
 
 class ParamError(ValueError):
@@ -40,18 +52,41 @@ class ArmDriverParams:
     start_tolerance: float = 0.05
     backend: str = "sim"
     initial_positions: tuple = MOBILE
+    port: str = "/dev/ttyUSB0"
+    baud: int = 1000000
+    servo_model: str = "pro_plus"
+    servo_ids: tuple = (1, 2, 3, 4, 5, 6)
+    servo_directions: tuple = (1, 1, 1, 1, 1, 1)
+    zero_offsets: tuple = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    comm_timeout_s: float = 0.5
+    reconnect_interval_s: float = 0.5
+    limit_margin: float = 0.02
+    max_acceleration: float = 1.0
 
     def validate(self) -> ArmDriverParams:
         for name, lo, hi in (("rate_hz", 1.0, 1000.0), ("sim_speed", 0.1, 50.0), ("goal_tolerance", 1e-4, 0.5),
-                             ("start_tolerance", 1e-4, 1.0)):
+                             ("start_tolerance", 1e-4, 1.0), ("comm_timeout_s", 0.05, 10.0),
+                             ("reconnect_interval_s", 0.05, 10.0), ("limit_margin", 0.0, 0.2),
+                             ("max_acceleration", 0.05, 20.0)):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and lo <= v <= hi):
                 raise ParamError(f"{name} must be in [{lo}, {hi}], got {v!r}")
-        if self.backend != "sim":
-            raise ParamError(f"backend {self.backend!r} not available here (only 'sim'; a Dynamixel backend "
-                             "implements ara_inchworm.arm_backend.ArmBackend)")
+        if self.backend not in BACKENDS:
+            raise ParamError(f"backend must be one of {BACKENDS}, got {self.backend!r}")
         if len(self.initial_positions) != 6 or not all(math.isfinite(v) for v in self.initial_positions):
             raise ParamError(f"initial_positions must be 6 finite numbers, got {list(self.initial_positions)}")
+        if self.baud not in BAUDS:
+            raise ParamError(f"baud must be one of {BAUDS}, got {self.baud!r}")
+        ids = list(self.servo_ids)
+        if len(ids) != 6 or len(set(ids)) != 6 or not all(isinstance(i, int) and 0 <= i <= 252 for i in ids):
+            raise ParamError(f"servo_ids must be 6 distinct ids in 0..252, got {ids}")
+        if len(self.servo_directions) != 6 or any(d not in (1, -1) for d in self.servo_directions):
+            raise ParamError(f"servo_directions must be 6 values of 1 or -1, got {list(self.servo_directions)}")
+        if len(self.zero_offsets) != 6 or not all(math.isfinite(v) and abs(v) <= 2 * math.pi
+                                                  for v in self.zero_offsets):
+            raise ParamError(f"zero_offsets must be 6 finite angles within +-2 pi rad, got {list(self.zero_offsets)}")
+        if not self.port:
+            raise ParamError("port must name a serial device")
         return self
 
 
@@ -60,10 +95,22 @@ _DESCRIPTIONS = {
     "sim_speed": ("simulated time per wall-clock time (1 = real time)", (0.1, 50.0)),
     "goal_tolerance": ("[rad] a trajectory is done when every joint is this close to its end", (1e-4, 0.5)),
     "start_tolerance": ("[rad] a trajectory whose first point is farther from the arm is rejected", (1e-4, 1.0)),
-    "backend": ("arm backend: 'sim' (read-only)", None),
+    "backend": ("arm backend: 'sim' | 'dynamixel' (read-only)", None),
     "initial_positions": ("[rad] simulated start joints (URDF order, read-only)", None),
+    "port": ("dynamixel: serial device of the servo bus (read-only)", None),
+    "baud": ("dynamixel: [baud] bus rate (read-only)", None),
+    "servo_model": ("dynamixel: control table, config/dynamixel_<model>.yaml (read-only)", None),
+    "servo_ids": ("dynamixel: servo id per joint, URDF order (read-only)", None),
+    "servo_directions": ("dynamixel: +1 / -1 per joint (read-only)", None),
+    "zero_offsets": ("dynamixel: [rad] joint angle at servo tick 0, per joint (read-only)", None),
+    "comm_timeout_s": ("dynamixel: [s] no valid status for longer = fault", (0.05, 10.0)),
+    "reconnect_interval_s": ("dynamixel: [s] between tries to reopen a lost port", (0.05, 10.0)),
+    "limit_margin": ("dynamixel: [rad] beyond the URDF limits = fault", (0.0, 0.2)),
+    "max_acceleration": ("dynamixel: [rad/s^2] servo profile acceleration", (0.05, 20.0)),
 }
-_READ_ONLY = {"rate_hz", "backend", "initial_positions"}
+_READ_ONLY = {"rate_hz", "backend", "initial_positions", "port", "baud", "servo_model", "servo_ids",
+              "servo_directions", "zero_offsets"}
+_TUPLES = {"initial_positions", "servo_ids", "servo_directions", "zero_offsets"}
 
 
 class ArmDriverNode(Node):
@@ -84,16 +131,22 @@ class ArmDriverNode(Node):
             init = self.model.check_joints(self.params.initial_positions)
         except JointLimitError as exc:
             raise ParamError(f"initial_positions: {exc}") from exc
-        self.backend = SimulatedArm(self.model.joint_names, self.model.lower, self.model.upper, self.model.velocity,
-                                    init)
+        self._fault_reported: str | None = None
+        if self.params.backend == "dynamixel":
+            self.backend = self._make_dynamixel()
+        else:
+            self.backend = SimulatedArm(self.model.joint_names, self.model.lower, self.model.upper,
+                                        self.model.velocity, init)
         self.follower = TrajectoryFollower(self.backend, self.params.goal_tolerance)
         self._stamp = ""
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.pub_js = self.create_publisher(JointState, "joint_states", 10)
         self.pub_status = self.create_publisher(DiagnosticStatus, "arm_status", 10)
         self.create_subscription(JointTrajectory, "arm_trajectory", self._on_trajectory, 10)
+        self.pub_diag = self.create_publisher(DiagnosticArray, "diagnostics", 10)
         self._last = self.get_clock().now()
         self.create_timer(1.0 / self.params.rate_hz, self._tick)
+        self.create_timer(1.0, self._publish_diagnostics)
         self.get_logger().info(f"arm_driver ({self.params.backend}) at {self.params.rate_hz:.0f} Hz, "
                                f"sim_speed {self.params.sim_speed}")
 
@@ -101,14 +154,36 @@ class ArmDriverNode(Node):
         vals = {}
         for f in fields(ArmDriverParams):
             v = self.get_parameter(f.name).value
-            vals[f.name] = tuple(v) if f.name == "initial_positions" else v
+            vals[f.name] = tuple(v) if f.name in _TUPLES else v
         return ArmDriverParams(**vals).validate()
+
+    def _make_dynamixel(self):
+        from ara_inchworm.dynamixel_arm import DynamixelArm, ServoFault, ServoJoint
+
+        p = self.params
+        try:
+            servo = load_model(p.servo_model)
+        except ProtocolError as exc:
+            raise ParamError(f"servo_model: {exc}") from exc
+        joints = [ServoJoint(n, int(i), int(d), float(o)) for n, i, d, o in
+                  zip(self.model.joint_names, p.servo_ids, p.servo_directions, p.zero_offsets)]
+        arm = DynamixelArm(joints, servo, p.port, p.baud, self.model.lower, self.model.upper, self.model.velocity,
+                           max_acceleration=p.max_acceleration, comm_timeout=p.comm_timeout_s,
+                           limit_margin=p.limit_margin, reconnect_interval=p.reconnect_interval_s)
+        try:
+            arm.connect()
+            self.get_logger().info(f"servos {list(p.servo_ids)} ({servo.name}) on {p.port}: torque on at "
+                                   f"{[round(float(v), 4) for v in arm.read()]}")
+        except ServoFault as exc:
+            arm.fault = str(exc)  # retried every reconnect_interval_s; a goal re-arms once it is back
+            self.get_logger().error(f"servo bus not ready: {exc}")
+        return arm
 
     def _on_set_parameters(self, params) -> SetParametersResult:
         cur = {f.name: getattr(self.params, f.name) for f in fields(ArmDriverParams)}
         for p in params:
             if p.name in cur:
-                cur[p.name] = tuple(p.value) if p.name == "initial_positions" else p.value
+                cur[p.name] = tuple(p.value) if p.name in _TUPLES else p.value
         try:
             new = ArmDriverParams(**cur).validate()
         except (ParamError, TypeError) as exc:
@@ -116,6 +191,11 @@ class ArmDriverNode(Node):
             return SetParametersResult(successful=False, reason=str(exc))
         self.params = new
         self.follower.tolerance = new.goal_tolerance
+        if hasattr(self.backend, "comm_timeout"):
+            self.backend.comm_timeout = new.comm_timeout_s
+            self.backend.reconnect_interval = new.reconnect_interval_s
+            self.backend.limit_margin = new.limit_margin
+            self.backend.amax = new.max_acceleration
         return SetParametersResult(successful=True)
 
     def _status(self, level, message: str) -> None:
@@ -129,6 +209,21 @@ class ArmDriverNode(Node):
             self.follower.stop()
             self._status(DiagnosticStatus.OK, "stopped")
             return
+        if hasattr(self.backend, "rearm"):
+            from ara_inchworm.dynamixel_arm import ServoFault
+
+            try:
+                self.backend.rearm()  # a latched fault clears only for a new goal, once its cause is gone
+                self.backend.set_profile(self.model.velocity * 1.05, self.params.max_acceleration)
+            except ServoFault as exc:
+                self.get_logger().error(f"rejected trajectory: servo fault: {exc}")
+                self._status(DiagnosticStatus.ERROR, f"rejected: servo fault: {exc}")
+                return
+            except OSError as exc:
+                self.get_logger().error(f"rejected trajectory: servo bus: {exc}")
+                self._status(DiagnosticStatus.ERROR, f"rejected: servo bus: {exc}")
+                return
+            self._fault_reported = None
         try:
             traj = accept_trajectory(
                 msg.joint_names, [list(p.positions) for p in msg.points],
@@ -150,11 +245,42 @@ class ArmDriverNode(Node):
         dt = min(max(dt, 0.0), 0.2) * self.params.sim_speed  # a stalled timer must not teleport the arm
         if self.follower.update(dt):
             self._status(DiagnosticStatus.OK, "done")
+        fault = getattr(self.backend, "fault", None)
+        if fault is not None and fault != self._fault_reported:
+            # the backend holds and ignores commands; drop the trajectory so that it never resumes
+            was_running = self.follower.active
+            self.follower.trajectory = None
+            self._fault_reported = fault
+            self.get_logger().error(f"servo fault{' during a trajectory' if was_running else ''}: {fault}; holding")
+            self._status(DiagnosticStatus.ERROR, f"fault: {fault}")
         js = JointState()
         js.header.stamp = now.to_msg()
         js.name = list(self.model.joint_names)
         js.position = [float(v) for v in self.backend.read()]
+        if hasattr(self.backend, "velocity") and hasattr(self.backend, "current"):
+            js.velocity = [float(v) for v in self.backend.velocity]
+            js.effort = [float(v) for v in self.backend.current]  # [A] present current
         self.pub_js.publish(js)
+
+    def _publish_diagnostics(self) -> None:
+        b = self.backend
+        fault = getattr(b, "fault", None)
+        st = DiagnosticStatus(name="arm_driver: servos" if hasattr(b, "joints") else "arm_driver: sim",
+                              hardware_id=self.params.backend,
+                              level=DiagnosticStatus.ERROR if fault else DiagnosticStatus.OK,
+                              message=f"fault: {fault}" if fault else "ok")
+        values = [KeyValue(key="fault", value=fault or "")]
+        if hasattr(b, "joints"):
+            for key in ("connected", "port_name", "reads", "failed_reads", "reconnects"):
+                values.append(KeyValue(key=key, value=str(getattr(b, key))))
+            for j, e, c in zip(b.joints, b.hardware_error, b.current):
+                values.append(KeyValue(key=f"id {j.dxl_id} {j.name}",
+                                       value=f"hardware_error 0x{int(e):02x}, current {float(c):.3f} A"))
+        st.values = values
+        arr = DiagnosticArray()
+        arr.header.stamp = self.get_clock().now().to_msg()
+        arr.status = [st]
+        self.pub_diag.publish(arr)
 
 
 def main(args=None) -> None:

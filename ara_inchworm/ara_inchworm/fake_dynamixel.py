@@ -17,7 +17,7 @@ Faults, as lines written to the ``--control`` FIFO (or by signal):
   clear ID                       clears the error (what a reboot does)
   garble N                       flips bits in the next N response bytes (SIGUSR1: 64 bytes)
   close S                        closes the port for S seconds, then opens a new pty at PATH (SIGUSR2: 2 s)
-  move ID TICKS                  forces a present position (a servo pushed by hand)
+  move ID TICKS                  forces the present (and goal) position: an encoder that slipped
 """
 
 from __future__ import annotations
@@ -28,11 +28,14 @@ import os
 import pty
 import select
 import signal
+import subprocess
 import sys
 import time
 import tty
 from dataclasses import dataclass, field
+from pathlib import Path
 
+from .configurations import MOBILE
 from .dynamixel_protocol import (BROADCAST_ID, ERR_ACCESS, ERR_ALERT, ERR_DATA_LENGTH, ERR_DATA_RANGE,
                                  ERR_INSTRUCTION, HW_BITS, INST_PING, INST_READ, INST_REBOOT, INST_SYNC_READ,
                                  INST_SYNC_WRITE, INST_WRITE, PacketReader, ProtocolError, ServoModel, le_bytes,
@@ -258,9 +261,10 @@ class FakeBus:
             servo().reboot()
         elif cmd == "garble":
             self.garble_left += int(args[0]) if args else 64
-        elif cmd == "move":
+        elif cmd == "move":  # the encoder reads elsewhere (pushed, slipped): present and goal both jump there
             s = servo()
             s.position = float(int(args[1]))
+            s.set("goal_position", int(args[1]))
             s._publish()
         elif cmd == "close":
             float(args[0]) if args else 2.0
@@ -301,6 +305,53 @@ class PtyLink:
             os.unlink(self.path)
 
 
+class FakeDynamixelProcess:
+    """``ara-fake-dynamixel`` as a child process (tests, ``ara-bringup --fake-dynamixel``).
+
+    ``link`` is the port to open; ``send(line)`` writes a fault command to its control FIFO.
+    """
+
+    def __init__(self, link, control=None, ids=(1, 2, 3, 4, 5, 6), model: str = "pro_plus", speed: float = 1.0,
+                 initial_ticks=None, log_path=None, timeout: float = 20.0):
+        self.link = str(link)
+        self.control = str(control) if control else self.link + ".control"
+        self.log_path = Path(log_path) if log_path else Path(self.link + ".log")
+        self._log = open(self.log_path, "w")  # noqa: SIM115 - closed in stop()
+        cmd = [sys.executable, "-m", "ara_inchworm.fake_dynamixel", "--link", self.link, "--ids",
+               ",".join(str(int(i)) for i in ids), "--model", model, "--control", self.control, "--speed", str(speed)]
+        if initial_ticks is not None:
+            cmd.append("--initial-ticks=" + ",".join(str(int(t)) for t in initial_ticks))
+        self.proc = subprocess.Popen(cmd, stdout=self._log, stderr=subprocess.STDOUT)
+        deadline = time.monotonic() + timeout
+        while not (os.path.exists(self.link) and os.path.exists(self.control)):
+            if self.proc.poll() is not None:
+                self._log.close()
+                raise RuntimeError(f"ara-fake-dynamixel exited ({self.proc.returncode}): {self.log_path.read_text()}")
+            if time.monotonic() > deadline:
+                self.stop()
+                raise RuntimeError(f"ara-fake-dynamixel made no pty at {self.link} within {timeout:.0f} s")
+            time.sleep(0.02)
+
+    def send(self, line: str) -> None:
+        """One fault command (see the module docstring)."""
+        with open(self.control, "w") as f:
+            f.write(line.strip() + "\n")
+
+    def alive(self) -> bool:
+        return self.proc.poll() is None
+
+    def stop(self, grace: float = 5.0) -> None:
+        if self.proc.poll() is None:
+            self.proc.send_signal(signal.SIGTERM)
+            try:
+                self.proc.wait(grace)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+                self.proc.wait(grace)
+        if not self._log.closed:
+            self._log.close()
+
+
 def run(args) -> int:
     try:
         model = load_model(args.model)
@@ -323,6 +374,8 @@ def run(args) -> int:
     if not 0.1 <= args.speed <= 50:
         print("ara-fake-dynamixel: --speed must be in [0.1, 50]", file=sys.stderr)
         return 2
+    if ticks is None and len(ids) == len(MOBILE):  # the arm's rest pose, as SimulatedArm starts
+        ticks = [round(v * model.position_ticks_per_rad) for v in MOBILE]
     bus = FakeBus(ids, model, ticks, args.speed)
     link = PtyLink(args.link)
     ctl = None
@@ -412,7 +465,8 @@ def main(argv=None) -> int:
     ap.add_argument("--model", default="pro_plus", help="control table: config/dynamixel_<model>.yaml")
     ap.add_argument("--control", help="FIFO for fault commands (created when missing)")
     ap.add_argument("--speed", type=float, default=1.0, help="servo time per wall-clock time")
-    ap.add_argument("--initial-ticks", help="present positions [tick], one per id")
+    ap.add_argument("--initial-ticks", help="present positions [tick], one per id (default for 6 ids: the "
+                    "mobile configuration at direction +1, zero offset 0)")
     args = ap.parse_args(argv)
     return run(args)
 

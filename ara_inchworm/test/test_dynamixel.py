@@ -7,20 +7,17 @@ position outside the limits) with the fake bus as a separate process.
 
 from __future__ import annotations
 
-import os
 import random
-import subprocess
-import sys
 import time
 
 import numpy as np
 import pytest
 from ara_harness import wait_until
-from ara_harness.process import stop_process
 from dynamixel_sdk import PacketHandler
 
 from ara_inchworm.arm_backend import TrajectoryFollower, accept_trajectory, Limits
 from ara_inchworm.dynamixel_arm import DynamixelArm, QuietPortHandler, ServoFault, ServoJoint
+from ara_inchworm.fake_dynamixel import FakeDynamixelProcess
 from ara_inchworm.dynamixel_protocol import (INST_PING, PacketReader, ProtocolError, build_packet, crc16,
                                              load_model, status_packet, stuff, unstuff)
 from ara_inchworm.robot_model import default_model
@@ -67,30 +64,9 @@ def test_models_load_and_a_bad_model_is_refused():
 
 
 # ---- the fake bus as a process ----------------------------------------------------------------------------
-class FakeBusProcess:
-    def __init__(self, tmp_path, ids=(1, 2, 3, 4, 5, 6), model="pro_plus", speed=4.0, initial_ticks=None):
-        self.link = str(tmp_path / "ttyDXL")
-        self.ctl = str(tmp_path / "dxl_control")
-        self.log = open(tmp_path / "fake_dynamixel.log", "w")  # noqa: SIM115 - closed in stop()
-        cmd = [sys.executable, "-m", "ara_inchworm.fake_dynamixel", "--link", self.link, "--ids",
-               ",".join(map(str, ids)), "--model", model, "--control", self.ctl, "--speed", str(speed)]
-        if initial_ticks is not None:
-            cmd += ["--initial-ticks=" + ",".join(str(int(t)) for t in initial_ticks)]
-        self.proc = subprocess.Popen(cmd, stdout=self.log, stderr=subprocess.STDOUT)
-        def up():
-            if self.proc.poll() is not None:
-                raise RuntimeError(f"the fake bus exited: {(tmp_path / 'fake_dynamixel.log').read_text()}")
-            return os.path.exists(self.link) and os.path.exists(self.ctl)
-
-        wait_until(up, 20, message="the fake bus never made its pty")
-
-    def send(self, line: str) -> None:
-        with open(self.ctl, "w") as f:
-            f.write(line + "\n")
-
-    def stop(self) -> None:
-        stop_process(self.proc)
-        self.log.close()
+def FakeBusProcess(tmp_path, **kw):  # noqa: N802 - reads like the class it returns
+    return FakeDynamixelProcess(tmp_path / "ttyDXL", control=tmp_path / "dxl_control",
+                                log_path=tmp_path / "fake_dynamixel.log", **{"speed": 4.0, **kw})
 
 
 def ticks_of(q):

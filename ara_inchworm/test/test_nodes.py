@@ -12,7 +12,7 @@ from ara_harness import wait_until
 from ara_msgs.action import InchwormJump
 from ara_msgs.msg import MagnetState
 from ara_msgs.srv import SetMagnetMode
-from diagnostic_msgs.msg import DiagnosticStatus
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import PoseStamped
 from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
 from rcl_interfaces.srv import SetParameters
@@ -21,6 +21,8 @@ from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 from visualization_msgs.msg import MarkerArray
 
 from ara_inchworm.configurations import MOBILE
+from ara_inchworm.dynamixel_protocol import load_model
+from ara_inchworm.fake_dynamixel import FakeDynamixelProcess
 from ara_inchworm.robot_model import default_model, swap_base
 
 PKG = Path(__file__).resolve().parent.parent
@@ -270,3 +272,132 @@ def test_cancel_mid_motion_stops_the_arm_and_releases_nothing(ros, launch_node, 
     js.clear()
     js.wait_for(10)
     np.testing.assert_allclose(latest_joints(js), q1, atol=1e-6)
+
+
+# ---- backend: dynamixel, on ara-fake-dynamixel (a pty) ------------------------------------------------------
+# The jump end to end on the servo bus, and every servo fault ending with the arm held and the jump
+# failed safely (the standing foot's magnet is never released).
+PRO = load_model("pro_plus")
+SPEED = 8.0
+
+
+@pytest.fixture
+def bus(tmp_path):
+    b = FakeDynamixelProcess(tmp_path / "ttyDXL", speed=SPEED,
+                             initial_ticks=[round(v * PRO.position_ticks_per_rad) for v in MOBILE])
+    yield b
+    b.stop()
+
+
+def driver(launch_node, bus, sequence="two_step", **params):
+    p = {"backend": "dynamixel", "port": bus.link, "sim_speed": SPEED, "comm_timeout_s": 0.3,
+         "reconnect_interval_s": 0.2}
+    p.update(params)
+    launch_node("arm_driver", params_file=DRIVER_CFG, params=p)
+    launch_node("inchworm_planner", params_file=PLANNER_CFG, params={"sequence": sequence})
+
+
+def test_full_jump_on_the_dynamixel_bus(ros, launch_node, bus, magnets):
+    driver(launch_node, bus, sequence="full")
+    js = ros.collector(JointState, "joint_states")
+    m = js.wait_for(1)[-1]
+    assert len(m.velocity) == 6 and len(m.effort) == 6 and all(e > 0 for e in m.effort)  # currents [A]
+    client = ros.action_client(InchwormJump, "inchworm_jump")
+    goal = InchwormJump.Goal(moving_foot=FRONT, target_foot_pose=target("foot_rear", 0.36))
+    accepted, res = ros.send_goal(client, goal, timeout=120)
+    assert accepted and res.result.success, res.result.message
+    assert magnets.calls == [(REAR, MagnetState.TOUCHED), (FRONT, MagnetState.TOUCHED), (REAR, MagnetState.UNTOUCHED),
+                             (REAR, MagnetState.UNTOUCHED), (FRONT, MagnetState.UNTOUCHED)]
+    q_front_base = swap_base(M, settled_joints(js))
+    np.testing.assert_allclose(M.fk(q_front_base)[:3, 3], M.fk(np.array(MOBILE))[:3, 3], atol=0.01)
+
+
+def _jump_with_fault(ros, bus, magnets, command, expect, before_hold=None):
+    """A lead step; ``command`` goes to the fake bus once the arm moves to P_conv. The jump must fail with
+    ``expect`` in its message, the standing (rear) foot stays TOUCHED, and the arm holds (checked after
+    ``before_hold()``, if given)."""
+    js = ros.collector(JointState, "joint_states")
+    status = ros.collector(DiagnosticStatus, "arm_status")
+    client = ros.action_client(InchwormJump, "inchworm_jump")
+    phases = []
+    goal = InchwormJump.Goal(moving_foot=FRONT, target_foot_pose=target("base_link", -0.11 + 0.38))
+    handle = ros.send_goal_handle(client, goal, feedback_cb=lambda f: phases.append(f.feedback.phase))
+    assert handle.accepted
+    wait_until(lambda: "p_conv" in phases, 30)
+    status.wait_for(1, lambda s: s.message == "executing", timeout=10)
+    bus.send(command)
+    res = ros.wait(handle.get_result_async(), 60)
+    assert not res.result.success
+    assert expect in res.result.message and "arm_driver: fault" in res.result.message, res.result.message
+    assert (REAR, MagnetState.UNTOUCHED) not in magnets.calls and magnets.mode[REAR] == MagnetState.TOUCHED
+    assert (FRONT, MagnetState.TOUCHED) not in magnets.calls
+    if before_hold is not None:
+        before_hold()
+    q1 = settled_joints(js)
+    js.clear()
+    js.wait_for(15)  # nothing moves without a new goal
+    for m in js.messages:
+        np.testing.assert_allclose([m.position[list(m.name).index(n)] for n in M.joint_names], q1, atol=2e-4)
+    return js, status, q1
+
+
+def _trajectory(q0, dq, duration=1.0):
+    msg = JointTrajectory(joint_names=list(M.joint_names))
+    for t, q in ((0.0, q0), (duration, q0 + dq)):
+        pt = JointTrajectoryPoint(positions=[float(v) for v in q])
+        pt.time_from_start.sec, pt.time_from_start.nanosec = int(t), int((t % 1) * 1e9)
+        msg.points.append(pt)
+    return msg
+
+
+def test_hardware_error_fails_the_jump_and_blocks_motion_until_cleared(ros, launch_node, bus, magnets):
+    driver(launch_node, bus)
+    diag = ros.collector(DiagnosticArray, "diagnostics")
+    js, status, q1 = _jump_with_fault(ros, bus, magnets, "error 3 overheating",
+                                      "servo id 3 (link_02__link_03) hardware error overheating")
+    d = diag.wait_for(1, lambda a: a.status and a.status[0].level == DiagnosticStatus.ERROR, timeout=10)[-1]
+    assert "overheating" in d.status[0].message
+    assert any(kv.key.startswith("id 3") and "0x04" in kv.value for kv in d.status[0].values)
+    pub = ros.publisher(JointTrajectory, "arm_trajectory")
+    ros.wait_for_subscribers(pub)
+    dq = np.array([0.0, 0.1, 0.0, 0.0, 0.0, 0.0])
+    pub.publish(_trajectory(q1, dq))
+    status.wait_for(1, lambda s: s.message.startswith("rejected: servo fault") and "overheating" in s.message)
+    status.clear()
+    bus.send("clear 3")  # the servo rebooted: the next goal re-arms the bus
+    wait_until(lambda: (pub.publish(_trajectory(q1, dq)), status.messages and status.messages[-1].message in
+                        ("executing", "done"))[1], 15, interval=0.3)
+    status.wait_for(1, lambda s: s.message == "done", timeout=15)
+    m = js.messages[-1]
+    np.testing.assert_allclose([m.position[list(m.name).index(n)] for n in M.joint_names], q1 + dq, atol=0.011)
+
+
+def test_servo_dropping_off_fails_the_jump(ros, launch_node, bus, magnets):
+    driver(launch_node, bus)
+    _jump_with_fault(ros, bus, magnets, "drop 5", "servo id 5 (link_04__link_05) not answering")
+
+
+def test_position_outside_the_limits_fails_the_jump(ros, launch_node, bus, magnets):
+    driver(launch_node, bus)
+    beyond = int(round((M.lower[3] - 0.1) * PRO.position_ticks_per_rad))
+    _jump_with_fault(ros, bus, magnets, f"move 4 {beyond}", "outside its limits")
+
+
+def test_lost_port_fails_the_jump_and_the_driver_reconnects(ros, launch_node, bus, magnets):
+    driver(launch_node, bus)
+    diag = ros.collector(DiagnosticArray, "diagnostics")
+
+    def reconnected(a):
+        vals = {kv.key: kv.value for kv in a.status[0].values}
+        return vals.get("connected") == "True" and int(vals.get("reconnects", "0")) >= 1 and vals.get("fault")
+
+    # while the port is away, joint_states keep the last reading and the servos finish their last goal
+    # (one control cycle ahead): the hold is checked once the port is back, still faulted
+    _jump_with_fault(ros, bus, magnets, "close 1.5", "lost",
+                     before_hold=lambda: diag.wait_for(1, reconnected, timeout=20))
+    # a new jump goal re-arms the bus and runs
+    magnets.calls.clear()
+    client = ros.action_client(InchwormJump, "inchworm_jump")
+    goal = InchwormJump.Goal(moving_foot=FRONT, target_foot_pose=target("base_link", -0.11 + 0.38))
+    accepted, res = ros.send_goal(client, goal, timeout=90)
+    assert accepted and res.result.success, res.result.message

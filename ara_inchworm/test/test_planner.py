@@ -223,8 +223,9 @@ def test_start_in_real_collision_is_still_refused(planner):
 
 
 def test_planning_time_is_bounded_and_the_failure_says_what_was_tried():
-    """10 us RRTConnect attempts cannot solve a hard scene (the straight line collides); max_planning_time stops the retries long
-    before the 1000 attempts asked for, and the message lists what ran."""
+    """10 us RRTConnect attempts cannot solve a hard scene (the straight line collides):
+    max_planning_time stops the retries long before the 1000 attempts asked for, and the message
+    lists what ran."""
     from ara_inchworm.planner import REASON_NO_PATH, PlannerConfig
 
     sc = Scene.from_dict(json.loads((DATA / "hard_step_up.json").read_text()))

@@ -9,12 +9,13 @@ died, with the last lines of its log.
 from __future__ import annotations
 
 import os
-import signal
 import subprocess
 import time
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable
+
+from ara_common.process import escalation, stop_processes
 
 from ara_bringup.plan import Launch
 
@@ -148,29 +149,9 @@ class Supervisor:
         return True
 
     # -- stop ----------------------------------------------------------------------------------
-    @staticmethod
-    def _signal(r: Running, sig: int) -> None:
-        try:
-            os.killpg(r.proc.pid, sig)
-        except (ProcessLookupError, PermissionError):
-            pass
-
     def stop_all(self, timeout: float = 5.0) -> None:
         """SIGINT to every process (last started first), then SIGTERM, then SIGKILL."""
-        alive = [r for r in reversed(self.running) if r.proc.poll() is None]
-        for sig, wait in ((signal.SIGINT, timeout), (signal.SIGTERM, 2.0), (signal.SIGKILL, 2.0)):
-            if not alive:
-                break
-            for r in alive:
-                self._signal(r, sig)
-            deadline = time.monotonic() + wait
-            while alive and time.monotonic() < deadline:
-                alive = [r for r in alive if r.proc.poll() is None]
-                time.sleep(0.05)
-        for r in self.running:
-            self._signal(r, signal.SIGKILL)  # helpers left in a group
-            if r.proc.poll() is None:
-                r.proc.wait(2)
+        stop_processes([r.proc for r in reversed(self.running)], escalation(timeout, 2.0, 2.0), group=True)
         stopped = [r for r in self.running if r.proc.returncode is not None]
         if stopped:
             self.out(f"[ara-bringup] stopped  {len(stopped)} process(es)")

@@ -22,12 +22,13 @@ def suite(tmp_path_factory):
 
 
 def test_step_down_ends_in_hold_on_the_upper_slab_with_both_feet_held(suite, tmp_path):
-    rc, doc, text = demo(suite, tmp_path / "step", "--no-bag", "--timeout", "60")
+    # (up to two stops to assess and an approach to the edge to look from nearer, at 0.02-0.03 m/s)
+    rc, doc, text = demo(suite, tmp_path / "step", "--no-bag", "--timeout", "120")
     assert rc == 0 and doc["success"], text[-4000:]
     assert doc["expected"] == "hold"
     assert doc["phases"][-1]["name"] == "HOLD"
     last = doc["decisions"][-1]
-    assert last["event"] in ("assessment", "jump_failed"), last
+    assert last["event"] in ("assessment", "jump_failed", "unreachable"), last
     assert doc["jumps_done"] == 0
     assert [s["surface"] for s in doc["surfaces"]] == ["upper"]  # ground truth: never left the slab
     assert doc["feet_at_end"] == {"front": {"mode": "TOUCHED", "on_surface": True},

@@ -28,15 +28,17 @@ markers:
   - {id: 3, surface: upper, center: [0.50, 0.15, 0.0], size: 0.08}
   - {id: 4, surface: lower, center: [1.20, -0.30, -0.07], size: 0.08}
 # What this robot does here: it holds at the step (measured, see ara_sim/README.md "step_down and
-# ibeam"). A flat foothold must lie wholly beyond the riser, and the riser beyond the front foot's toe
-# (0.205 m ahead of base_link while both feet stand); the arm sets a foot flat at most 0.325 m ahead of
-# base_link (0.435 m from the standing rear foot; no IK solution beyond, any yaw), which leaves 0.12 m
-# past the toe: not enough for the 0.28 x 0.24 m foot rectangle's 0.12 m half-width plus any clearance.
+# ibeam"). It drives to where perception sees a foothold on the lower slab, finds it out of the arm's
+# reach even after an approach, approaches the measured edge (front wheels 1 cm short) to look from
+# nearer, and holds with the reach model's reason: the upper slab's edge and the bottom of the view
+# hide at least 2.5 cm of the lower slab past the riser, so the 0.24 m-long foot rectangle's centre
+# lies >= 0.325 m ahead of base_link, where the arm's flat-foot reach 7 cm lower ends (0.43 m ahead of
+# the standing rear foot).
 mission:
   expect: hold
   why: >-
-    a foothold wholly beyond the step needs its centre >= 0.325 m + clearance ahead of base_link;
-    the arm's flat-foot reach ends at 0.325 m
+    a foothold wholly on the measured lower slab needs its centre >= 0.325 m ahead of base_link with the
+    front wheels at the edge; the arm's flat-foot reach 7 cm lower ends there (0.32 m)
 robot:
   surface: upper
   position: [0.0, 0.0, 0.0]

@@ -10,6 +10,7 @@ from __future__ import annotations
 class MissionEvent:
     """Event names (plain ``str`` constants: they go straight into ``RobotMode.event``)."""
 
+    STARTUP = "startup"  # the node came up (the first RobotMode, IDLE)
     START = "start"  # the operator started the mission
     PAUSE = "pause"  # the operator paused it (HOLD)
     RESUME = "resume"  # the operator resumed it (ASSESS)

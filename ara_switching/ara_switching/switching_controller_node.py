@@ -15,20 +15,22 @@ from __future__ import annotations
 import bisect
 import math
 from collections import deque
-from dataclasses import dataclass, fields, replace
+from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
-import rclpy
 from action_msgs.msg import GoalStatus
+from ara_common.events import MissionEvent
+from ara_common.params import Spec
+from ara_common.ros_node import declare, on_set, run_node
+from ara_common.stamps import stamp_to_seconds
+from ara_common.transforms import QuaternionError, yaw_from_quaternion
 from ara_msgs.action import InchwormJump, TrackPath
 from ara_msgs.msg import MagnetState, RobotMode, SurfaceAssessment
 from ara_msgs.srv import SetMagnetMode
 from geometry_msgs.msg import Pose, PoseStamped
 from nav_msgs.msg import Odometry, Path
-from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
 from rclpy.action import ActionClient
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from std_srvs.srv import Trigger
@@ -175,12 +177,8 @@ class Foothold(NamedTuple):
     clearance: float  # [m]
 
 
-def _ros_name(field_name: str) -> str:
-    return field_name.replace("__", ".")
-
-
-def _stamp_s(stamp) -> float:
-    return stamp.sec + stamp.nanosec * 1e-9
+SPECS = {name: Spec(text, *(rng or (None, None)), read_only=(name == "tick_rate_hz"))
+         for name, (text, rng) in _DESCRIPTIONS.items()}
 
 
 class SwitchingControllerNode(Node):
@@ -188,19 +186,9 @@ class SwitchingControllerNode(Node):
 
     def __init__(self, **kwargs) -> None:
         super().__init__("switching_controller", **kwargs)
-        defaults = SwitchingParams()
-        for f in fields(SwitchingParams):
-            text, rng = _DESCRIPTIONS[f.name]
-            desc = ParameterDescriptor(description=text, read_only=(f.name == "tick_rate_hz"))
-            if rng is not None and f.type in ("int", int):
-                desc.integer_range = [IntegerRange(from_value=rng[0], to_value=rng[1], step=1)]
-            elif rng is not None:
-                desc.floating_point_range = [FloatingPointRange(from_value=float(rng[0]), to_value=float(rng[1]))]
-            self.declare_parameter(_ros_name(f.name), getattr(defaults, f.name), desc)
-        values = {f.name: self.get_parameter(_ros_name(f.name)).value for f in fields(SwitchingParams)}
-        self.params = SwitchingParams(**values).validate()
+        self.params: SwitchingParams = declare(self, SwitchingParams, SPECS, check=SwitchingParams.validate)
         self.machine = SwitchingMachine(self.params.machine_config())
-        self.add_on_set_parameters_callback(self._on_set_parameters)
+        self.add_on_set_parameters_callback(on_set(self, SwitchingParams, SPECS, self._apply_params))
 
         sensor_qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)
         latched = QoSProfile(depth=10, durability=DurabilityPolicy.TRANSIENT_LOCAL)
@@ -232,7 +220,7 @@ class SwitchingControllerNode(Node):
         self._pending: list[tuple[float, object]] = []  # (deadline, command) waiting for a server
         self._magnet_calls: dict[int, float] = {}  # token -> deadline of the call in flight
         self.create_timer(1.0 / self.params.tick_rate_hz, self._on_tick)
-        self._publish_mode(State.IDLE, State.IDLE, "startup", "node started")
+        self._publish_mode(State.IDLE, State.IDLE, MissionEvent.STARTUP, "node started")
         self.get_logger().info(f"switching_controller up: k={self.params.debounce}, "
                                f"perception timeout {self.params.perception_timeout_s} s")
 
@@ -283,28 +271,15 @@ class SwitchingControllerNode(Node):
         return handler
 
     # -- parameters ----------------------------------------------------------------------------
-    def _on_set_parameters(self, params) -> SetParametersResult:
-        names = {_ros_name(f.name): f.name for f in fields(SwitchingParams)}
-        changes = {}
-        for p in params:
-            if p.name not in names:
-                continue
-            if p.name == "tick_rate_hz":
-                return SetParametersResult(successful=False, reason="tick_rate_hz is read-only")
-            changes[names[p.name]] = p.value
-        try:
-            new = replace(self.params, **changes).validate()
-        except (ConfigError, CoverageError, TypeError) as exc:
-            self.get_logger().warn(f"refused parameter update {changes}: {exc}")
-            return SetParametersResult(successful=False, reason=str(exc))
-        self.params = new
+    def _apply_params(self, new: SwitchingParams) -> None:
+        """Take an accepted update (ValueError refuses it: ConfigError, CoverageError)."""
+        new.validate()
         self.machine.set_config(new.machine_config())
-        return SetParametersResult(successful=True)
 
     # -- inputs --------------------------------------------------------------------------------
     def _on_assessment(self, msg: SurfaceAssessment) -> None:
         now = self._now()
-        stamp = _stamp_s(msg.header.stamp)
+        stamp = stamp_to_seconds(msg.header.stamp)
         if stamp == 0.0:
             stamp = now  # an unstamped assessment is taken as captured on arrival
         pose = PoseStamped()
@@ -336,10 +311,13 @@ class SwitchingControllerNode(Node):
         if not all(math.isfinite(v) for v in (p.x, p.y, p.z)):
             self.get_logger().warn(f"dropped odom with a non-finite position ({p.x}, {p.y}, {p.z})")
             return
+        try:
+            yaw = yaw_from_quaternion(msg.pose.pose.orientation)
+        except QuaternionError as exc:
+            self.get_logger().warn(f"dropped odom: {exc}")
+            return
         self._odom = msg
-        q = msg.pose.pose.orientation
-        yaw = math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
-        t = _stamp_s(msg.header.stamp) or self._now()
+        t = stamp_to_seconds(msg.header.stamp) or self._now()
         if not self._odom_history or t > self._odom_history[-1][0]:
             self._odom_history.append((t, float(p.x), float(p.y), yaw))
         self._feed(OdomUpdate(self._now(), float(p.x), float(p.y)))
@@ -382,9 +360,8 @@ class SwitchingControllerNode(Node):
         odom = self._odom
         if odom is None:
             return 0.0, 0.0, 0.0, "odom"
-        p, q = odom.pose.pose.position, odom.pose.pose.orientation
-        yaw = math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
-        return p.x, p.y, yaw, odom.header.frame_id or "odom"
+        p = odom.pose.pose.position
+        return p.x, p.y, yaw_from_quaternion(odom.pose.pose.orientation), odom.header.frame_id or "odom"
 
     def _pose_at(self, stamp: float) -> tuple[float, float, float] | None:
         """The odometry pose at ``stamp`` (the newest one not after it), None when none is that old."""
@@ -612,19 +589,9 @@ class SwitchingControllerNode(Node):
         self._set_magnets(cmd, i + 1, now)
 
 
-def main(args=None) -> None:
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = SwitchingControllerNode()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+def main(args=None) -> int:
+    return run_node(SwitchingControllerNode, args=args, name="switching_controller")
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(main())

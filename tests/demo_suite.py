@@ -16,7 +16,7 @@ import sys
 import time
 from pathlib import Path
 
-from ara_harness import repo_root, stop_process
+from ara_harness import repo_root, stop_process, wait_until
 
 ROOT = repo_root()
 BIN = Path(sys.executable).parent
@@ -61,7 +61,52 @@ def demo(suite, out: Path, *extra: str, timeout: float = 120) -> tuple[int, dict
            "--bringup-log", str(log), *extra]
     p = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout)
     text = p.stdout + p.stderr
+    return p.returncode, read_report(out, text), text
+
+
+def read_report(out: Path, text: str) -> dict:
+    """OUT/report.json, which every run must leave, validated."""
     assert (out / "report.json").is_file(), text[-3000:]
     doc = json.loads((out / "report.json").read_text())
     validate_report(doc)
-    return p.returncode, doc, text
+    return doc
+
+
+class DemoRun:
+    """One ``ara-demo --attach`` run in the background (to act on it while it runs)."""
+
+    def __init__(self, suite, out: Path, *extra: str) -> None:
+        world_path, pid, log = suite
+        out.mkdir(parents=True, exist_ok=True)
+        self.out = out
+        self.log_path = out / "demo.out"
+        self._log = open(self.log_path, "w")
+        self.proc = subprocess.Popen([str(BIN / "ara-demo"), "--attach", "--world", str(world_path), "--out",
+                                      str(out), "--bringup-log", str(log), *extra], stdout=self._log,
+                                     stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL, text=True)
+
+    def text(self) -> str:
+        return self.log_path.read_text()
+
+    def wait_for(self, line: str, timeout: float = 90) -> None:
+        """Until the run printed ``line`` (fails early, with its output, if it ended first)."""
+        def seen() -> bool:
+            text = self.text()
+            assert line in text or self.proc.poll() is None, f"ended before '{line}':\n{text[-3000:]}"
+            return line in text
+
+        try:
+            wait_until(seen, timeout, interval=0.2)
+        except TimeoutError as exc:
+            raise AssertionError(f"no '{line}' within {timeout:.0f} s:\n{self.text()[-3000:]}") from exc
+
+    def finish(self, timeout: float = 120) -> tuple[int, dict, str]:
+        """Wait for the end: (exit code, report.json, printed text)."""
+        try:
+            self.proc.wait(timeout)
+        finally:
+            if self.proc.poll() is None:
+                stop_process(self.proc, grace=30)
+            self._log.close()
+        text = self.text()
+        return self.proc.returncode, read_report(self.out, text), text

@@ -6,14 +6,23 @@ and runs one mission: the shortened cycle (the robot starts 0.6 m along two_slab
 the wall within seconds), and the three faults injected mid-mission, each of which must end in
 HOLD with both feet held. The arm driver runs its simulated time 3x faster here (sim_speed),
 so that a jump costs a third of its wall time; nothing else differs from ``make demo``.
+
+Ways a run ends other than its verdict, each with its report (the bookkeeping of every ending is
+tested in ara_sim/test/test_demo_verdict.py): a foreign node on the suite's names, before the start
+(the mission never starts) and while running (HOLD, both feet held), Ctrl-C mid-mission, and no
+suite at all.
 """
 
 from __future__ import annotations
 
+import signal
 from pathlib import Path
 
 import pytest
-from demo_suite import demo, demo_suite
+from demo_suite import DemoRun, demo, demo_suite
+
+from ara_harness import NodeProcess, repo_root, wait_until
+from ara_sim.ros_domain import claim_free_domain
 
 START_X = 0.60  # [m] along two_slabs' start heading: the wall is 0.7 m ahead
 
@@ -92,3 +101,77 @@ def test_serial_link_dropped_during_the_jump_holds_with_both_feet_held(suite, tm
     assert doc["faults"] and "serial link dropped" in doc["faults"][0]
     assert rc == 0, text[-4000:]
     assert_held(doc, text)
+
+
+FOREIGN = str(repo_root() / "tests" / "nodes" / "foreign_node.py")
+
+
+def stop_foreign(ros, proc: NodeProcess, name: str, left: int) -> None:
+    """Stop the foreign node and wait until the graph has forgotten it (the next run starts clean)."""
+    proc.stop()
+    wait_until(lambda: ros.node.get_node_names_and_namespaces().count((name, "/")) == left, 20,
+               message=f"{name} still in the graph after its stop")
+
+
+def assert_stopped_in_hold(doc: dict, text: str, ending: str) -> None:
+    """A run the demo stopped mid-mission: a failure, the robot paused into HOLD, both feet held."""
+    assert doc["success"] is False and doc["ending"] == ending, (doc["ending"], doc["stop_reason"], text[-3000:])
+    assert doc["phases"][-1]["name"] == "HOLD", (doc["phases"], text[-3000:])
+    assert doc["decisions"][-1]["event"] == "pause", doc["decisions"]
+    assert doc["both_feet_held"], doc["feet_at_end"]
+    assert all(p["duration_s"] >= 0 for p in doc["phases"])
+    assert "result: FAILED" in text
+
+
+def test_a_foreign_publisher_mid_mission_stops_it_in_hold_with_the_reason(suite, tmp_path, ros):
+    """Another graph's node publishing the suite's surface_assessment appears while the robot
+    drives: the demo stops the mission (HOLD, both feet held) and says why."""
+    run = DemoRun(suite, tmp_path / "xtalk", "--no-bag", "--timeout", "90", "--drive-on", "5")
+    foreign = None
+    try:
+        run.wait_for("mission started")
+        foreign = NodeProcess(FOREIGN, name="foreign_camera")
+        rc, doc, text = run.finish()
+    finally:
+        if foreign is not None:
+            stop_foreign(ros, foreign, "foreign_camera", 0)
+    assert rc == 1
+    assert_stopped_in_hold(doc, text, "cross_talk")
+    assert "/surface_assessment published by /foreign_camera" in doc["stop_reason"], doc["stop_reason"]
+    assert "cross talk: another ROS graph shares this domain" in text
+
+
+def test_a_second_node_of_a_suite_name_before_the_start_keeps_the_mission_from_starting(suite, tmp_path, ros):
+    foreign = NodeProcess(FOREIGN, name="surface_assessor")
+    try:
+        wait_until(lambda: ros.node.get_node_names_and_namespaces().count(("surface_assessor", "/")) == 2, 20,
+                   message=f"the second surface_assessor is not in the graph\n{foreign.describe()}")
+        rc, doc, text = demo(suite, tmp_path / "xtalk0", "--no-bag", "--timeout", "60")
+    finally:
+        stop_foreign(ros, foreign, "surface_assessor", 1)
+    assert rc == 1 and doc["success"] is False and doc["ending"] == "cross_talk", text[-3000:]
+    assert "2 nodes named /surface_assessor" in doc["stop_reason"], doc["stop_reason"]
+    assert "mission started" not in text and doc["phases"] == [], text[-3000:]
+
+
+def test_ctrl_c_mid_mission_pauses_into_hold_and_writes_the_report(suite, tmp_path):
+    run = DemoRun(suite, tmp_path / "sigint", "--no-bag", "--timeout", "90", "--drive-on", "5")
+    run.wait_for("mission started")
+    run.proc.send_signal(signal.SIGINT)
+    rc, doc, text = run.finish()
+    assert rc == 1
+    assert_stopped_in_hold(doc, text, "interrupted")
+    assert doc["stop_reason"].startswith("interrupted (Ctrl-C) in "), doc["stop_reason"]
+
+
+def test_without_a_suite_the_run_never_starts_and_says_why(tmp_path):
+    """--attach on a domain where nothing runs: a failed report within the start timeout."""
+    free = claim_free_domain()  # held by this test: nobody else's suite can appear there
+    try:
+        rc, doc, text = demo(("two_slabs", 0, Path("/dev/null")), tmp_path / "none", "--no-bag", "--domain",
+                             str(free.domain), "--start-timeout", "2")
+    finally:
+        free.release()
+    assert rc == 1 and doc["success"] is False and doc["ending"] == "not_started", text[-3000:]
+    assert f"no suite on ROS domain {free.domain}" in doc["stop_reason"]
+    assert doc["phases"] == [] and doc["ros_domain"] == free.domain

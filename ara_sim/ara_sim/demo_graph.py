@@ -124,18 +124,22 @@ class GraphWatch:
     A finding counts once it is in ``confirm`` snapshots in a row (discovery can show a node twice
     for a moment while it restarts); a suite node counts as lost once it was seen and is missing
     from ``confirm_lost`` snapshots in a row (a loaded machine can delay discovery, never undo it).
+    ``pending`` holds the newest snapshot's findings, confirmed or not: the demo starts no mission
+    while there is one.
     """
 
     def __init__(self, names: SuiteNames, confirm: int = 2, confirm_lost: int = 3) -> None:
         self.names = names
         self.confirm, self.confirm_lost = confirm, confirm_lost
         self.seen: set[str] = set()
+        self.pending: list[str] = []  # findings of the newest snapshot, confirmed or not
         self._foreign_run: dict[str, int] = {}
         self._lost_run: dict[str, int] = {}
 
     def update(self, snap: GraphSnapshot) -> tuple[list[str], list[str]]:
         """(confirmed cross-talk findings, confirmed lost nodes) after ``snap``."""
-        now = set(foreign(snap, self.names))
+        self.pending = foreign(snap, self.names)
+        now = set(self.pending)
         self._foreign_run = {f: self._foreign_run.get(f, 0) + 1 for f in now}
         present = set(snap.nodes)
         for n in self.names.nodes():
@@ -164,10 +168,10 @@ class GraphGuard:
         self.checks = 0
         self._next = -float("inf")
 
-    def check(self, now: float) -> None:
+    def check(self, now: float, force: bool = False) -> None:
         if self.alive is not None and not self.alive():
             raise RunEnded("node_died", "a node died: ara-bringup stopped the suite (see bringup.log and logs/)")
-        if now < self._next:
+        if now < self._next and not force:
             return
         self._next = now + self.interval
         crosstalk, lost = self.watch.update(self.snapshot())

@@ -125,8 +125,12 @@ class DemoNode:
         from nav_msgs.msg import Odometry
         from sensor_msgs.msg import Image, PointCloud2
 
+        from rclpy.signals import SignalHandlerOptions
+
         self.rclpy = rclpy
-        rclpy.init(args=None)
+        # the demo's own SIGINT handler only: rclpy's would shut the context down at Ctrl-C, before
+        # the demo has paused the mission and read the feet
+        rclpy.init(args=None, signal_handler_options=SignalHandlerOptions.NO)
         self.node = rclpy.create_node("ara_demo")
         self.mission, self.world, self.out = mission, world, out
         self.lock = threading.Lock()
@@ -676,7 +680,13 @@ def start_when_ready(args, node: DemoNode, guard: GraphGuard, stopping: threadin
         now = time.monotonic()
         guard.check(now)
         reason = not_started_reason(now, node.last_assessment(), FRESH_PERCEPTION_S, guard.controller_up())
-        if reason is None and guard.checks >= guard.watch.confirm:  # (the graph watched long enough)
+        if reason is None:
+            guard.check(now, force=True)  # the graph as it is now: clean, and watched long enough
+            if guard.watch.pending:
+                reason = f"checking the ROS graph: {guard.watch.pending[0]}"
+            elif guard.checks < guard.watch.confirm:
+                reason = "checking the ROS graph"
+        if reason is None:
             res = node.trigger("start_mission", timeout=5)
             if res is not None and res.success:
                 return res.message

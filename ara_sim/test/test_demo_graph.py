@@ -80,7 +80,9 @@ def test_the_watch_confirms_over_consecutive_snapshots():
     w = GraphWatch(NAMES, confirm=2, confirm_lost=3)
     two = merged(one_suite(), one_suite())
     assert w.update(two) == ([], [])  # once: a restart's moment
+    assert "2 nodes named /odometry" in w.pending  # (but no mission starts on it)
     assert w.update(one_suite()) == ([], [])  # gone again: the count starts anew
+    assert w.pending == []
     assert w.update(two)[0] == []
     assert "2 nodes named /odometry" in w.update(two)[0]
 
@@ -104,6 +106,9 @@ def test_the_guard_raises_the_ending_with_the_reason():
     assert g.controller_up() and g.checks == 1
     g.check(0.5)  # within the interval: no graph query
     assert g.checks == 1
+    g.check(0.6, force=True)
+    assert g.checks == 2 and g.watch.pending  # the second suite, seen once
+    snaps.insert(0, merged(one_suite(), one_suite()))
     g.check(1.0)
     with pytest.raises(RunEnded) as exc:
         g.check(2.0)

@@ -24,6 +24,7 @@ import time
 import numpy as np
 
 from .configurations import P_CONV
+from .ik import IKSolver
 from .planner import REASON_BAD_INPUT, JumpPlanner, PlannerConfig, PlanResult
 from .robot_model import default_model
 from .scene import Scene, SceneError
@@ -115,9 +116,14 @@ def run_benchmark(n: int, seed: int, progress=None, near_contact: float = 0.3) -
     draw = draw_ik(model)
     start_rng = random.Random(seed + 0x57A27)  # the near-contact starts: a fourth stream
     judge = JumpPlanner(model, ik=draw_ik(model))  # the "hard" classification, deterministic too
-    full = JumpPlanner(model)
-    before = JumpPlanner(model, PlannerConfig(fix_start=False))
-    unpadded = JumpPlanner(model, PlannerConfig(padding=0.0))  # a second reference for near-contact starts
+    # The planners budget on the CPU clock, as the planner node does (ik_clock: cpu): on this shared
+    # machine the wall clock measured the neighbours' load, not the planner (planning_time_s is wall).
+    def cpu_ik():
+        return IKSolver(model, clock=time.process_time)
+
+    full = JumpPlanner(model, ik=cpu_ik())
+    before = JumpPlanner(model, PlannerConfig(fix_start=False), ik=cpu_ik())
+    unpadded = JumpPlanner(model, PlannerConfig(padding=0.0), ik=cpu_ik())  # a second reference (near contact)
     rows = []
     for i in range(n):
         sc = None

@@ -76,6 +76,7 @@ class PlannerParams:
     goal_count: int = 6
     attempts: int = 8
     attempt_time: float = 0.4
+    max_planning_time: float = 5.0
     padding: float = 0.005
     max_acceleration: float = 1.0
     velocity_scale: float = 1.0
@@ -131,7 +132,8 @@ class PlannerParams:
     def planner_config(self) -> PlannerConfig:
         return PlannerConfig(precontact_offset=self.precontact_offset, yaw_tolerance=self.yaw_tolerance,
                              goal_count=int(self.goal_count), attempts=int(self.attempts),
-                             attempt_time=self.attempt_time, padding=self.padding,
+                             attempt_time=self.attempt_time, max_planning_time=self.max_planning_time,
+                             padding=self.padding,
                              max_acceleration=self.max_acceleration, velocity_scale=self.velocity_scale)
 
 
@@ -146,6 +148,7 @@ _DESCRIPTIONS = {
     "goal_count": ("IK goals handed to RRTConnect", (1, 100)),
     "attempts": ("RRTConnect attempts", (1, 100)),
     "attempt_time": ("[s] time of one RRTConnect attempt", (0.01, 30.0)),
+    "max_planning_time": ("[s] bound of one plan (goal searches + RRTConnect attempts), on ik_clock", (0.1, 120.0)),
     "padding": ("[m] inflation of the robot's shapes while planning", (0.0, 0.05)),
     "max_acceleration": ("[rad/s^2] joint acceleration limit of the time parameterisation", (0.05, 20.0)),
     "velocity_scale": ("fraction of the URDF joint velocity limits", (0.05, 1.0)),

@@ -54,12 +54,16 @@ class PlannerConfig:
     """Planner knobs (units in the names' comments)."""
 
     precontact_offset: float = 0.04  # [m] pre-contact pose above the target along its normal
+    # [m] when no pre-contact pose along the normal has a free approach, one is also tried this far back along the
+    # surface towards the base (an approach from above-behind: the far end of the reach on level and higher
+    # targets is the pre-contact pose's, not the contact pose's); 0 = along the normal only
+    precontact_back: float = 0.03
     approach_step: float = 0.005  # [m] IK-tracked step of the straight approach
     max_approach_joint_step: float = 0.1  # [rad] larger jumps between approach steps = a branch flip
     goal_count: int = 6  # IK goals (pre-contact configurations) handed to RRTConnect
     goal_ik_timeout: float = 0.25  # [s] budget to collect the goals
     yaw_tolerance: float = 0.05  # [rad] free yaw about the target normal when the exact yaw is out of reach
-    attempt_time: float = 0.4  # [s] one RRTConnect call
+    attempt_time: float = 0.4  # [s] one RRTConnect call (on the IK solver's clock, like every budget here)
     attempts: int = 8  # RRTConnect calls before giving up
     goal_retries: int = 2  # extra, longer goal searches when every IK solution was blocked
     attempt_growth: float = 0.5  # each retry gets (1 + k * growth) x attempt_time: 0.4, 0.6, ... 1.2 s
@@ -78,7 +82,7 @@ class PlannerConfig:
     fix_start: bool = True  # a start inside the padding (exactly free) first leaves it along a checked segment
     escape_radii: tuple = (0.02, 0.05, 0.1, 0.2, 0.35)  # [rad] joint-space radii sampled, smallest first
     escape_samples: int = 40  # samples per radius
-    max_planning_time: float = 5.0  # [s] wall-clock bound of one plan (goal searches + RRTConnect attempts)
+    max_planning_time: float = 5.0  # [s] bound of one plan (goal searches + RRTConnect attempts), IK solver's clock
 
 
 @dataclass
@@ -106,6 +110,20 @@ def offset_along_normal(target: np.ndarray, distance: float) -> np.ndarray:
     """The tip pose moved ``distance`` [m] out of the surface (the tip's z points into it)."""
     out = target.copy()
     out[:3, 3] = target[:3, 3] - target[:3, 2] * distance
+    return out
+
+
+def precontact_pose(target: np.ndarray, distance: float, back: float = 0.0) -> np.ndarray:
+    """The pre-contact pose: ``distance`` [m] out of the surface and ``back`` [m] along it towards the base
+    frame's origin (the standing foot), same orientation; the approach comes down from above-behind."""
+    out = offset_along_normal(target, distance)
+    if back > 0.0:
+        n = target[:3, 2]
+        d = -target[:3, 3]
+        d = d - n * float(d @ n)
+        norm = float(np.linalg.norm(d))
+        if norm > 1e-9:
+            out[:3, 3] += d * (back / norm)
     return out
 
 
@@ -152,22 +170,24 @@ class JumpPlanner:
         return qs
 
     def approach_from(self, q_pre, target: np.ndarray, contact_checker: CollisionChecker,
-                      offset: float | None = None):
-        """The approach from a pre-contact configuration (``offset`` [m] above the target) to contact, or None."""
+                      offset: float | None = None, back: float = 0.0):
+        """The approach from a pre-contact configuration (``offset`` [m] above the target, ``back`` [m]
+        towards the base, see :func:`precontact_pose`) to contact, or None."""
         offset = self.config.precontact_offset if offset is None else offset
         pre = self.model.fk(np.asarray(q_pre, float))
         end = pre.copy()
         # Keep the orientation reached at the pre-contact pose (its yaw may be freed), go to the target point
-        # lifted by nothing along the same normal.
-        end[:3, 3] = target[:3, 3] + (pre[:3, 3] - offset_along_normal(target, offset)[:3, 3])
+        # (what the IK left of the pre-contact position error carries over).
+        end[:3, 3] = target[:3, 3] + (pre[:3, 3] - precontact_pose(target, offset, back)[:3, 3])
         return self.straight_line(q_pre, pre, end, contact_checker.is_valid)
 
     def find_goals(self, scene: Scene, target: np.ndarray, q_start, plan_checker: CollisionChecker,
                    contact_checker: CollisionChecker, rng: random.Random, count: int | None = None,
                    timeout: float | None = None, check_approach: bool = True, patience: int = 8,
                    yaw_tolerance: float | None = None,
-                   offset: float | None = None):
-        """Pre-contact configurations (with their approaches) that pass the checks.
+                   offset: float | None = None, back: float = 0.0):
+        """Pre-contact configurations (with their approaches) that pass the checks; ``back`` [m]: the
+        pre-contact pose set back towards the base (:func:`precontact_pose`, needs ``check_approach``).
 
         Returns (list of (q_pre, approach list)), diagnostic dict.
         """
@@ -175,7 +195,7 @@ class JumpPlanner:
         count = c.goal_count if count is None else count
         timeout = c.goal_ik_timeout if timeout is None else timeout
         offset = c.precontact_offset if offset is None else offset
-        pre = offset_along_normal(target, offset)
+        pre = precontact_pose(target, offset, back if check_approach else 0.0)
         diag = {"ik_solutions": 0, "in_collision": 0, "approach_blocked": 0, "collision_pair": None,
                 "free_yaw": False}
         goals = []
@@ -188,7 +208,7 @@ class JumpPlanner:
                 diag["collision_pair"] = hit
                 return False
             if check_approach:
-                app = self.approach_from(q, target, contact_checker, offset)
+                app = self.approach_from(q, target, contact_checker, offset, back)
                 if app is None:
                     diag["approach_blocked"] += 1
                     return False
@@ -275,8 +295,10 @@ class JumpPlanner:
 
         ``yaw_tolerance`` [rad] overrides the configured free yaw about the target normal for this
         plan (e.g. bounded by the clearance perception measured around the foothold).
-        ``max_planning_time`` [s] overrides the configured wall-clock bound: no further goal search or
-        RRTConnect attempt starts after it, and the last attempt is cut to what is left."""
+        ``max_planning_time`` [s] overrides the configured bound: no further goal search or RRTConnect
+        attempt starts after it, and the last attempt is cut to what is left. Every budget runs on the
+        IK solver's clock (wall time, or CPU time as in the planner node: a loaded machine then slows a
+        plan down instead of failing it)."""
         c = self.config
         budget = c.max_planning_time if max_planning_time is None else float(max_planning_time)
         yaw_tol = c.yaw_tolerance if yaw_tolerance is None else float(yaw_tolerance)
@@ -293,10 +315,11 @@ class JumpPlanner:
             return fail(REASON_BAD_INPUT, f"yaw_tolerance must be in [0, pi] rad, got {yaw_tolerance!r}")
         if not (math.isfinite(budget) and budget > 0.0):
             return fail(REASON_BAD_INPUT, f"max_planning_time must be > 0 s, got {max_planning_time!r}")
-        deadline = t0 + budget
+        clock = self.ik.clock  # the budgets' clock: wall, or CPU time for the node (ik_clock: cpu)
+        deadline = clock() + budget
 
         def left() -> float:  # [s] of the planning budget
-            return deadline - time.perf_counter()
+            return deadline - clock()
         try:
             q0 = self.model.check_joints(start)
         except JointLimitError as exc:
@@ -333,6 +356,16 @@ class JumpPlanner:
             for key in ("ik_solutions", "in_collision", "approach_blocked"):
                 diag[key] += d2[key]
             diag["collision_pair"] = d2["collision_pair"] or diag["collision_pair"]
+        if not goals and c.precontact_back > 0.0 and check_approach and left() > 0.0:
+            # Every approach along the normal blocked or out of reach: come down from above-behind
+            # (near the far end of the reach the pre-contact pose along the normal fails first).
+            more, d3 = self.find_goals(scene, target, q_from, plan_checker, contact_checker, rng, count=goal_count,
+                                       timeout=(goal_timeout or c.goal_ik_timeout) * 3, check_approach=True,
+                                       patience=40, yaw_tolerance=yaw_tol, back=c.precontact_back)
+            goals = more
+            for key in ("ik_solutions", "in_collision", "approach_blocked"):
+                diag[key] += d3[key]
+            diag["collision_pair"] = d3["collision_pair"] or diag["collision_pair"]
         if not goals:
             if diag["ik_solutions"] == 0:
                 return fail(REASON_NO_IK, "no IK solution for the pre-contact pose within the joint limits "
@@ -516,7 +549,14 @@ class JumpPlanner:
         if c.range > 0:
             planner.setRange(c.range)
         ss.setPlanner(planner)
-        status = ss.solve(time_limit)
+        clock = self.ik.clock
+        if clock is time.perf_counter:
+            status = ss.solve(time_limit)
+        else:  # a work budget (CPU time): a loaded machine slows the search down instead of cutting it short
+            c0 = clock()
+            ptc = ob.PlannerTerminationCondition(lambda: clock() - c0 > time_limit)
+            status = ss.solve(ptc)
+            del ptc
         if not ss.haveExactSolutionPath() or not bool(status):
             return None
         if c.simplify_time > 0:
@@ -532,4 +572,5 @@ def _max_reach(model: ArmModel) -> float:
     return float(sum(np.linalg.norm(j.origin[:3, 3]) for j in model.joints[1:]))
 
 
-__all__ = ["JumpPlanner", "PlannerConfig", "PlanResult", "PlanningError", "offset_along_normal", "make_transform"]
+__all__ = ["JumpPlanner", "PlannerConfig", "PlanResult", "PlanningError", "make_transform", "offset_along_normal",
+           "precontact_pose"]

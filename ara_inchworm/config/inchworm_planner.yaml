@@ -11,6 +11,7 @@ inchworm_planner:
     goal_count: 6                    # IK goals given to RRTConnect (ob.GoalStates)
     attempts: 8                      # RRTConnect attempts (each retry: more goals, more time)
     attempt_time: 0.4                # [s] per attempt
+    max_planning_time: 5.0           # [s] bound of one plan (goal searches + attempts), on ik_clock
     padding: 0.005                   # [m] robot shapes inflated while planning
     max_acceleration: 1.0            # [rad/s^2]
     velocity_scale: 1.0              # fraction of the URDF velocity limit (0.5 rad/s)

@@ -294,7 +294,8 @@ class SwitchingControllerNode(Node):
             edge = math.nan
         self._feed(Assessment(now, stamp, msg.mode, bool(msg.foot_pose_valid), foothold, msg.reason,
                               approach_distance=float(msg.approach_distance), standing_edge_distance=edge))
-        if self.machine.state == State.MOBILE:
+        if self.machine.state in (State.MOBILE, State.ASSESS):
+            # (in ASSESS too: a drive on from there is bounded by what it measured)
             self._update_bound(int(msg.mode), edge, stamp)
         if self.machine.dropped_stale > stale:
             self.get_logger().warn(f"surface_assessment captured {now - stamp:.2f} s ago: stale, ignored",
@@ -386,7 +387,7 @@ class SwitchingControllerNode(Node):
         if pose is None:
             return  # older than the odometry kept: cannot be placed
         self._bound = (*pose, edge - self.params.edge_stop())
-        if self._sent_end is None or self._lanes_start is None:
+        if self._sent_end is None or self._lanes_start is None or self.machine.state != State.MOBILE:
             return
         region = self._region()
         if not region.contains(*self._sent_end, tol=0.01):

@@ -46,6 +46,14 @@ class InspectionResult:
     defect_fraction: float
     regions: list[Region] = field(default_factory=list)
     inference_ms: float = 0.0
+    logits: np.ndarray | None = None  # float32 (H, W) rust logits (probability = sigmoid)
+    inspected_fraction: float = 1.0  # fraction of the image inspected (the steel)
+
+    def probability(self) -> np.ndarray:
+        """Per-pixel rust probability (H, W) float32."""
+        if self.logits is None:
+            return self.mask.astype(np.float32)
+        return (1.0 / (1.0 + np.exp(-self.logits))).astype(np.float32)
 
 
 def preprocess(image_rgb: np.ndarray, input_size: tuple[int, int]) -> torch.Tensor:
@@ -152,8 +160,13 @@ class CorrosionInspector:
         out = self._net(x)[0, 0].numpy()
         return cv2.resize(out, (w, h), interpolation=cv2.INTER_LINEAR)
 
-    def inspect(self, image_rgb: np.ndarray, *, name: str = "image") -> InspectionResult:
+    def inspect(self, image_rgb: np.ndarray, *, name: str = "image",
+                steel: np.ndarray | None = None) -> InspectionResult:
         """Segment one RGB uint8 image (H, W, 3).
+
+        ``steel`` (bool, H x W): only these pixels are inspected; rust elsewhere (background,
+        holes, objects off the surface) is cleared before regions are counted, and the defect
+        fraction is the fraction of the steel pixels.
 
         Raises:
             ImageFormatError: zero-size, grayscale, non-uint8 or non-3-channel input.
@@ -161,10 +174,22 @@ class CorrosionInspector:
         """
         t0 = time.perf_counter()
         check_image(image_rgb, name=name)
+        if steel is not None and steel.shape == image_rgb.shape[:2] and steel.any() and not steel.all():
+            # The net sees only steel: off-steel pixels take the steel's median colour, so the
+            # dark void beside a slab's edge does not make the edge look like a rust rim.
+            image_rgb = image_rgb.copy()
+            image_rgb[~steel] = np.median(image_rgb[steel][:: max(1, int(steel.sum()) // 20000)], axis=0)
         lg = self.logits(image_rgb)
         raw = lg > self._logit_threshold
+        inspected = raw.size
+        if steel is not None:
+            if steel.shape != raw.shape:
+                raise InspectorConfigError(f"steel mask {steel.shape} does not match the image {raw.shape}")
+            raw &= steel
+            inspected = int(np.count_nonzero(steel))
         min_px = int(round(self.min_region_px * raw.size / REFERENCE_PIXELS))
         mask, regions = find_regions(raw, min_px, self.max_regions)
-        frac = float(np.count_nonzero(mask)) / mask.size
+        frac = float(np.count_nonzero(mask)) / inspected if inspected else 0.0
         ms = (time.perf_counter() - t0) * 1000.0
-        return InspectionResult(mask=mask, defect_fraction=frac, regions=regions, inference_ms=ms)
+        return InspectionResult(mask=mask, defect_fraction=frac, regions=regions, inference_ms=ms, logits=lg,
+                                inspected_fraction=inspected / raw.size)

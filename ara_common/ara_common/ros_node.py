@@ -109,7 +109,7 @@ def run_node(
     - SIGINT and SIGTERM shut the context down (rclpy's handler) and end the spin; no
       ``KeyboardInterrupt`` is raised, so a second signal cannot break the cleanup. Exit code 0.
     - :class:`~ara_common.params.ParamError` and ``config_errors`` (a bad world file ...) are the
-      user's errors: one line ``<name>: <message>`` on stderr, no traceback, exit code 2.
+      user's errors: one line ``<name>: cannot start: <message>`` on stderr, no traceback, exit code 2.
     - ``on_stop(node)`` runs before ``destroy_node`` (e.g. command the wheels to stop); it is
       called while the context may already be shut down, so it must check ``rclpy.ok()`` to publish.
 
@@ -142,7 +142,7 @@ def run_node(
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except user_errors as exc:
-        print(f"{label}: {exc}", file=sys.stderr, flush=True)
+        print(f"{label}: cannot start: {exc}", file=sys.stderr, flush=True)
         code = EXIT_CONFIG
     except Exception:  # noqa: BLE001 - a bug: show it, exit non-zero, still clean up
         if not received:  # else a signal during the start shut the context under the node: a stop

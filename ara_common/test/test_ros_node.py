@@ -173,7 +173,7 @@ def test_run_node_exits_2_on_a_bad_parameter_without_traceback():
     finally:
         child.kill()
     assert rc == EXIT_CONFIG, out
-    assert out.startswith("run_node_child: rate") and "Traceback" not in out
+    assert out.startswith("run_node_child: cannot start: rate") and "Traceback" not in out
 
 
 def test_run_node_config_error_and_crash_exit_codes():
@@ -185,5 +185,5 @@ def test_run_node_config_error_and_crash_exit_codes():
     finally:
         bad.kill()
         crash.kill()
-    assert rc_bad == EXIT_CONFIG and out_bad.strip() == "run_node_child: rate=1e9 outside [0.1, 100.0]"
+    assert rc_bad == EXIT_CONFIG and out_bad.strip() == "run_node_child: cannot start: rate=1e9 outside [0.1, 100.0]"
     assert rc_crash == 1 and "RuntimeError: a bug" in out_crash  # a bug keeps its traceback

@@ -111,11 +111,11 @@ def run_one(spec, out: Path, timeout: float) -> dict:
     env = dict(os.environ)
     env.setdefault("FASTRTPS_DEFAULT_PROFILES_FILE", str(ROOT / "scripts" / "fastdds_profile.xml"))
     cmd = ["nice", "-n", "10", str(Path(sys.executable).parent / "ara-demo"), "--world", str(path),
-           "--out", str(run_dir), "--timeout", str(timeout)]
+           "--out", str(run_dir), "--timeout", str(timeout), "--start-timeout", "120"]
     t0, c0 = time.monotonic(), os.times()
     with open(out / f"{spec.name}.log", "w") as log:
         try:
-            subprocess.run(cmd, stdout=log, stderr=subprocess.STDOUT, timeout=timeout + 180, check=False)
+            subprocess.run(cmd, stdout=log, stderr=subprocess.STDOUT, timeout=timeout + 300, check=False)
         except subprocess.TimeoutExpired:
             pass
     wall = time.monotonic() - t0

@@ -10,10 +10,9 @@ from __future__ import annotations
 import sys
 import time
 
-import rclpy
+from ara_common.ros_node import run_node
 from rclpy.action import ActionServer, CancelResponse
 from rclpy.callback_groups import ReentrantCallbackGroup
-from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
 from rclpy.node import Node
 
 from ara_msgs.action import TrackPath
@@ -68,19 +67,9 @@ class EchoServer(Node):
         return result
 
 
-def main(args=None) -> None:
-    rclpy.init(args=args)
-    node = EchoServer()
-    executor = MultiThreadedExecutor()
-    executor.add_node(node)
-    try:
-        executor.spin()
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
+def main(args=None) -> int:
+    return run_node(EchoServer, args=args, name="echo_server", num_threads=4)
 
 
 if __name__ == "__main__":
-    main(sys.argv)
+    sys.exit(main(sys.argv))

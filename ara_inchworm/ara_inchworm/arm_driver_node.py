@@ -23,10 +23,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, fields
 
-import rclpy
+from ara_common.ros_node import run_node
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParametersResult
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
@@ -283,22 +282,9 @@ class ArmDriverNode(Node):
         self.pub_diag.publish(arr)
 
 
-def main(args=None) -> None:
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = ArmDriverNode()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except ParamError as exc:
-        print(f"arm_driver: bad parameters: {exc}", flush=True)
-        raise SystemExit(2) from exc
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+def main(args=None) -> int:
+    return run_node(ArmDriverNode, args=args, name="arm_driver", config_errors=(ParamError,))
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(main())

@@ -27,7 +27,7 @@ import time
 from dataclasses import dataclass, fields
 
 import numpy as np
-import rclpy
+from ara_common.ros_node import run_node
 from ara_msgs.action import InchwormJump
 from ara_msgs.msg import MagnetState
 from ara_msgs.srv import SetMagnetMode
@@ -37,7 +37,6 @@ from geometry_msgs.msg import Point
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.callback_groups import ReentrantCallbackGroup
-from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
@@ -541,24 +540,9 @@ class InchwormPlannerNode(Node):
         self.pub_markers.publish(arr)
 
 
-def main(args=None) -> None:
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = InchwormPlannerNode()
-        ex = MultiThreadedExecutor(num_threads=4)
-        ex.add_node(node)
-        ex.spin()
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except ParamError as exc:
-        print(f"inchworm_planner: bad parameters: {exc}", flush=True)
-        raise SystemExit(2) from exc
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+def main(args=None) -> int:
+    return run_node(InchwormPlannerNode, args=args, name="inchworm_planner", num_threads=4, config_errors=(ParamError,))
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(main())

@@ -31,7 +31,6 @@ import os
 import queue
 import re
 import signal
-import subprocess
 import sys
 import threading
 import time
@@ -39,9 +38,10 @@ from pathlib import Path
 
 import numpy as np
 
+from ara_sim.demo_control import hold_and_record_feet, start_when_ready, wait_feet_held, wait_for_suite
 from ara_sim.demo_graph import GraphGuard, GraphWatch, SuiteNames, take_snapshot
+from ara_sim.demo_process import Process, lock_output, log, read_up_lines
 from ara_sim.demo_report import MissionLog
-from ara_sim.demo_start import StartReporter, not_started_reason
 from ara_sim.demo_verdict import RunEnded, conclude, held_as_expected, write_final_report  # noqa: F401
 from ara_sim.ros_domain import DomainError, choose_domain
 from ara_sim.world import WorldError, load_world, resolve_world
@@ -50,20 +50,13 @@ FAULTS = ("stale_clouds", "link_drop", "refuse_release")
 RECORD_TOPICS = ("robot_mode", "surface_assessment", "magnet_state", "odom", "ground_truth_pose", "cmd_vel",
                  "wheel_joint_states", "defect_summary", "marker_pose", "camera_info", "joint_states",
                  "diagnostics")
-UP_RE = re.compile(r"\bup\s+(\S+)\s+.*pid (\d+)")
-UP_NAME_RE = re.compile(r"\bup\s+\S+\s+(/\S*)\s+pid \d+")
 GRAPH_CHECK_S = 1.0  # [s] between two graph checks (cross-talk, lost nodes)
-FRESH_PERCEPTION_S = 3.0  # [s] an assessment newer than this: ask the controller to start
 # While the arm jumps nothing needs the camera (the controller ignores assessments mid-jump), but
 # the planner's IK and search budgets are wall-clock seconds: on a shared CPU the renderer,
 # perception and the inspector's network would eat them. These run nicer during INCHWORM.
 YIELD_DURING_JUMP = ("ara_sim/sim_world", "ara_perception/surface_assessor", "ara_inspection/inspector",
                      "ara_mobile/marker_localizer")
 STATE_NAMES = {0: "IDLE", 1: "MOBILE", 2: "ASSESS", 3: "INCHWORM", 4: "HOLD", 5: "DONE", 6: "APPROACH"}
-
-
-def log(msg: str) -> None:
-    print(f"[ara-demo {time.strftime('%H:%M:%S')}] {msg}", flush=True)
 
 
 def surface_of(world, T: np.ndarray, tol: float = 0.02, max_tilt_deg: float = 20.0) -> str | None:
@@ -74,42 +67,6 @@ def surface_of(world, T: np.ndarray, tol: float = 0.02, max_tilt_deg: float = 20
         if h <= best_h and float(T[:3, 2] @ s.normal) >= math.cos(math.radians(max_tilt_deg)):
             best, best_h = s.name, h
     return best
-
-
-class Process:
-    """A child process in its own session whose output lines go to a queue (and a log file)."""
-
-    def __init__(self, name: str, cmd: list[str], log_path: Path, env: dict | None = None) -> None:
-        self.name = name
-        self.lines: queue.Queue[str] = queue.Queue()
-        self._log = open(log_path, "w")
-        self.proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
-                                     text=True, bufsize=1, start_new_session=True, env=env)
-        threading.Thread(target=self._pump, daemon=True).start()
-
-    def _pump(self) -> None:
-        for line in self.proc.stdout:
-            self._log.write(line)
-            self._log.flush()
-            self.lines.put(line.rstrip("\n"))
-
-    def alive(self) -> bool:
-        return self.proc.poll() is None
-
-    def stop(self, timeout: float = 20.0) -> int | None:
-        """SIGINT (a clean stop: bringup stops its nodes, the recorder closes its bag), then harder."""
-        for sig, wait in ((signal.SIGINT, timeout), (signal.SIGTERM, 5.0), (signal.SIGKILL, 5.0)):
-            if self.proc.poll() is not None:
-                break
-            try:
-                os.killpg(self.proc.pid, sig) if sig == signal.SIGKILL else self.proc.send_signal(sig)
-            except ProcessLookupError:
-                break
-            try:
-                self.proc.wait(wait)
-            except subprocess.TimeoutExpired:
-                continue
-        return self.proc.poll()
 
 
 class DemoNode:
@@ -625,85 +582,6 @@ def run(argv=None) -> int:
     return 0 if success else 1
 
 
-def lock_output(out: Path):
-    """An flock on OUT/.ara-demo.lock (held while this run lives: two runs never write one OUT);
-    None when another run holds it."""
-    import fcntl
-
-    f = open(out / ".ara-demo.lock", "w")
-    try:
-        fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
-    except OSError:
-        f.close()
-        return None
-    return f
-
-
-def read_up_lines(lines, pids: dict, names: list) -> None:
-    """ara-bringup's "up" lines: each node's pid (by key) and graph name."""
-    for line in lines:
-        m = UP_RE.search(line)
-        if m:
-            pids[m.group(1)] = int(m.group(2))
-        m = UP_NAME_RE.search(line)
-        if m and m.group(1) not in names:
-            names.append(m.group(1))
-
-
-def wait_for_suite(node: DemoNode, guard: GraphGuard, timeout: float, stopping: threading.Event) -> None:
-    """Attached: the suite's controller is in the graph, and the graph checks after it showed up
-    (``confirm`` of them: discovery of a foreign node takes as long) found it alone."""
-    end = time.monotonic() + timeout
-    up_at = None
-    while up_at is None or guard.checks - up_at < guard.watch.confirm:
-        if up_at is None and guard.controller_up():
-            up_at = guard.checks
-        if stopping.is_set():
-            raise RunEnded("interrupted", "interrupted while waiting for the suite")
-        if time.monotonic() > end:
-            raise RunEnded("not_started", f"no suite on ROS domain {os.environ.get('ROS_DOMAIN_ID')}: "
-                           f"switching_controller not in the graph within {timeout:.0f} s")
-        guard.check(time.monotonic())
-        time.sleep(0.1)
-
-
-def start_when_ready(args, node: DemoNode, guard: GraphGuard, stopping: threading.Event) -> str:
-    """Call start_mission once perception streams; until it is accepted, say why not (a line per
-    change). Returns the controller's answer; raises RunEnded when the run ends first."""
-    reporter = StartReporter()
-    end = time.monotonic() + args.start_timeout
-    refused = None
-    while True:
-        if stopping.is_set():
-            raise RunEnded("interrupted", "interrupted before the mission started"
-                           + (f" ({reporter.last})" if reporter.last else ""))
-        now = time.monotonic()
-        guard.check(now)
-        reason = not_started_reason(now, node.last_assessment(), FRESH_PERCEPTION_S, guard.controller_up())
-        if reason is None:
-            guard.check(now, force=True)  # the graph as it is now: clean, and watched long enough
-            if guard.watch.pending:
-                reason = f"checking the ROS graph: {guard.watch.pending[0]}"
-            elif guard.checks < guard.watch.confirm:
-                reason = "checking the ROS graph"
-        if reason is None:
-            res = node.trigger("start_mission", timeout=5)
-            if res is not None and res.success:
-                return res.message
-            if res is not None and "cannot start" not in res.message:
-                raise RunEnded("not_started", f"start_mission refused: {res.message}")
-            refused = res.message if res is not None else "no answer from start_mission"
-            reason = not_started_reason(time.monotonic(), node.last_assessment(), FRESH_PERCEPTION_S,
-                                        guard.controller_up(), refused)
-        line = reporter.update(now, reason)
-        if line:
-            log(line)
-        if time.monotonic() > end:
-            raise RunEnded("not_started", f"the mission did not start within {args.start_timeout:.0f} s: "
-                           f"{reporter.last or reason}")
-        time.sleep(0.5)
-
-
 def run_mission(args, node: DemoNode, mission: MissionLog, guard: GraphGuard, pids: dict,
                 stopping: threading.Event, extra: dict) -> tuple[str, str, float]:
     """Start the mission and watch it until success, HOLD, DONE, cross-talk, a dead suite, Ctrl-C or
@@ -766,34 +644,6 @@ def run_mission(args, node: DemoNode, mission: MissionLog, guard: GraphGuard, pi
         ending, verdict = "interrupted", f"interrupted (Ctrl-C) in {mission.state}"
     hold_and_record_feet(node, mission, extra)
     return ending, verdict, mission_t0
-
-
-def hold_and_record_feet(node: DemoNode, mission: MissionLog, extra: dict) -> None:
-    """Stop the robot safely before the suite stops: an active mission is paused (HOLD: wheels
-    stopped, magnets held), then the feet are recorded in ``extra``."""
-    if mission.state in ("MOBILE", "ASSESS", "INCHWORM", "APPROACH"):
-        r = node.trigger("pause_mission", timeout=5)
-        extra["paused"] = r.message if r is not None else "pause_mission: no answer"
-        end = time.monotonic() + 5.0
-        while time.monotonic() < end and mission.state != "HOLD":
-            time.sleep(0.05)  # the HOLD is the report's last phase, not a change after the stop
-        wait_feet_held(node, 10.0)
-    feet = node.feet()
-    names = {0: "UNTOUCHED", 1: "TOUCHED"}
-    extra["feet_at_end"] = {("front" if f == 0 else "rear"): {"mode": names.get(md, md), "on_surface": bool(on)}
-                            for f, (md, on) in feet.items()}
-    extra["both_feet_held"] = len(feet) == 2 and all(md == 1 for md, _ in feet.values())
-    extra["state_at_end"] = mission.state or None
-
-
-def wait_feet_held(node: DemoNode, timeout: float) -> bool:
-    end = time.monotonic() + timeout
-    while time.monotonic() < end:
-        f = node.feet()
-        if len(f) == 2 and all(md == 1 for md, _ in f.values()):
-            return True
-        time.sleep(0.1)
-    return False
 
 
 def inject(args, node: DemoNode, mission: MissionLog, entered: dict, pids: dict, now: float,

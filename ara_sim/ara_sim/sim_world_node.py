@@ -337,10 +337,10 @@ class SimWorldNode(Node):
             if not candidate.arm__home_positions:
                 self.robot.unlock("arm")
         if rate_changed:
-            self._cam_timer.cancel()
-            self.destroy_timer(self._cam_timer)
-            self._cam_timer = self.create_timer(1.0 / candidate.camera__rate_hz, self._on_camera,
-                                                callback_group=self._cam_group)
+            # the same timer with a new period: destroying it while the executor waits on it could
+            # fail there ("cannot use Destroyable because destruction was requested") and stop frames
+            self._cam_timer.timer_period_ns = int(round(1e9 / candidate.camera__rate_hz))
+            self._cam_timer.reset()
         return SetParametersResult(successful=True)
 
     # ------------------------------------------------------------------------------------------

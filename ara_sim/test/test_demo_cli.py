@@ -7,7 +7,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-from ara_sim.mission_demo import lock_output
+from ara_sim.demo_process import lock_output, read_up_lines
 
 DEMO = str(Path(sys.executable).parent / "ara-demo")
 
@@ -30,3 +30,16 @@ def test_one_output_folder_is_one_run(tmp_path):
 def test_attach_needs_the_suites_domain(tmp_path):
     p = _run("--attach", "--out", str(tmp_path), env_drop=("ROS_DOMAIN_ID",))
     assert p.returncode == 2 and "--attach needs the suite's domain" in p.stderr, p.stderr
+
+
+def test_the_nodes_bringup_reported_up():
+    lines = [
+        "[ara-bringup] up       ara_sim/sim_world                      /sim_world              pid 14871   (1.8 s)",
+        "[ara-bringup] up       ara_magnet/ara-fake-arduino            fake_arduino            pid 14905   (0.6 s)",
+        "[ara-bringup] up       ara_mobile/odometry                    /ara1/odometry          pid 15240   (9.0 s)",
+        "[ara-bringup] skip     ara_inspection/inspector               not installed (no executable inspector)",
+    ]
+    pids, names = {}, []
+    read_up_lines(lines, pids, names)
+    assert pids == {"ara_sim/sim_world": 14871, "ara_magnet/ara-fake-arduino": 14905, "ara_mobile/odometry": 15240}
+    assert names == ["/sim_world", "/ara1/odometry"]  # the fake Arduino is no node in the graph

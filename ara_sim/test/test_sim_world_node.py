@@ -134,6 +134,12 @@ def test_drives_on_cmd_vel_teleports_and_refuses_bad_updates(ros, launch_node):
     assert not r.successful  # read-only: a world change needs a restart
     r = set_param("camera.noise.dropout_probability", 0.1)
     assert r.successful
+    # The camera rate changes on the running timer (the demo's stale-clouds fault): frames go on.
+    infos = ros.collector(CameraInfo, "camera_info")
+    for rate in (0.2, 5.0, 0.2, 3.0):
+        assert set_param("camera.rate_hz", rate).successful
+    infos.wait_for(3, timeout=20)
+    assert node.alive() and "Destroyable" not in node.output()
 
     # The arm away from its folded pose (one foot lifted) locks the wheels; folded again, they drive.
     assert set_param("arm.home_positions", [0.0, 0.0]).successful

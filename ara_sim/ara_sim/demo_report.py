@@ -22,6 +22,8 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
+from ara_common.events import MissionEvent
+
 
 class ReportError(ValueError):
     """A report that does not have the documented shape (see ``validate_report``)."""
@@ -113,7 +115,7 @@ class MissionLog:
             self.decisions.append(Decision(self.rel(t), last.name, state, event, reason))
         elif state != "IDLE":
             self.decisions.append(Decision(self.rel(t), previous or "?", state, event, reason))
-        if previous == "INCHWORM" and state == "MOBILE" and event == "jump_done":
+        if previous == "INCHWORM" and state == "MOBILE" and event == MissionEvent.JUMP_DONE:
             self.jumps_done += 1
             self._jump_done_at = t
         ph = Phase(state, self.rel(t))

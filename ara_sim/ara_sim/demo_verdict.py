@@ -13,6 +13,7 @@ import sys
 from dataclasses import dataclass
 from pathlib import Path
 
+from ara_common.events import MissionEvent
 from ara_sim.demo_report import ENDINGS, SUCCESS_ENDINGS, MissionLog, ReportError, write_report
 
 
@@ -37,7 +38,7 @@ def held_as_expected(mission: MissionLog, extra: dict) -> tuple[bool, str]:
         return False, f"ended in {mission.state or 'no state'}, not HOLD"
     # "unreachable": the switching controller's own verdict from the assessments (no foothold the arm
     # reaches, or only after an approach past the measured edge)
-    if last.event not in ("assessment", "jump_failed", "unreachable"):
+    if last.event not in (MissionEvent.ASSESSMENT, MissionEvent.JUMP_FAILED, MissionEvent.UNREACHABLE):
         return False, f"HOLD for another reason ({last.event}: {last.reason})"
     if mission.jumps_done or mission.on_new_surface():
         return False, "a jump was made"

@@ -20,6 +20,7 @@ from typing import Callable
 import numpy as np
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from ara_common.events import MissionEvent
 from ara_msgs.msg import MagnetState, RobotMode, SurfaceAssessment
 from geometry_msgs.msg import PoseStamped, Twist
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
@@ -534,7 +535,7 @@ class SimWorldNode(Node):
         if msg.previous_state != RobotMode.INCHWORM:
             return
         target, self._jump_target = self._jump_target, None
-        if msg.state != RobotMode.MOBILE or msg.event != "jump_done":
+        if msg.state != RobotMode.MOBILE or msg.event != MissionEvent.JUMP_DONE:
             return  # a failed or cancelled jump: the feet stay where they are held
         if target is None:
             self.get_logger().error("jump done but no INCHWORM foothold was seen: base not moved")

@@ -34,6 +34,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from ara_common.events import MissionEvent
 from ara_sim.robot import DEFAULT_WHEEL_CONTACTS
 from ara_sim.world import load_world
 from ara_sim.world_gen import KINDS, generate, world_doc
@@ -85,7 +86,7 @@ def judge(spec, report: dict | None, checks: dict) -> dict:
     last = decisions[-1] if decisions else {}
     crossed = bool(r.get("success")) and r.get("jumps_done", 0) >= 1 and spec.expect != "hold"
     held = (r.get("ending") == "hold" and bool(r.get("both_feet_held")) and r.get("jumps_done", 0) == 0)
-    cross_t = next((d["t_s"] for d in decisions if d.get("event") == "jump_done"), None)
+    cross_t = next((d["t_s"] for d in decisions if d.get("event") == MissionEvent.JUMP_DONE), None)
     if spec.expect == "cross":
         ok = crossed
     elif spec.expect == "hold":

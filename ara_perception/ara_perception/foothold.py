@@ -172,7 +172,7 @@ def bridge_gaps(occ: np.ndarray, foreign: np.ndarray, lab: np.ndarray, uv: np.nd
     true width there: a straight slot of width >= ``max_gap`` is never bridged, whatever
     the raster's phase or its angle (a stripe oblique to all four directions reads up to
     8 % wider, so is bridged from ``max_gap / 1.08``).  An end cell holds few points, so a
-    run also takes the width of the parallel runs up to two cells away across it when they
+    run also takes the width of the parallel runs up to four cells away across it when they
     have the same length (+-1 cell): the sides of one gap are seen by several cells' points.
     What then remains of a bridged gap (enclosed empty cells, each next to surface) is
     filled.  Past the outer boundary
@@ -216,7 +216,7 @@ def bridge_gaps(occ: np.ndarray, foreign: np.ndarray, lab: np.ndarray, uv: np.nd
         runlen[cells] = (nxt - prev)[li[ok], pi[ok]]
         best = width[cells]
         rc, cc = np.divmod(cells, w)
-        for k in (1, -1, 2, -2):   # the parallel runs across, by flat index
+        for k in (1, -1, 2, -2, 3, -3, 4, -4):   # the parallel runs across, by flat index
             r2, c2 = rc + k * ar, cc + k * ac
             nb = np.where((r2 >= 0) & (r2 < h) & (c2 >= 0) & (c2 < w), r2 * w + c2, -1)
             same = np.abs(runlen[nb] - runlen[cells]) <= 1

@@ -2,8 +2,11 @@
 
 A :class:`Shape` is a union of rectangles minus circular/rectangular holes in a surface's own
 2-D frame; a :class:`Surface` places a shape on a plane in some 3-D frame.  Clouds are made
-either by sampling the shapes directly (:func:`sample_surface`) or by rendering a 640 x 480
-pinhole depth camera (:func:`render_depth`), with depth noise and dropouts.
+either by sampling the shapes directly (:func:`sample_surface`, :func:`sample_surface_sparse`)
+or by rendering a 640 x 480 pinhole depth camera (:func:`render_depth`), with depth noise and
+dropouts.  Bare steel as a depth camera sees it: specular dropout stripes across a plate
+(:attr:`Surface.stripes`: no return where the projector's light is mirrored away), sparse
+sampling, and clutter lying on it (:func:`box_surfaces`: a bolt, a cable tray, debris).
 """
 
 from __future__ import annotations
@@ -55,12 +58,15 @@ class Shape:
 class GroundTruth:
     """Distance of points to a shape (0 inside) and rectangle clearance, from a fine raster."""
 
-    def __init__(self, shape: Shape, res: float = 0.001) -> None:
+    def __init__(self, shape: Shape | None, res: float = 0.001, mask=None) -> None:
         self.shape = shape
-        inside, self.origin, self.res = shape.raster(res)
+        if mask is not None:      # (inside, origin, res): a surface known as a raster
+            inside, self.origin, self.res = mask
+        else:
+            inside, self.origin, self.res = shape.raster(res)
         self.inside = inside
-        self.out_dist = ndimage.distance_transform_edt(~inside) * res
-        self.in_dist = ndimage.distance_transform_edt(inside) * res
+        self.out_dist = ndimage.distance_transform_edt(~inside) * self.res
+        self.in_dist = ndimage.distance_transform_edt(inside) * self.res
 
     def _lookup(self, field_: np.ndarray, uv: np.ndarray, outside_value: float) -> np.ndarray:
         cr = np.rint((uv - self.origin) / self.res).astype(np.int64)
@@ -118,6 +124,18 @@ class Surface:
     origin: np.ndarray
     u_axis: np.ndarray
     v_axis: np.ndarray
+    # specular dropout bands (u, v, angle [rad], width [m]): a band of that width through
+    # (u, v) along the angle (from u), across the whole surface; nothing is measured in it
+    stripes: list[tuple[float, float, float, float]] = field(default_factory=list)
+
+    def in_stripe(self, uv: np.ndarray) -> np.ndarray:
+        """Whether local points ``(k, 2)`` fall in a dropout stripe."""
+        m = np.zeros(len(uv), dtype=bool)
+        for u0, v0, ang, wid in self.stripes:
+            # distance across the band: along its normal (-sin, cos)
+            d = -(uv[:, 0] - u0) * math.sin(ang) + (uv[:, 1] - v0) * math.cos(ang)
+            m |= np.abs(d) <= wid / 2
+        return m
 
     @property
     def normal(self) -> np.ndarray:
@@ -173,6 +191,7 @@ def render_depth(surfaces: list[Surface], cam_to_base: RigidTransform, width: in
     rays = np.stack([xs.ravel(), ys.ravel(), np.ones(xs.size)], 1)   # z = 1 in camera
     dirs = cam_to_base.vectors(rays)
     depth = np.full(len(rays), np.inf)
+    specular = np.zeros(len(rays), dtype=bool)
     for s in surfaces:
         n = s.normal
         denom = dirs @ n
@@ -184,6 +203,9 @@ def render_depth(surfaces: list[Surface], cam_to_base: RigidTransform, width: in
         inside = s.shape.contains(uv)
         idx = np.flatnonzero(ok)[inside]
         depth[idx] = t[idx]
+        # the nearest hit decides: a stripe on a nearer surface hides what lies behind it
+        specular[idx] = s.in_stripe(uv[inside]) if s.stripes else False
+    depth[specular] = np.inf
     depth[depth > max_range] = np.inf
     if noise:
         fin = np.isfinite(depth)
@@ -195,7 +217,158 @@ def render_depth(surfaces: list[Surface], cam_to_base: RigidTransform, width: in
     return pts
 
 
+def sample_surface_sparse(surface: Surface, spacing: float, rng: np.random.Generator,
+                          noise: float = 0.0015, dropout: float = 0.03,
+                          nan_ratio: float = 0.01) -> np.ndarray:
+    """Uniform random points, one per ``spacing``^2 on average (no grid), normal noise,
+    ``dropout`` of them missing and ``nan_ratio`` of the rows NaN (kept, as a driver
+    publishes them); stripes of the surface are left unmeasured."""
+    u0, v0, u1, v1 = surface.shape.bounds()
+    n = int(round((u1 - u0) * (v1 - v0) / spacing ** 2))
+    uv = np.c_[rng.uniform(u0, u1, n), rng.uniform(v0, v1, n)]
+    uv = uv[surface.shape.contains(uv) & ~surface.in_stripe(uv)]
+    uv = uv[rng.random(len(uv)) >= dropout]
+    off = rng.normal(0.0, noise, len(uv))
+    pts = (surface.origin + uv[:, :1] * surface.u_axis + uv[:, 1:] * surface.v_axis
+           + off[:, None] * surface.normal)
+    pts[rng.random(len(pts)) < nan_ratio] = np.nan
+    return pts
+
+
+def box_surfaces(on: Surface, center_uv, size_uv, height: float, yaw: float = 0.0) -> list[Surface]:
+    """Clutter: a box of ``size_uv`` footprint and ``height`` lying on surface ``on`` (its
+    top and four sides, facing out), in ``on``'s frame."""
+    c, s = math.cos(yaw), math.sin(yaw)
+    ax_u = c * on.u_axis + s * on.v_axis
+    ax_v = -s * on.u_axis + c * on.v_axis
+    n = on.normal
+    cu, cv = center_uv
+    base = on.origin + cu * on.u_axis + cv * on.v_axis
+    lu, lv = size_uv
+    top = Surface(Shape([(-lu / 2, -lv / 2, lu / 2, lv / 2)]), base + height * n, ax_u, ax_v)
+    out = [top]
+    for axis, other, half, half_o in ((ax_u, ax_v, lu / 2, lv / 2), (ax_v, ax_u, lv / 2, lu / 2)):
+        for sign in (1.0, -1.0):
+            face_o = base + sign * half * axis
+            # side: spans `other` and the normal; its normal is +-axis
+            u_ax, v_ax = (other, n) if sign > 0 else (-other, n)
+            if np.dot(np.cross(u_ax, v_ax), sign * axis) < 0:
+                u_ax = -u_ax
+            out.append(Surface(Shape([(-half_o, 0.0, half_o, height)]), face_o, u_ax, v_ax))
+    return out
+
+
 def base_surface(shape: Shape, height: float = 0.0) -> Surface:
     """A horizontal surface in base_link at ``height`` (u = x forward, v = y left)."""
     return Surface(shape, np.array([0.0, 0.0, height]), np.array([1.0, 0, 0]),
                    np.array([0, 1.0, 0]))
+
+
+@dataclass
+class SteelScene:
+    """A rendered-or-sampled scene of steel as a depth camera sees it, with the truth.
+
+    ``surfaces``: what the camera sees (plates and clutter, base_link); ``plates``: the
+    steel a foot may stand on, each with its clutter footprints cut out (``steel``); the
+    first plate is the one the robot stands on (z = 0)."""
+
+    kind: str
+    surfaces: list[Surface]
+    plates: list[Surface]
+    steel: list[Shape]
+
+
+def _stripes(rng: np.random.Generator, n: int, widths=(0.006, 0.015)):
+    # through the camera's view of the ground (0.15-0.8 m ahead, +-0.4 m), at one angle per
+    # plate +-15 deg (a specular streak follows the light and the rolling direction)
+    ang = rng.uniform(0, math.pi)
+    return [(rng.uniform(0.15, 0.8), rng.uniform(-0.4, 0.4), ang + rng.uniform(-0.26, 0.26),
+             rng.uniform(*widths)) for _ in range(n)]
+
+
+def steel_scene(kind: str, rng: np.random.Generator, stripes: int = 6,
+                clutter: int = 2) -> SteelScene:
+    """One of the switching scenes (base_link, robot on plate 0 at z = 0), on bare steel:
+    ``stripes // 2 + 1``..``stripes`` specular dropout stripes (6-15 mm) across each plate
+    through the camera's view, roughly parallel, up to ``clutter``
+    boxes (2-6 cm, 1-3 cm high) lying on the plates.
+
+    kinds: ``flat`` (the standing plate continues: mobile), ``step_down`` / ``step_up`` (it
+    ends 0.12-0.2 m ahead, a plate 4-12 cm lower / 3-8 cm higher follows after a 0-5 cm real
+    gap: inchworm), ``holes`` (a lower plate with 1-3 real holes of 3-8 cm radius),
+    ``flange`` (a lower flange 8-22 cm wide: no foot fits anywhere: hold).
+    """
+    u = rng.uniform
+    if kind == 'flat':
+        rects = [(Shape([(-0.5, -2, 3, 2)]), 0.0)]
+    else:
+        e = u(0.12, 0.2)
+        g = u(0.0, 0.05)
+        if kind == 'step_down':
+            rects = [(Shape([(-0.5, -2, e, 2)]), 0.0), (Shape([(e + g, -2, 3, 2)]), -u(0.04, 0.12))]
+        elif kind == 'step_up':
+            rects = [(Shape([(-0.5, -2, e, 2)]), 0.0), (Shape([(e + g, -2, 3, 2)]), u(0.03, 0.08))]
+        elif kind == 'holes':
+            holes = [(u(e + 0.1, 0.9), u(-0.4, 0.4), u(0.03, 0.08))
+                     for _ in range(int(rng.integers(1, 4)))]
+            rects = [(Shape([(-0.5, -2, e, 2)]), 0.0),
+                     (Shape([(e + g, -2, 3, 2)], circles=holes), -u(0.04, 0.12))]
+        elif kind == 'flange':
+            w = u(0.08, 0.22)
+            y0 = u(-0.3, 0.3 - w)
+            rects = [(Shape([(-0.5, -2, 0.15, 2)]), 0.0), (Shape([(0.15 + g, y0, 3, y0 + w)]), -u(0.04, 0.12))]
+        else:
+            raise ValueError(f'unknown scene kind {kind!r}')
+    plates, steel, surfaces = [], [], []
+    for shape, z in rects:
+        plate = base_surface(shape, z)
+        plate.stripes = _stripes(rng, int(rng.integers(stripes // 2 + 1, stripes + 1))) if stripes else []
+        cut = []
+        for _ in range(int(rng.integers(0, clutter + 1))):
+            # clutter in the camera's view (0.2-1.0 m ahead), on this plate
+            cu, cv = u(0.2, 1.0), u(-0.35, 0.35)
+            lu, lv = u(0.02, 0.06), u(0.02, 0.06)
+            if not shape.contains(np.array([[cu, cv]]))[0]:
+                continue
+            surfaces.extend(box_surfaces(plate, (cu, cv), (lu, lv), u(0.01, 0.03)))
+            cut.append((cu - lu / 2, cv - lv / 2, cu + lu / 2, cv + lv / 2))
+        plates.append(plate)
+        steel.append(Shape(shape.rects, shape.circles, shape.cutouts + cut))
+        surfaces.append(plate)
+    return SteelScene(kind, surfaces, plates, steel)
+
+
+def visible_truth(scene: SteelScene, cam: RigidTransform, lo, hi, width: int = 640,
+                  height: int = 480, res: float = 0.002) -> list[GroundTruth]:
+    """Per plate: the steel the camera sees inside the pass-through box ``lo``..``hi``
+    (camera frame), from a clean render (no noise, dropouts or stripes; clutter occludes),
+    as a :class:`GroundTruth` raster: where a foot could be found at best."""
+    f = 570.3 * width / 640
+    clean = []
+    for s in scene.surfaces:
+        clean.append(Surface(s.shape, s.origin, s.u_axis, s.v_axis))
+    pts = render_depth(clean, cam, width=width, height=height, fx=f, fy=f, noise=False,
+                       dropout=0.0)
+    ok = np.isfinite(pts).all(1) & (pts >= lo).all(1) & (pts <= hi).all(1)
+    base = cam.points(pts[ok])
+    out = []
+    for plate, steel in zip(scene.plates, scene.steel):
+        uv, off = plate.to_local(base)
+        on = (np.abs(off) < 1e-4) & steel.contains(uv)
+        uv = uv[on]
+        if len(uv) == 0:
+            mask = np.zeros((3, 3), dtype=bool)
+            out.append(GroundTruth(None, mask=(mask, np.zeros(2), res)))
+            continue
+        lo_uv = uv.min(0) - 0.05
+        idx = np.rint((uv - lo_uv) / res).astype(int)
+        shp = idx.max(0) + int(0.05 / res) + 1
+        mask = np.zeros((shp[1], shp[0]), dtype=bool)
+        mask[idx[:, 1], idx[:, 0]] = True
+        # pixels are 1-4 mm apart on the plate: close that spacing, then keep the steel only
+        mask = ndimage.binary_closing(mask, structure=np.ones((3, 3), bool), iterations=2)
+        vv, uu = np.mgrid[0:shp[1], 0:shp[0]]
+        cells = lo_uv + np.c_[uu.ravel(), vv.ravel()] * res
+        mask &= steel.contains(cells).reshape(mask.shape)
+        out.append(GroundTruth(None, mask=(mask, lo_uv, res)))
+    return out

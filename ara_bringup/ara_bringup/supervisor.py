@@ -101,14 +101,27 @@ class Supervisor:
                                       f"--- last lines of {r.log_path} ---\n{r.tail()}")
             time.sleep(0.05)
 
-    def start_all(self, should_stop: Callable[[], bool] = lambda: False) -> None:
-        """Start every launch in order, each waited for; on a failure stop what runs and raise."""
-        for launch in self.launches:
-            if launch.spec.ros and self.is_up(launch.spec.name, launch.namespace):
-                # another suite on this domain: two nodes of one name would mix two graphs
+    def _wait_name_free(self, launch: Launch, should_stop: Callable[[], bool]) -> None:
+        """A node of this name already in the graph: another suite on this domain (two nodes of one
+        name would mix two graphs), or one that has just stopped and is still leaving the graph.
+        Wait up to ``start_timeout`` for it to leave; then stop and raise."""
+        if not self.is_up(launch.spec.name, launch.namespace):
+            return
+        self.out(f"[ara-bringup] wait     {launch.full_name} is already in the ROS graph: waiting up to "
+                 f"{self.start_timeout:.0f} s for it to leave")
+        deadline = time.monotonic() + self.start_timeout
+        while self.is_up(launch.spec.name, launch.namespace):
+            if should_stop() or time.monotonic() > deadline:
                 self.stop_all()
                 raise SupervisorError(f"{launch.full_name} is already in the ROS graph before it was started: "
                                       f"another suite runs on this ROS domain (use another domain)")
+            time.sleep(0.1)
+
+    def start_all(self, should_stop: Callable[[], bool] = lambda: False) -> None:
+        """Start every launch in order, each waited for; on a failure stop what runs and raise."""
+        for launch in self.launches:
+            if launch.spec.ros:
+                self._wait_name_free(launch, should_stop)
             r = self._spawn(launch)
             self.running.append(r)
             try:

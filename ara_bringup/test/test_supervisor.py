@@ -115,8 +115,25 @@ def test_a_node_name_already_in_the_graph_is_not_started_twice(tmp_path):
     spec = NodeSpec("pkg", "taken", "surface_assessor", None)  # a ROS node; the graph already has one
     taken = Launch(spec, [sys.executable, "-c", "raise SystemExit(9)"], "/", [])
     in_graph = {("surface_assessor", "/")}
-    sup = Supervisor([first, taken], tmp_path / "logs", lambda n, ns: (n, ns) in in_graph, out=lines.append)
+    sup = Supervisor([first, taken], tmp_path / "logs", lambda n, ns: (n, ns) in in_graph, out=lines.append,
+                     start_timeout=0.5)
     with pytest.raises(SupervisorError, match="already in the ROS graph.*another suite"):
         sup.start_all()
     assert sup.running == [] and not (tmp_path / "logs" / "surface_assessor.log").exists()
     assert "clean exit" in (tmp_path / "logs" / "a.log").read_text()  # what it had started is stopped
+    assert any("] wait" in line and "/surface_assessor" in line for line in lines), lines
+
+
+def test_a_node_of_a_stopped_suite_still_leaving_the_graph_is_waited_for(tmp_path):
+    """The graph still shows a node of a suite that has just stopped: it leaves, then ours starts."""
+    spec = NodeSpec("pkg", "assessor", "surface_assessor", None)
+    launch = Launch(spec, [sys.executable, "-c", "import time; time.sleep(60)"], "/", [])
+    answers = iter([True, True, True, False])  # the old one, then gone; then ours is up
+
+    def is_up(name, ns):
+        return next(answers, True)
+
+    sup = Supervisor([launch], tmp_path / "logs", is_up, out=lambda s: None, start_timeout=30)
+    sup.start_all()
+    assert len(sup.running) == 1 and sup.running[0].proc.poll() is None
+    sup.stop_all()

@@ -498,7 +498,11 @@ def run(argv=None) -> int:
     pids: dict[str, int] = {}
     names: list[str] = []
     if args.bringup_log:
-        read_up_lines(Path(args.bringup_log).read_text().splitlines(), pids, names)
+        try:
+            read_up_lines(Path(args.bringup_log).read_text().splitlines(), pids, names)
+        except (OSError, UnicodeDecodeError) as exc:
+            print(f"ara-demo: --bringup-log: {exc}", file=sys.stderr)
+            return 2
     bringup = None
     recorder = None
     node = None

@@ -30,6 +30,8 @@ def test_one_output_folder_is_one_run(tmp_path):
 def test_attach_needs_the_suites_domain(tmp_path):
     p = _run("--attach", "--out", str(tmp_path), env_drop=("ROS_DOMAIN_ID",))
     assert p.returncode == 2 and "--attach needs the suite's domain" in p.stderr, p.stderr
+    p = _run("--attach", "--out", str(tmp_path), "--domain", "5", "--bringup-log", str(tmp_path / "missing.log"))
+    assert p.returncode == 2 and "--bringup-log" in p.stderr and "Traceback" not in p.stderr, p.stderr
 
 
 def test_the_nodes_bringup_reported_up():

@@ -211,6 +211,8 @@ class SwitchingControllerNode(Node):
         # (x, y, yaw, distance) in odom: base_link goes no further than distance ahead of (x, y) along
         # yaw (the newest measured edge of the standing surface, less the wheels' offset and margin)
         self._bound: tuple[float, float, float, float] | None = None
+        # (x, y) in odom of the newest measured edge of the standing surface ahead (non-MOBILE verdicts)
+        self._edge_mark: tuple[float, float] | None = None
         self._sent_end = None  # (x, y) of the end of the coverage goal last sent
         self._bounded_tokens: set[int] = set()  # path goals shortened by the bound
         # (stamp, x, y, yaw) of recent odometry: an edge is measured from where the cloud was taken
@@ -292,11 +294,14 @@ class SwitchingControllerNode(Node):
             # base_link stands on the surface, so its edge is ahead: 0 is a publisher that does
             # not fill the field (the message default), not a measurement
             edge = math.nan
+        measured = edge
+        if math.isnan(edge):
+            edge = self._remembered_edge(stamp)
         self._feed(Assessment(now, stamp, msg.mode, bool(msg.foot_pose_valid), foothold, msg.reason,
                               approach_distance=float(msg.approach_distance), standing_edge_distance=edge))
         if self.machine.state in (State.MOBILE, State.ASSESS):
             # (in ASSESS too: a drive on from there is bounded by what it measured)
-            self._update_bound(int(msg.mode), edge, stamp)
+            self._update_bound(int(msg.mode), measured, stamp)
         if self.machine.dropped_stale > stale:
             self.get_logger().warn(f"surface_assessment captured {now - stamp:.2f} s ago: stale, ignored",
                                    throttle_duration_sec=2.0)
@@ -387,12 +392,28 @@ class SwitchingControllerNode(Node):
         if pose is None:
             return  # older than the odometry kept: cannot be placed
         self._bound = (*pose, edge - self.params.edge_stop())
+        x, y, yaw = pose
+        self._edge_mark = (x + edge * math.cos(yaw), y + edge * math.sin(yaw))
         if self._sent_end is None or self._lanes_start is None or self.machine.state != State.MOBILE:
             return
         region = self._region()
         if not region.contains(*self._sent_end, tol=0.01):
             self.get_logger().info(f"standing surface's edge measured {edge:.3f} m ahead: the path is shortened")
             self._feed(PathBoundChanged(self._now()))
+
+    def _remembered_edge(self, stamp: float) -> float:
+        """[m] ahead of the pose at ``stamp`` to the standing surface's edge measured earlier on this
+        surface (NaN if none). Close to the edge the camera no longer sees the standing surface, so
+        perception stops measuring it; the edge it measured before stays where it was (odometry
+        carries it over the few decimetres driven since)."""
+        if self._edge_mark is None:
+            return math.nan
+        pose = self._pose_at(stamp)
+        if pose is None:
+            return math.nan
+        x, y, yaw = pose
+        d = (self._edge_mark[0] - x) * math.cos(yaw) + (self._edge_mark[1] - y) * math.sin(yaw)
+        return d if d > 0.0 else math.nan
 
     def _region(self) -> SurfaceRegion:
         """Where base_link may go: the lanes' box from their start, cut at the newest bound."""
@@ -416,6 +437,7 @@ class SwitchingControllerNode(Node):
             if cmd.restart or self._path is None or self._lanes_start is None:
                 self._lanes_start = (x, y, yaw)
                 self._bound = None  # a new surface: nothing measured on it yet
+                self._edge_mark = None
                 self._path = surface_lanes(SurfaceRegion(spec, x, y, yaw), spec, x, y, yaw)
                 self._path_index = 0
                 pts = self._path

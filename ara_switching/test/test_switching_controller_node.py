@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+import re
 import sys
 from pathlib import Path
 
@@ -188,3 +190,19 @@ def test_a_measured_edge_bounds_the_lane_and_a_hold_with_room_keeps_driving(ros,
     assert robot.states()[-1] == "MOBILE"
     robot.path_outcome.set()  # the shortened lane ends at the edge: judged there
     assert robot.wait_state("ASSESS", timeout=10).event == "path_done"
+
+
+def test_an_edge_measured_before_perception_lost_the_standing_surface_allows_the_approach(ros, launch_node, robot):
+    launch_node("switching_controller", params_file=CONFIG, params=APPROACH)
+    start(ros, robot)
+    robot.odom_x = 0.1
+    robot.approach_distance, robot.standing_edge = 0.12, 0.5  # the edge at odom x = 0.6
+    robot.assessment_mode = SurfaceAssessment.INCHWORM
+    robot.wait_state("ASSESS")
+    robot.odom_x = 0.15  # (the stop took 5 cm)
+    robot.standing_edge = math.nan  # now too close: perception no longer sees the standing surface
+    mode = robot.wait_state("APPROACH", timeout=10)  # without the remembered edge: HOLD (not measured)
+    # the remembered edge, 0.45 m ahead of where it stands: room 0.45 - 0.17 - 0.01 = 0.27 m, less if the
+    # edge was placed from the odometry before x = 0.1 arrived (a capture's pose is never taken ahead)
+    room = float(re.search(r"room ([0-9.]+) m", mode.reason).group(1))
+    assert 0.12 <= room <= 0.27 + 1e-3, mode.reason

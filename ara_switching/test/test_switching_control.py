@@ -504,8 +504,10 @@ _event = st.one_of(
     st.builds(lambda dt: ("pause", dt), st.floats(0, 0.3)),
     st.builds(lambda dt: ("resume", dt), st.floats(0, 0.3)),
     st.builds(lambda dt: ("abort", dt), st.floats(0, 0.3)),
-    st.builds(lambda dt, mode, valid, late: ("assess", dt, mode, valid, late), st.floats(0, 0.3),
-              st.sampled_from(list(SurfaceMode)), st.booleans(), st.booleans()),
+    st.builds(lambda dt, mode, valid, late, d, edge: ("assess", dt, mode, valid, late, d, edge), st.floats(0, 0.3),
+              st.sampled_from(list(SurfaceMode)), st.booleans(), st.booleans(),
+              st.sampled_from([0.0, 0.0, 0.05, 0.2, 0.5, math.nan]), st.sampled_from([math.nan, 0.1, 0.3, 0.6])),
+    st.builds(lambda dt, x: ("odom_at", dt, x), st.floats(0, 0.3), st.floats(0.0, 1.0)),
     st.builds(lambda dt, foot, mode, on: ("magnet", dt, foot, mode, on), st.floats(0, 0.3),
               st.sampled_from(list(Foot)), st.sampled_from(list(MagnetMode)), st.booleans()),
     st.builds(lambda dt: ("odom", dt), st.floats(0, 0.3)),
@@ -536,12 +538,15 @@ def test_random_streams_keep_the_invariants(stream):
         elif kind == "abort":
             e = Abort(now)
         elif kind == "assess":
-            e = Assessment(now, now - (1.0 if ev[4] else 0.0), ev[2], ev[3], POSE)
+            e = Assessment(now, now - (1.0 if ev[4] else 0.0), ev[2], ev[3], POSE, approach_distance=ev[5],
+                           standing_edge_distance=ev[6])
         elif kind == "magnet":
             feet[ev[2]] = (ev[3], ev[4])
             e = MagnetUpdate(now, ev[2], ev[3], ev[4])
         elif kind == "odom":
             e = OdomUpdate(now)
+        elif kind == "odom_at":
+            e = OdomUpdate(now, ev[2], 0.0)
         elif kind == "tick":
             e = Tick(now)
         elif kind == "path":
@@ -568,6 +573,9 @@ def test_random_streams_keep_the_invariants(stream):
             assert m.state == State.MOBILE
         if any(isinstance(c, SendApproach) for c in out.commands):
             assert m.state == State.APPROACH
+        if out.transition is not None and out.transition.state == State.APPROACH:
+            # decided on this assessment: never past its measured edge less the wheels' offset and margin
+            assert kind == "assess" and m._approach_distance <= ev[6] - 0.17 - 0.01 + 1e-9
         if any(isinstance(c, SendJump) for c in out.commands):
             assert m.state == State.INCHWORM
 

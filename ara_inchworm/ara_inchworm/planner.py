@@ -344,6 +344,16 @@ class JumpPlanner:
                         f"{np.linalg.norm(target[:3, 3] - base):.3f} m from J1, beyond the reach {reach:.3f} m")
         goals, diag = self.find_goals(scene, target, q_from, plan_checker, contact_checker, rng, count=goal_count,
                                       timeout=goal_timeout, check_approach=check_approach, yaw_tolerance=yaw_tol)
+        if not goals and c.precontact_back > 0.0 and check_approach and left() > 0.0:
+            # Every approach along the normal blocked or out of reach: come down from above-behind
+            # (near the far end of the reach the pre-contact pose along the normal fails first).
+            more, d3 = self.find_goals(scene, target, q_from, plan_checker, contact_checker, rng, count=goal_count,
+                                       timeout=(goal_timeout or c.goal_ik_timeout) * 3, check_approach=True,
+                                       patience=40, yaw_tolerance=yaw_tol, back=c.precontact_back)
+            goals = more
+            for key in ("ik_solutions", "in_collision", "approach_blocked"):
+                diag[key] += d3[key]
+            diag["collision_pair"] = d3["collision_pair"] or diag["collision_pair"]
         for k in range(c.goal_retries):
             if goals or goal_count == 1 or left() <= 0.0:
                 break
@@ -356,16 +366,6 @@ class JumpPlanner:
             for key in ("ik_solutions", "in_collision", "approach_blocked"):
                 diag[key] += d2[key]
             diag["collision_pair"] = d2["collision_pair"] or diag["collision_pair"]
-        if not goals and c.precontact_back > 0.0 and check_approach and left() > 0.0:
-            # Every approach along the normal blocked or out of reach: come down from above-behind
-            # (near the far end of the reach the pre-contact pose along the normal fails first).
-            more, d3 = self.find_goals(scene, target, q_from, plan_checker, contact_checker, rng, count=goal_count,
-                                       timeout=(goal_timeout or c.goal_ik_timeout) * 3, check_approach=True,
-                                       patience=40, yaw_tolerance=yaw_tol, back=c.precontact_back)
-            goals = more
-            for key in ("ik_solutions", "in_collision", "approach_blocked"):
-                diag[key] += d3[key]
-            diag["collision_pair"] = d3["collision_pair"] or diag["collision_pair"]
         if not goals:
             if diag["ik_solutions"] == 0:
                 return fail(REASON_NO_IK, "no IK solution for the pre-contact pose within the joint limits "

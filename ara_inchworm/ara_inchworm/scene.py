@@ -153,6 +153,21 @@ def default_standing_surface(size_xy=(1.0, 1.0), thickness=0.02) -> Box:
                "standing_surface")
 
 
+def plates_scene(target_tip: np.ndarray | None, standing_size=(0.3, 0.4, 0.02), target_size=(0.4, 0.4, 0.02),
+                 obstacles=()) -> Scene:
+    """The ``inchworm_planner`` node's scene: a plate under the standing foot (its top the sole plane),
+    a plate under the target tip pose (or, None, a second copy of the standing plate), ``obstacles``."""
+    sx, sy, st = standing_size
+    standing = Box(make_transform(np.eye(3), [0, 0, -st / 2]), np.array([sx, sy, st], float), "standing_surface")
+    if target_tip is None:
+        target = Box(standing.pose.copy(), standing.size.copy(), "target_surface")
+    else:
+        tx, ty, tt = target_size
+        target = Box.surface(target_tip[:3, 3], -target_tip[:3, 2], (tx, ty), tt, yaw_axis=target_tip[:3, 0],
+                             name="target_surface")
+    return Scene(standing, target, list(obstacles))
+
+
 def foot_on_surface_pose(position, normal, yaw: float = 0.0) -> np.ndarray:
     """Tip (moving sole) pose for a foot lying flat at ``position`` on a surface with ``normal``.
 
@@ -172,4 +187,5 @@ def foot_on_surface_pose(position, normal, yaw: float = 0.0) -> np.ndarray:
     return make_transform(r, np.asarray(position, float))
 
 
-__all__ = ["Box", "Scene", "SceneError", "default_standing_surface", "foot_on_surface_pose", "quat_to_matrix"]
+__all__ = ["Box", "Scene", "SceneError", "default_standing_surface", "foot_on_surface_pose", "plates_scene",
+           "quat_to_matrix"]

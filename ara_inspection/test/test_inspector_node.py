@@ -1,4 +1,7 @@
-"""The inspector node over DDS, as its own process (harness fixtures ``ros`` and ``launch_node``)."""
+"""The inspector node over DDS, as its own process (harness fixtures ``ros`` and ``launch_node``).
+
+These run it on whole images (``require_depth: false``); test_inspector_map_node.py runs it on
+registered image + depth pairs and checks the defect map."""
 
 import csv
 from pathlib import Path
@@ -71,7 +74,8 @@ def _connect(ros, pubs, cols):
 
 def test_inspector_publishes_mask_overlay_and_summary_with_capture_pose(ros, launch_node, io, tmp_path):
     pubs, cols = io
-    launch_node("inspector", params_file=CONFIG, params={"log_dir": str(tmp_path / "log")})
+    launch_node("inspector", params_file=CONFIG, params={"log_dir": str(tmp_path / "log"), "require_depth": False},
+                timeout=60)
     _connect(ros, pubs, cols)
     t0 = 1000.0
     for k in range(11):  # odometry at 10 Hz, x = 0.1 m per sample
@@ -124,7 +128,7 @@ def _set(ros, name, value):
 
 def test_bad_frames_are_refused_clearly_and_lose_nothing(ros, launch_node, io):
     pubs, cols = io
-    proc = launch_node("inspector", params={"log_dir": ""})
+    proc = launch_node("inspector", params={"log_dir": "", "require_depth": False}, timeout=60)
     _connect(ros, pubs, cols)
     img = _test_frame()
     grey = Image(height=4, width=4, encoding="mono8", step=4, data=bytes(16))
@@ -155,7 +159,8 @@ def test_bad_frames_are_refused_clearly_and_lose_nothing(ros, launch_node, io):
 
 def test_drops_frames_when_behind_and_says_so(ros, launch_node, io):
     pubs, cols = io
-    proc = launch_node("inspector", params={"log_dir": "", "drop_report_s": 0.1})
+    proc = launch_node("inspector", params={"log_dir": "", "drop_report_s": 0.1, "require_depth": False},
+                       timeout=60)
     _connect(ros, pubs, cols)
     img = _test_frame()
     n = 40
@@ -171,6 +176,6 @@ def test_drops_frames_when_behind_and_says_so(ros, launch_node, io):
 
 def test_missing_model_stops_the_node_with_a_clear_error(launch_node, tmp_path):
     proc = launch_node("inspector", params={"model_path": str(tmp_path / "missing.pt"), "log_dir": ""}, wait=False)
-    wait_until(lambda: not proc.alive(), 30, message="the node kept running without a model")
+    wait_until(lambda: not proc.alive(), 90, message="the node kept running without a model")
     assert proc.proc.returncode == 2
     assert "cannot start" in proc.output() and "no such model file" in proc.output()

@@ -58,3 +58,22 @@ def test_counting_clock_advances_per_reading_not_with_time():
     assert c() == 0.5
     time.sleep(0.01)
     assert c() == 1.0
+
+
+def test_near_contact_starts_are_free_exactly_inside_the_padding_and_seeded(model):
+    from ara_inchworm.collision import CollisionChecker
+    from ara_inchworm.scenarios import START_KINDS, START_WINDOWS, near_contact_start
+
+    sc = _draw(model, 5, 1)[0].scene
+    exact, padded = CollisionChecker(model, sc), CollisionChecker(model, sc, padding=0.005)
+    for kind in START_KINDS:
+        q = near_contact_start(model, sc, random.Random(4), kind)
+        assert q is not None
+        np.testing.assert_array_equal(q, near_contact_start(model, sc, random.Random(4), kind))
+        d, pair = exact.nearest(q)
+        lo, hi = START_WINDOWS[kind]
+        assert exact.is_valid(q) and not padded.is_valid(q) and lo <= d <= hi
+        if kind == "folded":
+            assert set(pair) == {"base_link", "end_effector"}
+        else:
+            assert pair[0] in ("end_effector", "link_06") and pair[1] != "base_link"

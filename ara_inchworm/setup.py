@@ -27,6 +27,7 @@ setup(
             "arm_driver = ara_inchworm.arm_driver_node:main",
             "ara-plan-jump = ara_inchworm.cli:plan_jump_main",
             "ara-worm-bench = ara_inchworm.cli:worm_bench_main",
+            "ara-fake-dynamixel = ara_inchworm.fake_dynamixel:main",
         ],
     },
 )

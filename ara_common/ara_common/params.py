@@ -88,6 +88,16 @@ def check_value(name: str, value: Any, spec: Spec, default: Any, *, initial: boo
     return None
 
 
+def coerce(default: Any, value: Any) -> Any:
+    """``value`` in the type of ``default``: an int for a float field becomes a float, a sequence
+    for a tuple field a tuple (ROS hands back lists and arrays)."""
+    if isinstance(default, float) and _is_number(value):
+        return float(value)
+    if isinstance(default, tuple) and not isinstance(value, (str, tuple)) and hasattr(value, "__len__"):
+        return tuple(value)
+    return value
+
+
 def check_specs(params_cls: type, specs: Mapping[str, Spec]) -> None:
     """Raise ``TypeError`` when ``specs`` and the fields of ``params_cls`` do not match one to one
     (a programming error, found by the node's first test)."""
@@ -130,9 +140,7 @@ def updated(params: Any, specs: Mapping[str, Spec], changes: Mapping[str, Any]) 
         reason = check_value(name, value, specs[key], getattr(defaults, key))
         if reason:
             raise ParamError(reason)
-        if isinstance(getattr(defaults, key), float) and _is_number(value):
-            value = float(value)
-        fields[key] = value
+        fields[key] = coerce(getattr(defaults, key), value)
     return dataclasses.replace(params, **fields) if fields else params
 
 
@@ -163,6 +171,7 @@ __all__ = [
     "Spec",
     "check_specs",
     "check_value",
+    "coerce",
     "describe",
     "field_name",
     "markdown_table",

@@ -13,7 +13,7 @@ import sys
 import traceback
 from typing import Any, Callable, Mapping, Sequence
 
-from .params import ParamError, Spec, check_specs, field_name, ros_name, updated, validate
+from .params import ParamError, Spec, check_specs, coerce, field_name, ros_name, updated, validate
 
 #: Exit code of a node that refused its configuration (bad parameter, bad world file ...).
 EXIT_CONFIG = 2
@@ -42,14 +42,16 @@ def declare(node: Any, params_cls: type, specs: Mapping[str, Spec], *, check: Ca
             desc.integer_range = [IntegerRange(from_value=int(spec.lo), to_value=int(spec.hi), step=1)]
         elif spec.lo is not None and isinstance(value, float):
             desc.floating_point_range = [FloatingPointRange(from_value=float(spec.lo), to_value=float(spec.hi))]
+        if isinstance(value, tuple):
+            value = list(value)  # rclpy declares arrays from lists
         try:
             node.declare_parameter(ros_name(f.name), value, desc)
         except (InvalidParameterValueException, InvalidParameterTypeException) as exc:
             raise ParamError(f"{ros_name(f.name)}: {exc}") from exc
-    values = {f.name: node.get_parameter(ros_name(f.name)).value for f in dataclasses.fields(params_cls)}
-    for f in dataclasses.fields(params_cls):
-        if isinstance(getattr(defaults, f.name), float) and isinstance(values[f.name], int):
-            values[f.name] = float(values[f.name])
+    values = {
+        f.name: coerce(getattr(defaults, f.name), node.get_parameter(ros_name(f.name)).value)
+        for f in dataclasses.fields(params_cls)
+    }
     params = validate(params_cls(**values), specs)
     if check is not None:
         try:

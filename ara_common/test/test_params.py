@@ -74,8 +74,11 @@ def test_refusals_say_why(name, value, reason):
 
 
 def test_good_updates_apply_and_unknown_names_are_left_alone():
-    p = updated(P(), SPECS, {"rate": 20, "drive.max_speed": 0.3, "use_sim_time": True, "mode": "slow"})
+    p = updated(
+        P(), SPECS, {"rate": 20, "drive.max_speed": 0.3, "use_sim_time": True, "mode": "slow", "gains": [3.0, 4.0]}
+    )
     assert p.rate == 20.0 and isinstance(p.rate, float)
+    assert p.gains == (3.0, 4.0)  # a tuple field stays a tuple (ROS hands back lists)
     assert p.drive__max_speed == 0.3 and p.mode == "slow"
     assert updated(p, SPECS, {"use_sim_time": False}) is p
 

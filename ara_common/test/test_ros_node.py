@@ -31,9 +31,11 @@ class NodeParams:
     window: int = 5
     frame: str = "base_link"
     limits__speed: float = 0.2
+    ids: tuple = (1, 2, 3)
 
 
 SPECS = {
+    "ids": Spec("servo ids", 0, 252, read_only=True),
     "rate": Spec("[Hz] rate", 0.5, 50.0),
     "window": Spec("samples", 1, 20),
     "frame": Spec("frame id", read_only=True),
@@ -62,6 +64,7 @@ def test_declare_publishes_descriptors_and_reads_overrides(node_factory):
     node = node_factory([Parameter("limits.speed", value=0.5), Parameter("window", value=7)])
     params = declare(node, NodeParams, SPECS)
     assert params == NodeParams(limits__speed=0.5, window=7)
+    assert params.ids == (1, 2, 3)  # a tuple field is declared as an array and read back as a tuple
     desc = node.describe_parameter("rate")
     assert desc.description == "[Hz] rate"
     assert (desc.floating_point_range[0].from_value, desc.floating_point_range[0].to_value) == (0.5, 50.0)

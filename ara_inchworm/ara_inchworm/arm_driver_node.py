@@ -21,11 +21,11 @@ Nothing moves again until a new trajectory arrives and the cause is gone.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 
-from ara_common.ros_node import run_node
+from ara_common.params import Spec
+from ara_common.ros_node import declare, on_set, run_node
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParametersResult
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
@@ -109,21 +109,14 @@ _DESCRIPTIONS = {
 }
 _READ_ONLY = {"rate_hz", "backend", "initial_positions", "port", "baud", "servo_model", "servo_ids",
               "servo_directions", "zero_offsets"}
-_TUPLES = {"initial_positions", "servo_ids", "servo_directions", "zero_offsets"}
+SPECS = {name: Spec(text, *(rng or (None, None)), read_only=name in _READ_ONLY)
+         for name, (text, rng) in _DESCRIPTIONS.items()}
 
 
 class ArmDriverNode(Node):
     def __init__(self, **kwargs):
         super().__init__("arm_driver", **kwargs)
-        defaults = ArmDriverParams()
-        for f in fields(ArmDriverParams):
-            desc, rng = _DESCRIPTIONS[f.name]
-            d = ParameterDescriptor(description=desc, read_only=f.name in _READ_ONLY)
-            if rng is not None:
-                d.floating_point_range = [FloatingPointRange(from_value=rng[0], to_value=rng[1])]
-            value = getattr(defaults, f.name)
-            self.declare_parameter(f.name, list(value) if isinstance(value, tuple) else value, d)
-        self.params = self._read_params()
+        self.params: ArmDriverParams = declare(self, ArmDriverParams, SPECS, check=ArmDriverParams.validate)
         self.model = default_model()
         self.limits = Limits(self.model.joint_names, self.model.lower, self.model.upper, self.model.velocity)
         try:
@@ -138,7 +131,7 @@ class ArmDriverNode(Node):
                                         self.model.velocity, init)
         self.follower = TrajectoryFollower(self.backend, self.params.goal_tolerance)
         self._stamp = ""
-        self.add_on_set_parameters_callback(self._on_set_parameters)
+        self.add_on_set_parameters_callback(on_set(self, ArmDriverParams, SPECS, self._apply))
         self.pub_js = self.create_publisher(JointState, "joint_states", 10)
         self.pub_status = self.create_publisher(DiagnosticStatus, "arm_status", 10)
         self.create_subscription(JointTrajectory, "arm_trajectory", self._on_trajectory, 10)
@@ -148,13 +141,6 @@ class ArmDriverNode(Node):
         self.create_timer(1.0, self._publish_diagnostics)
         self.get_logger().info(f"arm_driver ({self.params.backend}) at {self.params.rate_hz:.0f} Hz, "
                                f"sim_speed {self.params.sim_speed}")
-
-    def _read_params(self) -> ArmDriverParams:
-        vals = {}
-        for f in fields(ArmDriverParams):
-            v = self.get_parameter(f.name).value
-            vals[f.name] = tuple(v) if f.name in _TUPLES else v
-        return ArmDriverParams(**vals).validate()
 
     def _make_dynamixel(self):
         from ara_inchworm.dynamixel_arm import DynamixelArm, ServoFault, ServoJoint
@@ -178,24 +164,15 @@ class ArmDriverNode(Node):
             self.get_logger().error(f"servo bus not ready: {exc}")
         return arm
 
-    def _on_set_parameters(self, params) -> SetParametersResult:
-        cur = {f.name: getattr(self.params, f.name) for f in fields(ArmDriverParams)}
-        for p in params:
-            if p.name in cur:
-                cur[p.name] = tuple(p.value) if p.name in _TUPLES else p.value
-        try:
-            new = ArmDriverParams(**cur).validate()
-        except (ParamError, TypeError) as exc:
-            self.get_logger().warning(f"refused parameter update: {exc}")
-            return SetParametersResult(successful=False, reason=str(exc))
-        self.params = new
+    def _apply(self, new: ArmDriverParams) -> None:
+        """Take an accepted update into the follower and the backend (ParamError refuses it)."""
+        new.validate()
         self.follower.tolerance = new.goal_tolerance
         if hasattr(self.backend, "comm_timeout"):
             self.backend.comm_timeout = new.comm_timeout_s
             self.backend.reconnect_interval = new.reconnect_interval_s
             self.backend.limit_margin = new.limit_margin
             self.backend.amax = new.max_acceleration
-        return SetParametersResult(successful=True)
 
     def _status(self, level, message: str) -> None:
         st = DiagnosticStatus(level=level, name="arm_driver", message=message, hardware_id=self.params.backend)

@@ -72,7 +72,7 @@ def surface_of(world, T: np.ndarray, tol: float = 0.02, max_tilt_deg: float = 20
 class DemoNode:
     """The demo's own rclpy node: watches the mission, calls the mission services, injects faults."""
 
-    def __init__(self, mission: MissionLog, world, out: Path) -> None:
+    def __init__(self, mission: MissionLog, world, out: Path, ignore_history: bool = False) -> None:
         import rclpy
         from rclpy.executors import SingleThreadedExecutor
         from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
@@ -96,7 +96,10 @@ class DemoNode:
         self.magnets: dict[int, object] = {}
         self.magnet_history: list = []
         self.odom_xy: list[float] | None = None
-        self.since_ns = 0
+        # attached: robot_mode's latched history is an earlier run's (read before restart() could
+        # drop it, an old ASSESS would grab an old cloud)
+        self.since_ns = self.node.get_clock().now().nanoseconds if ignore_history else 0
+        self._closing = False
         self.decision_cloud = None  # a cloud seen in ASSESS: the view the decision is made on (Fig. 9)
         self.overlays: list = []  # (t, Image)
         best = QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)
@@ -124,6 +127,9 @@ class DemoNode:
             self.executor.spin()
         except ExternalShutdownException:
             pass
+        except Exception as exc:  # noqa: BLE001 (a spin error is a line, never a thread's traceback)
+            if not self._closing:
+                log(f"the demo node stopped spinning: {type(exc).__name__}: {exc}")
 
     # --- callbacks ----------------------------------------------------------------------------
     def restart(self) -> None:
@@ -132,6 +138,8 @@ class DemoNode:
         self.since_ns = self.node.get_clock().now().nanoseconds
         with self.lock:
             self.mission.restart(time.monotonic())
+            self.decision_cloud = None
+            self.overlays = []
         while not self.phase_q.empty():
             self.phase_q.get_nowait()
 
@@ -246,7 +254,9 @@ class DemoNode:
             return {f: (m.mode, m.on_surface) for f, m in self.magnets.items()}
 
     def close(self) -> None:
+        self._closing = True
         self.executor.shutdown(timeout_sec=2.0)
+        self._spin.join(timeout=5.0)  # the node is destroyed only once nothing spins it
         self.node.destroy_node()
         self.rclpy.try_shutdown()
 
@@ -518,12 +528,11 @@ def run(argv=None) -> int:
                 raise RunEnded("not_started", "ara-bringup did not bring the suite up (see bringup.log and logs/)")
             extra["startup_s"] = round(time.monotonic() - t_start, 1)
             log(f"suite up in {extra['startup_s']} s")
-        node = DemoNode(mission, world, out)
+        node = DemoNode(mission, world, out, ignore_history=args.attach)
         watch = GraphWatch(SuiteNames(own=tuple(names)))
         guard = GraphGuard(watch, lambda: node.graph(watch.names), None if bringup is None else bringup.alive,
                            GRAPH_CHECK_S)
         if args.attach:
-            node.restart()  # robot_mode's latched history is an earlier run's
             wait_for_suite(node, guard, args.start_timeout, stopping)
             log(f"attached; reset: {reset_mission(node)}")
             node.restart()

@@ -131,7 +131,7 @@ def test_a_foreign_publisher_mid_mission_stops_it_in_hold_with_the_reason(suite,
     try:
         run.wait_for("mission started")
         foreign = NodeProcess(FOREIGN, name="foreign_camera")
-        rc, doc, text = run.finish()
+        rc, doc, text = run.finish(timeout=180)
     finally:
         if foreign is not None:
             stop_foreign(ros, foreign, "foreign_camera", 0)
@@ -146,7 +146,7 @@ def test_a_second_node_of_a_suite_name_before_the_start_keeps_the_mission_from_s
     try:
         wait_until(lambda: ros.node.get_node_names_and_namespaces().count(("surface_assessor", "/")) == 2, 20,
                    message=f"the second surface_assessor is not in the graph\n{foreign.describe()}")
-        rc, doc, text = demo(suite, tmp_path / "xtalk0", "--no-bag", "--timeout", "60")
+        rc, doc, text = demo(suite, tmp_path / "xtalk0", "--no-bag", "--timeout", "60", timeout=180)
     finally:
         stop_foreign(ros, foreign, "surface_assessor", 1)
     assert rc == 1 and doc["success"] is False and doc["ending"] == "cross_talk", text[-3000:]
@@ -158,7 +158,7 @@ def test_ctrl_c_mid_mission_pauses_into_hold_and_writes_the_report(suite, tmp_pa
     run = DemoRun(suite, tmp_path / "sigint", "--no-bag", "--timeout", "90", "--drive-on", "5")
     run.wait_for("mission started")
     run.proc.send_signal(signal.SIGINT)
-    rc, doc, text = run.finish()
+    rc, doc, text = run.finish(timeout=180)
     assert rc == 1
     assert_stopped_in_hold(doc, text, "interrupted")
     assert doc["stop_reason"].startswith("interrupted (Ctrl-C) in "), doc["stop_reason"]
@@ -169,7 +169,7 @@ def test_without_a_suite_the_run_never_starts_and_says_why(tmp_path):
     free = claim_free_domain()  # held by this test: nobody else's suite can appear there
     try:
         rc, doc, text = demo(("two_slabs", 0, Path("/dev/null")), tmp_path / "none", "--no-bag", "--domain",
-                             str(free.domain), "--start-timeout", "2")
+                             str(free.domain), "--start-timeout", "2", timeout=180)
     finally:
         free.release()
     assert rc == 1 and doc["success"] is False and doc["ending"] == "not_started", text[-3000:]

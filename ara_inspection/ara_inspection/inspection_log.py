@@ -37,11 +37,6 @@ class LoggedPose:
     yaw: float
 
 
-def yaw_from_quaternion(x: float, y: float, z: float, w: float) -> float:
-    """Heading (rotation about z) of a unit quaternion [rad]."""
-    return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
-
-
 class InspectionLog:
     """Appends inspection records to ``folder/inspection_log.csv`` and ``.jsonl``.
 

@@ -4,7 +4,8 @@ import math
 
 import pytest
 
-from ara_inspection.inspection_log import InspectionLog, InspectionLogError, LoggedPose, yaw_from_quaternion
+from ara_common.transforms import yaw_from_quaternion
+from ara_inspection.inspection_log import InspectionLog, InspectionLogError, LoggedPose
 from ara_inspection.inspector import Region
 from ara_inspection.pose_history import PoseHistory, PoseHistoryError
 
@@ -21,7 +22,7 @@ def test_pose_at_capture_time_is_interpolated():
     h.add(10.2, (0.2, 0.0, 0.0), _yaw_q(0.2))
     p = h.at(10.05)
     assert p.position[0] == pytest.approx(0.05)
-    assert yaw_from_quaternion(*p.orientation) == pytest.approx(0.05, abs=1e-3)
+    assert yaw_from_quaternion(p.orientation) == pytest.approx(0.05, abs=1e-3)
 
 
 def test_no_pose_when_odometry_is_too_far_from_the_stamp():

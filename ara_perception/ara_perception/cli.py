@@ -5,7 +5,9 @@
 CLOUD (.pcd / .ply / .npy, camera frame, metres).  ``--params`` takes the node's YAML;
 ``--set`` overrides single parameters (``--set foot.length=0.3 --set passthrough.max=[1,1,2]``).
 ``--json`` prints exactly one JSON object.  Exit status: 0 assessed (any mode), 1 the cloud could
-not be read (a ``hold`` is still printed), 2 bad parameters (a ``hold`` is still printed).
+not be read or holds fewer than 3 finite points (empty, truncated, one point, all NaN), 2 bad
+parameters; in both error cases a ``hold`` with the reason is still printed on stdout and one
+``ara-assess: error: ...`` line on stderr.
 """
 
 from __future__ import annotations
@@ -14,6 +16,8 @@ import argparse
 import json
 import sys
 from typing import Any
+
+import numpy as np
 
 from .assessment import Assessment, assess
 from .cloud_io import CloudFormatError, load_cloud
@@ -25,6 +29,13 @@ def _hold(reason: str) -> Assessment:
     a.reason = reason
     a.timing_ms = {'total': 0.0}
     return a
+
+
+def _fail(reason: str, as_json: bool, code: int) -> int:
+    """A ``hold`` with the reason on stdout, one error line on stderr; the exit status."""
+    _print(_hold(reason), as_json)
+    print(f'ara-assess: error: {reason}', file=sys.stderr)
+    return code
 
 
 def _print(a: Assessment, as_json: bool) -> None:
@@ -111,13 +122,15 @@ def main(argv: list[str] | None = None) -> int:
         over: dict[str, Any] = dict(parse_assignment(s) for s in args.overrides)
         params = from_dict(over, params)
     except ParameterError as exc:
-        _print(_hold(f'parameter error: {exc}'), args.json)
-        return 2
+        return _fail(f'parameter error: {exc}', args.json, 2)
     try:
         cloud = load_cloud(args.cloud)
     except (CloudFormatError, OSError) as exc:
-        _print(_hold(f'cannot read cloud: {exc}'), args.json)
-        return 1
+        return _fail(f'cannot read cloud: {exc}', args.json, 1)
+    finite = int(np.count_nonzero(np.isfinite(cloud.points).all(axis=1))) if len(cloud) else 0
+    if finite < 3:
+        return _fail(f'cannot use cloud: {args.cloud}: {len(cloud)} points, {finite} finite '
+                     f'(need at least 3)', args.json, 1)
     a = assess(cloud.points, params, compute_boundary=bool(args.plot))
     _print(a, args.json)
     if args.plot:

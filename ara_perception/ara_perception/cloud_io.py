@@ -335,7 +335,7 @@ def load_cloud(path: str | Path) -> Cloud:
     if suffix == '.npy':
         try:
             arr = np.load(path, allow_pickle=False)
-        except (ValueError, OSError) as exc:
+        except (ValueError, OSError, EOFError) as exc:   # EOFError: an empty file
             raise CloudFormatError(f'{path}: not a numpy array file ({exc})') from exc
         if arr.ndim == 3 and arr.shape[2] == 3:
             return Cloud(arr.reshape(-1, 3).astype(np.float64), arr.shape[1], arr.shape[0])

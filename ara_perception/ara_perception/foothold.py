@@ -144,6 +144,9 @@ _DIRECTIONS = (((0, 1), (1.0, 0.0), (1, 0)), ((1, 0), (0.0, 1.0), (0, 1)),
                ((1, 1), (_SQ, _SQ), (1, -1)), ((1, -1), (-_SQ, _SQ), (1, 1)))
 
 
+_ACROSS_K = np.array([0, 1, -1, 2, -2, 3, -3, 4, -4])
+
+
 @functools.lru_cache(maxsize=32)
 def _lines(h: int, w: int, d: tuple[int, int]) -> np.ndarray:
     """Flat cell indices of every straight line of direction ``d`` across an (h, w) raster,
@@ -214,13 +217,13 @@ def bridge_gaps(occ: np.ndarray, foreign: np.ndarray, lab: np.ndarray, uv: np.nd
         width[cells] = pmin[b[ok]] - pmax[a[ok]]
         runlen = np.full(h * w + 1, -10, dtype=np.int64)
         runlen[cells] = (nxt - prev)[li[ok], pi[ok]]
-        best = width[cells]
+        # the parallel runs across, up to 4 cells away (all at once, by flat index)
         rc, cc = np.divmod(cells, w)
-        for k in (1, -1, 2, -2, 3, -3, 4, -4):   # the parallel runs across, by flat index
-            r2, c2 = rc + k * ar, cc + k * ac
-            nb = np.where((r2 >= 0) & (r2 < h) & (c2 >= 0) & (c2 < w), r2 * w + c2, -1)
-            same = np.abs(runlen[nb] - runlen[cells]) <= 1
-            np.minimum(best, np.where(same, width[nb], np.inf), out=best)
+        r2 = rc[:, None] + _ACROSS_K * ar
+        c2 = cc[:, None] + _ACROSS_K * ac
+        nb = np.where((r2 >= 0) & (r2 < h) & (c2 >= 0) & (c2 < w), r2 * w + c2, -1)
+        same = np.abs(runlen[nb] - runlen[cells][:, None]) <= 1
+        best = np.where(same, width[nb], np.inf).min(axis=1)
         out[cells[best < max_gap]] = True
     out = out.reshape(h, w)
     # holes: enclosed empty components with a wide inscribed circle stay whole (only a

@@ -1,15 +1,22 @@
-"""Latency per stage of the surface assessment on organized depth frames (one core).
+"""Latency per stage of the surface assessment, previous pipeline vs new, on one core.
 
-Scene: the robot on steel, the standing surface ending 0.2 m ahead and a wide plate 7 cm
-below (the paper's step), rendered by a 640 x 480 Xtion-like camera (~300k points with
-dropouts).  Three variants are timed in the same run:
+Frame: the robot on steel, the standing plate ending ahead and a plate 4-12 cm below (the
+paper's step) crossed by specular stripes, with clutter and 3 % dropouts
+(``synthetic.steel_scene('step_down')``), rendered by a 640 x 480 Xtion-like camera with
+the pass-through widened to 0.3-1.2 m depth so that ~300k points survive it.  The same frames
+go through
 
-* footprint   the default pipeline (``area.method: footprint``), no boundary needed;
-* paper+fast  ``area.method: paper`` with the hull-based Algorithm 1;
-* paper+naive ``area.method: paper`` with the literal all-pairs Algorithm 1 (the baseline).
+* previous  voxel grid (Open3D, 5 mm) + Open3D RANSAC on all voxels, unmeasured = edge
+            (``voxel_size: 0.005, ransac.sample_points: 0, foothold.max_gap: 0``);
+* new       the defaults: no voxel grid, RANSAC on a 4096-point subsample with one
+            vectorised inlier test at full resolution, gap bridging;
+* paper     the defaults with ``area.method: paper`` (Algorithm 1 + 2, the baseline method),
 
-Then the scaling of the default pipeline at 75k / 300k / 1.2M points (same field of view).
-Figures are printed, never asserted.  Run: ``.venv/bin/python ara_perception/bench/bench_latency.py``.
+organized (as the camera publishes it) and shuffled (an unorganized cloud).  Then the
+scaling at 75k / 300k / 1.2M points (same view, resolution changed).  Wall time
+(``timing_ms.total``) and this process's CPU time (``time.process_time``: on a shared
+machine the wall time includes waiting for a core); medians.  Printed, never asserted.
+Run: ``nice .venv/bin/python ara_perception/bench/bench_latency.py`` (``BENCH_REPS``, 15).
 """
 
 from __future__ import annotations
@@ -26,90 +33,110 @@ import time  # noqa: E402
 
 import numpy as np  # noqa: E402
 
+from ara_perception import plane  # noqa: E402
 from ara_perception.assessment import assess  # noqa: E402
 from ara_perception.geometry import RigidTransform  # noqa: E402
 from ara_perception.params import AssessorParams, from_dict  # noqa: E402
-from ara_perception.synthetic import Shape, base_surface, render_depth  # noqa: E402
+from ara_perception.synthetic import render_depth, steel_scene  # noqa: E402
 
 REPS = int(os.environ.get('BENCH_REPS', '15'))
 STAGES = ('finite', 'passthrough', 'voxel', 'planes', 'height', 'boundary', 'area', 'total')
+WIDE = {'passthrough.min': [-1.0, -1.0, 0.3], 'passthrough.max': [1.0, 1.0, 1.2]}
+VARIANTS = {
+    'previous': WIDE | {'voxel_size': 0.005, 'ransac.sample_points': 0, 'foothold.max_gap': 0.0},
+    'new': WIDE,
+    'paper': WIDE | {'area.method': 'paper'},
+}
+
+
+def params(values: dict) -> AssessorParams:
+    try:   # the pipeline is timed up to the foothold search (not a reach-aware choice)
+        return from_dict(values | {'reach.method': 'off'})
+    except Exception:  # noqa: BLE001 - no reach parameters in this version
+        return from_dict(values)
 
 
 def scene(width: int, height: int, seed: int = 0) -> np.ndarray:
     p = AssessorParams()
     cam = RigidTransform(p.camera_to_base_translation, p.camera_to_base_rotation)
     f = 570.3 * width / 640
-    return render_depth([base_surface(Shape([(-0.5, -2, 0.2, 2)])),
-                         base_surface(Shape([(0.2, -2, 3, 2)]), -0.07)], cam, width=width,
-                        height=height, fx=f, fy=f, rng=np.random.default_rng(seed))
+    s = steel_scene('step_down', np.random.default_rng(seed))
+    return render_depth(s.surfaces, cam, width=width, height=height, fx=f, fy=f,
+                        rng=np.random.default_rng(seed), dropout=0.03)
 
 
-def run(points, params, reps, **kw):
-    assess(points, params, **kw)  # warm-up
-    rows = {s: [] for s in (*STAGES, 'cpu')}
-    cpu_rows = {s: [] for s in STAGES}
-    modes = set()
+def run(points, p, reps):
+    """Medians over ``reps`` runs: per stage wall and CPU, total CPU; and the answers."""
+    assess(points, p)  # warm-up
+    wall = {s: [] for s in STAGES}
+    cpu = {s: [] for s in STAGES}
+    answers = set()
     for _ in range(reps):
         c0 = time.process_time()
-        t0 = time.perf_counter()
-        a = assess(points, params, **kw)
-        wall = (time.perf_counter() - t0) * 1e3
-        rows['cpu'].append((time.process_time() - c0) * 1e3)
-        modes.add(a.mode)
+        a = assess(points, p)
+        c1 = time.process_time()
         for s in STAGES:
-            rows[s].append(a.timing_ms.get(s, 0.0) if s != 'total' else wall)
-            cpu_rows[s].append(a.cpu_ms.get(s, 0.0))
-    med = {s: statistics.median(v) for s, v in rows.items()}
-    med |= {f'cpu_{s}': statistics.median(v) for s, v in cpu_rows.items()}
-    return med, modes
+            wall[s].append(a.timing_ms.get(s, 0.0))
+            cpu[s].append(a.cpu_ms.get(s, 0.0) if s != 'total' else (c1 - c0) * 1e3)
+        foot = None if a.foot_position is None else tuple(round(float(v), 2) for v in a.foot_position)
+        answers.add((a.mode, foot))
+    return ({s: statistics.median(v) for s, v in wall.items()},
+            {s: statistics.median(v) for s, v in cpu.items()}, answers)
 
 
 def main() -> int:
     pts = scene(640, 480)
-    n_valid = int(np.isfinite(pts).all(axis=1).sum())
-    print(f'frame 640 x 480: {len(pts)} points, {n_valid} valid; median of {REPS} runs, '
-          f'1 thread (OMP_NUM_THREADS={os.environ["OMP_NUM_THREADS"]})\n')
-    variants = {
-        'footprint': (AssessorParams(), {}),
-        'paper+fast': (from_dict({'area.method': 'paper'}), {}),
-        'paper+naive': (from_dict({'area.method': 'paper'}), {'naive_boundary': True}),
-    }
+    sh = pts[np.random.default_rng(1).permutation(len(pts))]
+    p_new = params(VARIANTS['new'])
+    inside = plane.passthrough(pts, p_new.passthrough_min, p_new.passthrough_max).shape[0]
+    print(f'frame 640 x 480: {len(pts)} points, {int(np.isfinite(pts).all(1).sum())} valid, '
+          f'{inside} inside the pass-through; median of {REPS} runs, 1 thread '
+          f'(OMP_NUM_THREADS={os.environ["OMP_NUM_THREADS"]}), load average '
+          f'{os.getloadavg()[0]:.1f}\n')
     res = {}
-    for name, (params, kw) in variants.items():
-        reps = REPS if name != 'paper+naive' else max(3, REPS // 5)
-        res[name] = run(pts, params, reps, **kw)
-    print(f'{"stage [ms]":<12}' + ''.join(f'{n + " wall":>20}{"cpu":>8}' for n in variants))
+    for name, values in VARIANTS.items():
+        for order, cloud in (('organized', pts), ('shuffled', sh)):
+            if name == 'paper' and order == 'shuffled':
+                continue
+            res[(name, order)] = run(cloud, params(values), REPS)
+    cols = list(res)
+    print(f'{"stage [ms]":<12}' + ''.join(f'{n[:8] + " " + o[:4]:>20}' for n, o in cols))
+    print(f'{"":<12}' + ''.join(f'{"wall / cpu":>20}' for _ in cols))
     for s in STAGES:
-        print(f'{s:<12}' + ''.join(f'{res[n][0][s]:>20.2f}{res[n][0]["cpu_" + s]:>8.2f}'
-                                    for n in variants))
-    print(f'{"mode":<12}' + ''.join(f'{"/".join(sorted(res[n][1])):>28}' for n in variants))
-    for key, what in (('boundary', 'wall'), ('cpu_boundary', 'cpu')):
-        base_b, fast_b = res['paper+naive'][0][key], res['paper+fast'][0][key]
-        print(f'{"" if what == "cpu" else chr(10)}Algorithm 1 speed-up ({what}, naive all-pairs '
-              f'/ hull): {base_b / max(fast_b, 1e-9):.1f}x ({base_b:.1f} ms -> {fast_b:.2f} ms)')
-    for n in ('footprint', 'paper+fast'):
-        print(f'total speed-up {n} vs paper+naive: wall '
-              f'{res["paper+naive"][0]["total"] / res[n][0]["total"]:.1f}x, cpu '
-              f'{res["paper+naive"][0]["cpu"] / res[n][0]["cpu"]:.1f}x')
-    goal, cpu = res['footprint'][0]['total'], res['footprint'][0]['cpu']
-    print(f'default pipeline: {goal:.1f} ms wall, {cpu:.1f} ms CPU (one thread; wall includes '
-          f'waiting for a core on a shared machine; goal <= 30 ms: '
-          f'{"met" if cpu <= 30 else "NOT met"} in CPU time)\n')
+        print(f'{s:<12}' + ''.join(f'{res[c][0][s]:>12.1f} /{res[c][1][s]:>6.1f}' for c in cols))
+    for c in cols:
+        print(f'answer {c[0]} {c[1]}: ' + '; '.join(
+            f'{m} foot {f}' for m, f in sorted(res[c][2], key=str)))
+    print()
+    for order in ('organized', 'shuffled'):
+        old, new = res[('previous', order)], res[('new', order)]
+        print(f'{order:<10} previous / new: wall {old[0]["total"] / new[0]["total"]:.2f}x '
+              f'({old[0]["total"]:.1f} -> {new[0]["total"]:.1f} ms), cpu '
+              f'{old[1]["total"] / new[1]["total"]:.2f}x ({old[1]["total"]:.1f} -> '
+              f'{new[1]["total"]:.1f} ms); same answers organized / shuffled: '
+              f'{res[("new", "organized")][2] == res[("new", "shuffled")][2]}')
+    new = res[('new', 'organized')]
+    print(f'new pipeline, {inside} points in the pass-through: timing_ms.total median '
+          f'{new[0]["total"]:.1f} ms wall, {new[1]["total"]:.1f} ms CPU (goal <= 30 ms: '
+          f'{"met" if new[1]["total"] <= 30 else "NOT met"} in CPU time, '
+          f'{"met" if new[0]["total"] <= 30 else "not met"} in wall time at this load)\n')
 
-    print('scaling of the default pipeline (same view, resolution changed):')
-    print(f'{"resolution":<12}{"points":>10}{"valid":>10}{"wall [ms]":>11}{"cpu [ms]":>10}'
-          f'{"cpu us/pt":>10}{"cpu vs 300k":>12}')
-    ref = None
+    print('scaling (same view, resolution changed; organized; medians):')
+    print(f'{"resolution":<12}{"points":>9}{"in box":>9}{"previous wall/cpu":>20}'
+          f'{"new wall/cpu":>16}{"cpu ratio":>10}{"new cpu vs 300k":>16}')
     rows = []
     for w, h in ((320, 240), (640, 480), (1280, 960)):
-        p = scene(w, h)
-        t, _ = run(p, AssessorParams(), max(3, REPS // 3))
-        rows.append((w, h, p, t['total'], t['cpu']))
-        if w == 640:
-            ref = t['cpu']
-    for w, h, p, t, c in rows:
-        print(f'{f"{w}x{h}":<12}{len(p):>10}{int(np.isfinite(p).all(1).sum()):>10}{t:>11.1f}'
-              f'{c:>10.1f}{c * 1e3 / len(p):>10.3f}{c / ref:>12.2f}')
+        q = scene(w, h)
+        n_in = plane.passthrough(q, p_new.passthrough_min, p_new.passthrough_max).shape[0]
+        reps = max(3, REPS // 3)
+        o = run(q, params(VARIANTS['previous']), reps)
+        n = run(q, p_new, reps)
+        rows.append((w, h, len(q), n_in, o, n))
+    ref = rows[1][5][1]['total']
+    for w, h, n_pts, n_in, o, n in rows:
+        print(f'{f"{w}x{h}":<12}{n_pts:>9}{n_in:>9}{o[0]["total"]:>12.1f} /{o[1]["total"]:>6.1f}'
+              f'{n[0]["total"]:>9.1f} /{n[1]["total"]:>5.1f}{o[1]["total"] / n[1]["total"]:>9.2f}x'
+              f'{n[1]["total"] / ref:>16.2f}')
     print('(linear scaling would be 0.25 / 1.00 / 4.00)')
     return 0
 

@@ -91,10 +91,10 @@ def test_absurd_parameters_hold(capsys, step_cloud, setting):
 def test_empty_and_all_nan_cloud_files(capsys, tmp_path):
     np.save(tmp_path / 'empty.npy', np.zeros((0, 3)))
     code, j = run(capsys, tmp_path / 'empty.npy', '--json')
-    assert code == 0 and j['mode'] == 'hold' and 'need at least 3' in j['reason']
+    assert code == 1 and j['mode'] == 'hold' and 'need at least 3' in j['reason']
     write_pcd(tmp_path / 'nan.pcd', np.full((100, 3), np.nan))
     code, j = run(capsys, tmp_path / 'nan.pcd', '--json')
-    assert code == 0 and j['mode'] == 'hold'
+    assert code == 1 and j['mode'] == 'hold' and '0 finite' in j['reason']
 
 
 def test_console_script(step_cloud):

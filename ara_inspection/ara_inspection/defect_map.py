@@ -510,7 +510,8 @@ class DefectMap:
     # ------------------------------------------------------------------------------------------
     def defect_outline_map(self, d: Defect) -> np.ndarray:
         """The defect's outer outline (N, 3) in the map frame (largest part; not closed)."""
-        poly = _largest_polygon(d.outline_uv)
+        # the cell staircase simplified (within a cell): the message's outline stays short
+        poly = _largest_polygon(d.outline_uv.simplify(self.params.cell_size, preserve_topology=True))
         if poly.is_empty:
             return np.zeros((0, 3))
         ring = np.asarray(poly.exterior.coords)[:-1]

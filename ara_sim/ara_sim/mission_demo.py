@@ -334,7 +334,11 @@ def figures(out: Path, world, mission: MissionLog, node: DemoNode | None) -> lis
         overlays = list(node.overlays)
     if overlays:
         made += overlay_figure(out / "inspection_overlays.png", overlays, mission.t0)
-    return made
+    # The inspector's merged defect map: defect_map.png, defects.geojson/.csv, the report's "defects".
+    from ara_inspection.defect_figure import demo_defect_outputs
+
+    files, node.defect_map = demo_defect_outputs(out, world, node.node, traj)
+    return made + files
 
 
 def assessment_figure(path: Path, cloud) -> list[str]:
@@ -490,7 +494,8 @@ def run(argv=None) -> int:
         print(f"ara-demo: {out}/ is in use by another ara-demo run: pass another --out", file=sys.stderr)
         return 2
     os.environ.update(domain.env())  # this process (before rclpy) and every process it starts
-    for old in ("report.json", "trajectory.png", "assessment.png", "inspection_overlays.png"):
+    for old in ("report.json", "trajectory.png", "assessment.png", "inspection_overlays.png", "defect_map.png",
+                "defects.geojson", "defects.csv"):
         (out / old).unlink(missing_ok=True)
     bindir = Path(sys.executable).parent
     params = write_params_dir(out, world_path, world, markers=args.markers)
@@ -575,6 +580,11 @@ def run(argv=None) -> int:
             if recorder is not None:
                 recorder.stop()
             made = figures(out, world, mission, node)
+            dm = getattr(node, "defect_map", None) or {}
+            if dm:  # the merged defects replace the per-frame fractions ("defect_map": counts, areas, frames)
+                concl.doc["defect_map"] = {k: v for k, v in dm.items() if k != "defects"}
+                if dm.get("available"):
+                    concl.doc["defects"] = dm["defects"]
         except (ValueError, RuntimeError, OSError) as exc:
             log(f"figure failed: {exc}")
         if node is not None:
@@ -590,6 +600,10 @@ def run(argv=None) -> int:
     err = write_final_report(out / "report.json", concl) or err
     success = concl.success and err is None
     print(mission.summary(success, concl.why), flush=True)
+    if "defect_map" in concl.doc:
+        from ara_inspection.defect_figure import defect_lines
+
+        print("\n".join(defect_lines({**concl.doc["defect_map"], "defects": concl.doc["defects"]})), flush=True)
     log(f"{'SUCCESS' if success else 'FAILED'} ({ending}): {verdict}; report {out / 'report.json'}; "
         f"total {concl.doc['total_s']} s")
     return 0 if success else 1

@@ -21,6 +21,8 @@
   <exec_depend>python3-shapely</exec_depend>
   <exec_depend>visualization_msgs</exec_depend>
   <exec_depend>std_srvs</exec_depend>
+  <exec_depend>ara_common</exec_depend>
+  <exec_depend>foxglove-sdk-pip</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
   <test_depend>ara_sim</test_depend>

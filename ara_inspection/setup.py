@@ -27,6 +27,7 @@ setup(
     entry_points={
         "console_scripts": [
             "inspector = ara_inspection.inspector_node:main",
+            "live_view = ara_inspection.live_view_node:main",
             "ara-train-inspection = ara_inspection.cli:train_main",
             "ara-inspect = ara_inspection.cli:inspect_main",
         ],

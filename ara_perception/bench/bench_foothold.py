@@ -9,7 +9,8 @@ to 40 deg and turned at random, sampled like a depth sensor (1.5-3 mm spacing, 1
 * infeasible: the shape's largest inscribed circle is smaller than the foot's (no fit at all);
 * marginal:   neither (counted for safety, not for recall).
 
-unsafe = a returned foot rectangle that leaves the true surface by more than 5 mm anywhere.
+unsafe = a returned foot rectangle that leaves the true surface by more than 5 mm anywhere
+(a gap between two plates narrower than ``foothold.max_gap`` is surface: bridged by design).
 recall = feasible scenes where a foot was returned.  Figures printed, never asserted.
 Run: ``.venv/bin/python ara_perception/bench/bench_foothold.py`` (BENCH_SCENES to change 300).
 """
@@ -71,6 +72,21 @@ def make_shape(kind: str, rng: np.random.Generator) -> Shape:
 KINDS = ('plate', 'L', 'T', 'holes', 'notch', 'flange', 'gap')
 
 
+def _params(values: dict):
+    try:   # the footprint search's choice, not a reach-aware one (when configured)
+        return from_dict(values | {'reach.method': 'off'})
+    except Exception:  # noqa: BLE001 - no reach parameters in this version
+        return from_dict(values)
+
+
+def bridged(shape: Shape, kind: str, max_gap: float) -> Shape:
+    """The surface a foot may use: a gap between two plates narrower than ``foothold.max_gap``
+    is bridged by design (the other shapes' holes and notches are >= 2 cm)."""
+    if kind == 'gap' and shape.rects[1][0] - shape.rects[0][2] < max_gap:
+        return Shape([(0, 0, shape.rects[1][2], 0.5)])
+    return shape
+
+
 def place(shape: Shape, rng: np.random.Generator) -> Surface:
     """The shape on a plane in the camera frame, facing the camera, tilted and turned."""
     tilt = math.radians(rng.uniform(0, 40))
@@ -102,10 +118,9 @@ def off_surface(a, surf: Surface, gt: GroundTruth, cam: RigidTransform) -> float
 
 def main() -> int:
     rng = np.random.default_rng(2024)
-    methods = {'paper': from_dict({'area.method': 'paper', 'passthrough.min': [-3, -3, 0],
-                                   'passthrough.max': [3, 3, 3]}),
-               'footprint': from_dict({'passthrough.min': [-3, -3, 0],
-                                       'passthrough.max': [3, 3, 3]})}
+    wide = {'passthrough.min': [-3, -3, 0], 'passthrough.max': [3, 3, 3]}
+    methods = {'paper': _params(wide | {'area.method': 'paper'}), 'footprint': _params(wide)}
+    max_gap = methods['footprint'].foothold_max_gap
     cam = RigidTransform(methods['paper'].camera_to_base_translation,
                          methods['paper'].camera_to_base_rotation)
     stats = {m: defaultdict(lambda: defaultdict(int)) for m in methods}
@@ -117,7 +132,7 @@ def main() -> int:
         kind = KINDS[i % len(KINDS)]
         shape = make_shape(kind, rng)
         surf = place(shape, rng)
-        gt = GroundTruth(shape, res=0.002)
+        gt = GroundTruth(bridged(shape, kind, max_gap), res=0.002)
         if gt.max_inscribed_radius() < min(L, W) / 2 - 0.003:
             label = 'infeasible'
         elif gt.witness(L, W, rng) >= 0.02:

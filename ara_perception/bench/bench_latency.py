@@ -80,8 +80,9 @@ def run(points, p, reps):
             cpu[s].append(a.cpu_ms.get(s, 0.0) if s != 'total' else (c1 - c0) * 1e3)
         foot = None if a.foot_position is None else tuple(round(float(v), 2) for v in a.foot_position)
         answers.add((a.mode, foot))
-    return ({s: statistics.median(v) for s, v in wall.items()},
-            {s: statistics.median(v) for s, v in cpu.items()}, answers)
+    med_cpu = {s: statistics.median(v) for s, v in cpu.items()}
+    med_cpu['min_total'] = min(cpu['total'])   # the least disturbed run: closest to an idle core
+    return ({s: statistics.median(v) for s, v in wall.items()}, med_cpu, answers)
 
 
 def main() -> int:
@@ -104,6 +105,7 @@ def main() -> int:
     print(f'{"":<12}' + ''.join(f'{"wall / cpu":>20}' for _ in cols))
     for s in STAGES:
         print(f'{s:<12}' + ''.join(f'{res[c][0][s]:>12.1f} /{res[c][1][s]:>6.1f}' for c in cols))
+    print(f'{"cpu fastest":<12}' + ''.join(f'{res[c][1]["min_total"]:>20.1f}' for c in cols))
     for c in cols:
         print(f'answer {c[0]} {c[1]}: ' + '; '.join(
             f'{m} foot {f}' for m, f in sorted(res[c][2], key=str)))
@@ -117,7 +119,8 @@ def main() -> int:
               f'{res[("new", "organized")][2] == res[("new", "shuffled")][2]}')
     new = res[('new', 'organized')]
     print(f'new pipeline, {inside} points in the pass-through: timing_ms.total median '
-          f'{new[0]["total"]:.1f} ms wall, {new[1]["total"]:.1f} ms CPU (goal <= 30 ms: '
+          f'{new[0]["total"]:.1f} ms wall, {new[1]["total"]:.1f} ms CPU, fastest run '
+          f'{new[1]["min_total"]:.1f} ms CPU (goal <= 30 ms: '
           f'{"met" if new[1]["total"] <= 30 else "NOT met"} in CPU time, '
           f'{"met" if new[0]["total"] <= 30 else "not met"} in wall time at this load)\n')
 

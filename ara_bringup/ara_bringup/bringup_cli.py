@@ -1,6 +1,6 @@
 """``ara-bringup``: the whole suite, one process per node (what ``ros2 launch`` does on a robot).
 
-    ara-bringup [--sim] [--fake-dynamixel] [--params DIR] [--namespace NS] [--respawn] [--only N ...]
+    ara-bringup [--sim] [--foxglove] [--fake-dynamixel] [--params DIR] [--namespace NS] [--respawn] [--only N ...]
                 [--skip N ...] [--domain N]
 
 Prints one line per node as it comes up (graph query), then watches them: Ctrl-C (or SIGTERM)
@@ -54,6 +54,8 @@ class GraphProbe:
 def parse_args(argv=None) -> argparse.Namespace:
     ap = argparse.ArgumentParser(prog="ara-bringup", description=__doc__.split("\n\n")[0])
     ap.add_argument("--sim", action="store_true", help="start ara_sim's sim_world and the fake Arduino too")
+    ap.add_argument("--foxglove", action="store_true",
+                    help="also start the live view: a Foxglove WebSocket server (ws://127.0.0.1:8765)")
     ap.add_argument("--fake-dynamixel", action="store_true",
                     help="run the arm on ara-fake-dynamixel (Protocol 2.0 servo bus on a pty) with the dynamixel "
                          "backend instead of SimulatedArm")
@@ -97,7 +99,8 @@ def main(argv=None) -> int:
     run_dir = Path(tempfile.mkdtemp(prefix="ara_bringup_"))
     try:
         plan = build_plan(sim=args.sim, params_dir=args.params, namespace=args.namespace, only=args.only,
-                          skip=args.skip, run_dir=run_dir, fake_dynamixel=args.fake_dynamixel)
+                          skip=args.skip, run_dir=run_dir, fake_dynamixel=args.fake_dynamixel,
+                          foxglove=args.foxglove)
     except PlanError as exc:
         print(f"ara-bringup: {exc}", file=sys.stderr)
         return 2

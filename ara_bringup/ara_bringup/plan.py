@@ -59,6 +59,7 @@ NODES: tuple[NodeSpec, ...] = (
     NodeSpec("ara_inchworm", "inchworm_planner", "inchworm_planner", "inchworm_planner.yaml"),
     NodeSpec("ara_inspection", "inspector", "inspector", "inspector.yaml"),
     NodeSpec("ara_switching", "switching_controller", "switching_controller", "switching_controller.yaml"),
+    NodeSpec("ara_inspection", "live_view", "live_view", "live_view.yaml", mode="foxglove"),
 )
 
 _NS_RE = re.compile(r"^(/[A-Za-z][A-Za-z0-9_]*)+$")
@@ -168,11 +169,13 @@ def build_plan(
     search: list[Path] | None = None,
     run_dir: Path | None = None,
     fake_dynamixel: bool = False,
+    foxglove: bool = False,
 ) -> Plan:
     """Resolve the node table into command lines; nodes not installed go to ``skipped``.
 
     ``fake_dynamixel``: the arm runs on ``ara-fake-dynamixel`` (a Protocol 2.0 servo bus on a pty,
     fault commands on ``<link>.control``) with ``arm_driver``'s ``backend: dynamixel``, not SimulatedArm.
+    ``foxglove``: also the live view (``live_view``: a Foxglove WebSocket server, its own process).
     """
     ns = normalize_namespace(namespace)
     pdir = Path(params_dir) if params_dir else None
@@ -190,6 +193,8 @@ def build_plan(
         if spec.mode == "sim" and not sim or spec.mode == "robot" and sim:
             continue
         if spec.mode == "fake_dynamixel" and not fake_dynamixel:
+            continue
+        if spec.mode == "foxglove" and not foxglove:
             continue
         if only and spec.name not in only and spec.executable not in only:
             continue

@@ -45,7 +45,8 @@ def test_every_package_executable_and_param_file_exists(entry):
 
 
 def test_launch_file_and_ara_bringup_start_the_same_nodes():
-    ros_nodes = [(s.package, s.executable, s.config, s.mode == "sim") for s in NODES if s.ros]
+    # (the live view, --foxglove, is an optional viewer that ara-bringup alone starts)
+    ros_nodes = [(s.package, s.executable, s.config, s.mode == "sim") for s in NODES if s.ros and s.mode != "foxglove"]
     assert launch_nodes() == ros_nodes
 
 

@@ -103,3 +103,14 @@ def test_fake_dynamixel_runs_the_arm_on_the_fake_servo_bus(tmp_path, monkeypatch
     assert fake.ready_file == Path(link) and "--control" in fake.command
     i = arm.command.index("backend:=dynamixel")
     assert arm.command[i - 1] == "-p" and f"port:={link}" in arm.command
+
+
+def test_foxglove_adds_the_live_view_last(tmp_path, monkeypatch):
+    monkeypatch.setenv("AMENT_PREFIX_PATH", "")
+    d = fake_bin(tmp_path, [s.executable for s in NODES])
+    plain = build_plan(search=[d], run_dir=tmp_path)
+    assert "live_view" not in [launch.spec.name for launch in plain.launches]
+    fox = build_plan(search=[d], run_dir=tmp_path, foxglove=True, sim=True)
+    assert fox.launches[-1].spec.name == "live_view"
+    files = [a for a in fox.launches[-1].command if a.endswith(".yaml")]
+    assert files[-1].endswith(os.path.join("config", "sim", "live_view.yaml"))

@@ -1,8 +1,8 @@
 """Jump planning benchmark: RRTConnect once (the lab's approach) vs the full planner (ara-worm-bench).
 
-Usage: bench_planner.py [scenarios=60] [seed=0] [near_contact=0.3]. ``full_without_start_fix`` is the
-full planner before start-state fixing, on the same scenarios in the same run. Prints the table and the ratios; the JSON form is
-``ara-worm-bench --scenarios N --seed S --json``.
+Usage: bench_planner.py [scenarios=60] [seed=0] [near_contact=0.3]. ``full_without_start_fix`` is
+the full planner before start-state fixing, on the same scenarios in the same run. Prints the table
+and the ratios; the JSON form is ``ara-worm-bench --scenarios N --seed S --json``.
 """
 
 from __future__ import annotations
@@ -20,8 +20,8 @@ def main() -> None:
     print(f"{n} random jump scenarios, seed {seed}: {res['kinds']}")
     print(f"load average at the end: {res['load_average']:.1f} (2 cores, shared)")
     print(f"starts: {res['starts']}")
-    print(f"{'method':22s} {'success':>8s} {'hard':>8s} {'near':>8s} {'median':>8s} {'p95':>8s} {'medCPU':>8s} {'p95CPU':>8s} "
-          f"{'path':>7s} {'invalid':>7s}")
+    print(f"{'method':22s} {'success':>8s} {'hard':>8s} {'near':>8s} {'median':>8s} {'p95':>8s} {'medCPU':>8s} "
+          f"{'p95CPU':>8s} {'path':>7s} {'invalid':>7s}")
     for key in ("full", "full_without_start_fix", "rrtconnect_once"):
         s = res[key]
         h = s["hard"]

@@ -85,6 +85,9 @@ class SwitchingConfig:
     # --- the approach step (APPROACH) and the bounded drive
     approach_tolerance_m: float = 0.01  # [m] approach_distance up to this counts as "reachable now"
     front_wheel_offset_m: float = 0.17  # [m] front wheel contacts ahead of base_link
+    # [m] the front foot's toe ahead of base_link: against a rising next surface (a wall, a step up)
+    # the body, not the wheels, meets it first
+    front_toe_offset_m: float = 0.205
     edge_margin_m: float = 0.01  # [m] the front wheels stop at least this short of the measured edge
     max_approach_m: float = 1.0  # [m] a longer approach is refused (HOLD)
     max_approaches: int = 2  # approaches in a row (each followed by a fresh ASSESS) before HOLD
@@ -111,6 +114,7 @@ class SwitchingConfig:
         if not isinstance(v, (int, float)) or not math.isfinite(v) or not 0.05 <= v <= 60.0:
             raise ConfigError(f"hold_retry_s must be in [0.05, 60] s, got {v!r}")
         for name, lo, hi in (("approach_tolerance_m", 0.0, 0.2), ("front_wheel_offset_m", 0.0, 2.0),
+                             ("front_toe_offset_m", 0.0, 2.0),
                              ("edge_margin_m", 0.0, 1.0), ("max_approach_m", 0.0, 10.0),
                              ("approach_stall_s", 0.1, 600.0), ("approach_min_progress_m", 1e-4, 0.5),
                              ("approach_overrun_m", 1e-3, 1.0), ("creep_min_m", 0.0, 10.0)):
@@ -170,6 +174,8 @@ class Assessment:
     approach_distance: float = 0.0
     # [m] along base +x from base_link to the measured edge of the standing surface (NaN: unknown)
     standing_edge_distance: float = math.nan
+    # the next surface rises at that edge (a wall, a step up): the front foot's toe must stay short of it
+    rises_ahead: bool = False
 
 
 @dataclass(frozen=True)
@@ -675,7 +681,8 @@ class SwitchingMachine:
         """[m] how far base_link may still go along +x before the front wheels reach the measured
         edge of the standing surface less the margin (NaN when the edge is not measured)."""
         cfg = self.config
-        return float(ev.standing_edge_distance) - cfg.front_wheel_offset_m - cfg.edge_margin_m
+        ahead = max(cfg.front_wheel_offset_m, cfg.front_toe_offset_m) if ev.rises_ahead else cfg.front_wheel_offset_m
+        return float(ev.standing_edge_distance) - ahead - cfg.edge_margin_m
 
     def _creep(self, ev: Assessment, mode: SurfaceMode) -> bool:
         """No foothold in view *yet* (a HOLD verdict without one) while the standing surface measurably

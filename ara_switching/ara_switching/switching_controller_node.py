@@ -87,6 +87,9 @@ class SwitchingParams:
     approach__speed: float = 0.02
     approach__tolerance_m: float = 0.01
     approach__front_wheel_offset_m: float = 0.17
+    approach__front_toe_offset_m: float = 0.205
+    approach__rise_tilt_deg: float = 30.0
+    approach__rise_height_m: float = 0.01
     approach__edge_margin_m: float = 0.01
     approach__max_distance_m: float = 1.0
     approach__max_count: int = 2
@@ -107,6 +110,7 @@ class SwitchingParams:
             odom_timeout_s=self.odom_timeout_s, assess_timeout_s=self.assess_timeout_s,
             hold_touch_magnets=self.hold_touch_magnets, two_step_jump=self.two_step_jump,
             approach_tolerance_m=self.approach__tolerance_m, front_wheel_offset_m=self.approach__front_wheel_offset_m,
+            front_toe_offset_m=self.approach__front_toe_offset_m,
             edge_margin_m=self.approach__edge_margin_m, max_approach_m=self.approach__max_distance_m,
             max_approaches=self.approach__max_count, approach_debounce=self.approach__debounce,
             approach_stall_s=self.approach__stall_s, approach_overrun_m=self.approach__overrun_m,
@@ -117,9 +121,13 @@ class SwitchingParams:
         return LaneSpec(length=self.coverage__length, width=self.coverage__width,
                         lane_spacing=self.coverage__lane_spacing, step=self.coverage__step).validate()
 
-    def edge_stop(self) -> float:
-        """[m] how far short of a measured edge base_link stops: the front wheels' offset + the margin."""
-        return self.approach__front_wheel_offset_m + self.approach__edge_margin_m
+    def edge_stop(self, rises: bool = False) -> float:
+        """[m] how far short of a measured edge base_link stops: the front wheels' offset (the front
+        foot's toe when the next surface rises there) + the margin."""
+        ahead = self.approach__front_wheel_offset_m
+        if rises:
+            ahead = max(ahead, self.approach__front_toe_offset_m)
+        return ahead + self.approach__edge_margin_m
 
     def validate(self) -> "SwitchingParams":
         self.machine_config()
@@ -153,6 +161,11 @@ _DESCRIPTIONS = {
     "approach__speed": ("[m/s] speed of the approach drive towards a foothold", (0.001, 2.0)),
     "approach__tolerance_m": ("[m] approach_distance up to this counts as reachable now", (0.0, 0.2)),
     "approach__front_wheel_offset_m": ("[m] front wheel contacts ahead of base_link", (0.0, 2.0)),
+    "approach__front_toe_offset_m": ("[m] the front foot's toe ahead of base_link: the room to a rising next "
+                                     "surface (a wall, a step up) ends there", (0.0, 2.0)),
+    "approach__rise_tilt_deg": ("[deg] a target plane tilted more than this rises ahead (a wall)", (0.0, 90.0)),
+    "approach__rise_height_m": ("[m] a target plane higher than this above the standing one rises ahead",
+                                (0.0, 1.0)),
     "approach__edge_margin_m": ("[m] the front wheels stop at least this short of a measured edge", (0.0, 1.0)),
     "approach__max_distance_m": ("[m] a longer approach is refused (HOLD)", (0.0, 10.0)),
     "approach__max_count": ("approaches in a row (each followed by a fresh ASSESS) before HOLD", (0, 20)),
@@ -297,11 +310,16 @@ class SwitchingControllerNode(Node):
         measured = edge
         if math.isnan(edge):
             edge = self._remembered_edge(stamp)
+        # a target plane above the standing one or steeply tilted (a wall, a step up) rises at the edge
+        rises = bool(msg.plane_available) and (
+            (math.isfinite(msg.tilt_deg) and msg.tilt_deg > self.params.approach__rise_tilt_deg)
+            or (math.isfinite(msg.height_difference) and msg.height_difference > self.params.approach__rise_height_m))
         self._feed(Assessment(now, stamp, msg.mode, bool(msg.foot_pose_valid), foothold, msg.reason,
-                              approach_distance=float(msg.approach_distance), standing_edge_distance=edge))
+                              approach_distance=float(msg.approach_distance), standing_edge_distance=edge,
+                              rises_ahead=rises))
         if self.machine.state in (State.MOBILE, State.ASSESS):
             # (in ASSESS too: a drive on from there is bounded by what it measured)
-            self._update_bound(int(msg.mode), measured, stamp)
+            self._update_bound(int(msg.mode), measured, stamp, rises)
         if self.machine.dropped_stale > stale:
             self.get_logger().warn(f"surface_assessment captured {now - stamp:.2f} s ago: stale, ignored",
                                    throttle_duration_sec=2.0)
@@ -378,7 +396,7 @@ class SwitchingControllerNode(Node):
         _, x, y, yaw = h[i]
         return x, y, yaw
 
-    def _update_bound(self, mode: int, edge: float, stamp: float) -> None:
+    def _update_bound(self, mode: int, edge: float, stamp: float, rises: bool = False) -> None:
         """While driving: a verdict that is not MOBILE with a measured edge of the standing surface
         bounds the lane there (base_link stops the front wheels' offset and the margin short of it);
         a running goal that goes further is replaced. A MOBILE verdict (the surface goes on with room
@@ -391,7 +409,7 @@ class SwitchingControllerNode(Node):
         pose = self._pose_at(stamp)
         if pose is None:
             return  # older than the odometry kept: cannot be placed
-        self._bound = (*pose, edge - self.params.edge_stop())
+        self._bound = (*pose, edge - self.params.edge_stop(rises))
         x, y, yaw = pose
         self._edge_mark = (x + edge * math.cos(yaw), y + edge * math.sin(yaw))
         if self._sent_end is None or self._lanes_start is None or self.machine.state != State.MOBILE:

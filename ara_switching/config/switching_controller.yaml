@@ -30,6 +30,9 @@ switching_controller:
       speed: 0.02                # [m/s]
       tolerance_m: 0.01          # [m] approach_distance up to this counts as reachable now
       front_wheel_offset_m: 0.17 # [m] front wheel contacts ahead of base_link
+      front_toe_offset_m: 0.205  # [m] the front foot's toe ahead of base_link: bounds the room to a rising surface
+      rise_tilt_deg: 30.0        # [deg] a target plane tilted more than this rises ahead (a wall)
+      rise_height_m: 0.01        # [m] a target plane higher than this above the standing one rises ahead
       edge_margin_m: 0.01        # [m] the front wheels stop at least this short of a measured edge
       max_distance_m: 1.0        # [m] a longer approach -> HOLD
       max_count: 2               # approaches in a row (each followed by a fresh ASSESS) before HOLD

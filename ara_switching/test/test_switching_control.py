@@ -948,3 +948,18 @@ def test_no_room_to_look_closer_holds_at_once():
         m.handle(Assessment(t1, T0 + 0.01 * (i + 1), SurfaceMode.HOLD, True, POSE, reason="out of reach",
                             standing_edge_distance=0.2))
     assert m.state == State.HOLD and m.history[-1].event == "assessment"
+
+
+def test_against_a_rising_next_surface_the_toe_bounds_the_room():
+    """A wall or a step up: the front foot's toe (0.205 m ahead of base_link) meets it before the wheels."""
+    m = machine_in(State.ASSESS)
+    for i in range(3):
+        m.handle(Assessment(t1, T0 + 0.01 * (i + 1), SurfaceMode.INCHWORM, True, POSE, approach_distance=0.25,
+                            standing_edge_distance=0.45, rises_ahead=True))
+    # wheels: 0.45 - 0.17 - 0.01 = 0.27 m would do; the toe: 0.45 - 0.205 - 0.01 = 0.235 m does not
+    assert m.state == State.HOLD and "may go only 0.235 m" in m.history[-1].reason
+    m = machine_in(State.ASSESS)
+    for i in range(3):
+        m.handle(Assessment(t1, T0 + 0.01 * (i + 1), SurfaceMode.INCHWORM, True, POSE, approach_distance=0.25,
+                            standing_edge_distance=0.45))
+    assert m.state == State.APPROACH  # a step down: the toe overhangs the lower slab

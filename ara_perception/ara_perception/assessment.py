@@ -30,7 +30,7 @@ from .params import AssessorParams
 MOBILE, INCHWORM, HOLD = 'mobile', 'inchworm', 'hold'
 _OCCUPANCY_POINTS = 80000  # points rasterised for the footprint search (at most ~), baseline
 _OCCUPANCY_POINTS_FULL = 120000  # the same without the voxel grid (a few per cell)
-_FOREIGN_POINTS = 30000    # off-plane points projected onto the raster (at most ~)
+_FOREIGN_POINTS = 20000    # off-plane points projected onto the raster (at most ~)
 
 
 @dataclass

@@ -432,9 +432,12 @@ def find_foothold(uv: np.ndarray, length: float, width: float, cell: float = 0.0
     cands.sort(key=lambda t: -t[0])
     tried: list[tuple[np.ndarray, float, float]] = []
     best: tuple[np.ndarray, float, float] | None = None
-    for n, (_score, cuv, theta) in enumerate(cands[:max_verify]):
-        if best is not None and n >= 2:
-            break  # the two best coarse yaws decide; more only while none verified
+    for n, (score, cuv, theta) in enumerate(cands[:max_verify]):
+        # the two best coarse yaws decide (more only while none verified); the second is
+        # not refined when the first's verified clearance beats what its coarse score allows
+        # (pooling hides at most ~1.5 coarse cells of clearance)
+        if best is not None and (n >= 2 or best[2] >= score + 1.5 * scell):
+            break
         if scell > r.cell:
             _, cuv = _refine(r, cuv, theta, length, width, 2 * scell)
         clr = rect_clearance(r, cuv, theta, length, width)

@@ -13,6 +13,7 @@ setup(
         ("share/" + package_name, ["package.xml"]),
         ("share/" + package_name + "/config", glob("config/*.yaml")),
         ("share/" + package_name + "/urdf", glob("urdf/*.urdf")),
+        ("share/" + package_name + "/data", glob("data/*.npz")),
     ],
     install_requires=["setuptools"],
     zip_safe=True,
@@ -28,6 +29,7 @@ setup(
             "ara-plan-jump = ara_inchworm.cli:plan_jump_main",
             "ara-worm-bench = ara_inchworm.cli:worm_bench_main",
             "ara-fake-dynamixel = ara_inchworm.fake_dynamixel:main",
+            "ara-reach-table = ara_inchworm.reach_table:main",
         ],
     },
 )

@@ -1,0 +1,364 @@
+"""Generating the reach table (:mod:`ara_inchworm.reach`) from the URDF with the planner's own tests.
+
+Each cell of a family's grid (plane offset c, in-plane distance s, lateral t; see ``reach``) is a flat
+foot on that plane. It is reachable when the planner finds what ``JumpPlanner.find_goals`` requires of
+a goal: an IK solution of the pre-contact pose (the target lifted ``precontact_offset`` along its
+normal, yaw free), collision-free with the planning padding, with a straight IK-tracked approach down
+to contact that is collision-free (``JumpPlanner.approach_from``), seeded from ``P_CONV`` (where the
+lead step starts) in the scene the ``inchworm_planner`` node builds (a plate under each foot). The yaw
+of the solution found is stored: at that yaw the exact-yaw plan has a goal.
+
+Budgets run on :class:`ara_inchworm.scenarios.CountingClock`, so the table is a function of the URDF,
+the planner configuration and the seed, not of the machine's load. Each (c, t) line is scanned
+outwards from a reachable cell until ``give_up`` unreachable cells in a row (the reachable cells of a
+line form one interval: near the standing foot the feet collide, far out the chain's reach ends);
+unreachable cells next to reachable ones are retried with a larger budget.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import random
+import sys
+import time
+import zlib
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .configurations import P_CONV
+from .planner import JumpPlanner, PlannerConfig, _max_reach, offset_along_normal
+from .reach import FRONT, LEVEL, REAR, WALL, Family, ReachTable, family_frame, wrap_half_turn
+from .robot_model import SOLE_FLIP, ArmModel, base_swapped_model, default_model, make_transform
+from .scenarios import CountingClock
+from .scene import plates_scene
+
+#: The shipped grid: (standing, family) -> (c axis, s axis, t axis) [m], each (start, stop, step) or a list
+#: of values (ascending). Denser near the paper's 7 cm step; the s ends are refined per line anyway.
+DEFAULT_GRID = {
+    (REAR, LEVEL): (
+        [-0.16, -0.12, -0.09, -0.07, -0.05, -0.03, 0.0, 0.03, 0.06],
+        (0.16, 0.56, 0.02),
+        (-0.04, 0.04, 0.02),
+    ),
+    (REAR, WALL): ((-0.64, -0.40, 0.06), (-0.02, 0.50, 0.04), (-0.04, 0.04, 0.04)),  # c = -wall distance
+    (FRONT, LEVEL): ([-0.03, 0.0, 0.03], (0.16, 0.56, 0.02), (-0.04, 0.04, 0.02)),
+}
+
+
+def axis(*spec) -> np.ndarray:
+    """An axis from (start, stop, step) or from a list of values."""
+    if len(spec) == 1:
+        return np.round(np.asarray(spec[0], float), 6)
+    start, stop, step = spec
+    return np.round(np.arange(start, stop + step / 2, step), 6)
+
+
+@dataclass
+class CellChecker:
+    """The planner's goal test for one flat foot, with a deterministic budget."""
+
+    model: ArmModel
+    config: PlannerConfig
+    budget: float = 0.06  # [s] of the counting clock (about one IK restart per 0.5 ms)
+    seed: int = 0
+
+    def __post_init__(self):
+        from .ik import IKSolver
+
+        self.ik = IKSolver(self.model, clock=CountingClock())
+        self.planner = JumpPlanner(self.model, self.config, ik=self.ik)
+        self.j1 = self.model.link_frames(np.zeros(self.model.dof))[1][:3, 3]
+        self.reach = _max_reach(self.model)
+
+    def target(self, family: str, c: float, s: float, t: float, yaw: float = 0.0) -> np.ndarray:
+        """The chain tip's pose for a foot at (c, s, t), x axis at ``yaw`` from e_s towards e_t."""
+        n, es, et = family_frame(family)
+        p = c * n + s * es + t * et
+        x = math.cos(yaw) * es + math.sin(yaw) * et
+        return make_transform(np.column_stack([x, np.cross(n, x), n]), p) @ SOLE_FLIP
+
+    def check(
+        self,
+        family: str,
+        c: float,
+        s: float,
+        t: float,
+        budget: float | None = None,
+        seed_q=None,
+        yaw_guess: float = 0.0,
+    ):
+        """(reachable, yaw [rad] of the foot found, or NaN). As the planner: the yaw ``yaw_guess``
+        exactly first, then any yaw; the IK starts at ``seed_q`` (default
+        ``P_CONV``), then random restarts. The solution is kept in ``self.last_q``."""
+        tip = self.target(family, c, s, t, yaw_guess)
+        if np.linalg.norm(tip[:3, 3] - self.j1) > self.reach + 1e-3:
+            return False, float("nan")
+        scene = plates_scene(tip)
+        plan_c, contact_c, _ = self.planner.checkers(scene)
+        pre = offset_along_normal(tip, self.config.precontact_offset)
+        found = []
+
+        def accept(q):
+            if plan_c.first_collision(q) is not None:
+                return False
+            if self.planner.approach_from(q, tip, contact_c) is None:
+                return False
+            found.append(np.asarray(q, float))
+            return True
+
+        rng = random.Random(zlib.crc32(f"{family} {c:.4f} {s:.4f} {t:.4f} {self.seed}".encode()))
+        seed = np.array(P_CONV) if seed_q is None else np.asarray(seed_q, float)
+        budget = budget or self.budget
+        # the guessed yaw exactly, as the planner's first goal search (exact-yaw IK finds the several
+        # branches near the far end that a free-yaw solve misses), then any yaw, from the continuation
+        # seed and from P_CONV
+        for tol, q0 in ((0.0, seed), (math.pi / 2, seed), (math.pi / 2, np.array(P_CONV))):
+            if found or (q0 is not seed and seed_q is None):
+                break
+            self.ik.solve_many(
+                pre, 1, seed=q0, yaw_tolerance=tol, timeout=budget / 2, rng=rng, accept=accept, patience=12
+            )
+        if not found:
+            return False, float("nan")
+        self.last_q = found[0]
+        x = self.model.fk(found[0])[:3, 0]  # the tip's x = the foot's x axis
+        _, es, et = family_frame(family)
+        return True, float(wrap_half_turn(math.atan2(float(x @ et), float(x @ es))))
+
+
+def generate_family(
+    checker: CellChecker,
+    family: str,
+    c_ax,
+    s_ax,
+    t_ax,
+    give_up: int = 2,
+    probes: int = 8,
+    refine: float = 0.005,
+    log=None,
+) -> Family:
+    """One family's grid (see the module docstring).
+
+    Each (c, t) line is probed for a reachable cell near the previous line's (every second cell outwards,
+    ``probes`` at most), then scanned both ways from it until ``give_up`` unreachable cells in a row: the
+    reachable cells of a line form one interval but for gaps shorter than ``give_up`` cells."""
+    reach = np.zeros((len(c_ax), len(s_ax), len(t_ax)), bool)
+    yaw = np.full(reach.shape, np.nan)
+    checked = np.zeros(reach.shape, bool)
+    guess = len(s_ax) // 2
+
+    sol = {}  # a cell's IK solution: the seed of its neighbours' (continuation reaches the run's ends)
+
+    def guess_yaw(i, j, k):
+        """The yaw of the nearest reachable cell already found (this line or the previous lateral one)."""
+        for key in ((i, j, k - 1), (i - 1, j, k), (i, j, k + 1)):
+            if key in sol:
+                return float(yaw[key])
+        return 0.0
+
+    def look(i, j, k, budget=None, seed_q=None, yaw_guess=0.0):
+        if not checked[i, j, k]:
+            checked[i, j, k] = True
+            reach[i, j, k], yaw[i, j, k] = checker.check(
+                family, float(c_ax[i]), float(s_ax[j]), float(t_ax[k]), budget, seed_q, yaw_guess
+            )
+            if reach[i, j, k]:
+                sol[(i, j, k)] = checker.last_q
+        return reach[i, j, k]
+
+    for i in range(len(c_ax)):
+        for k in range(len(t_ax)):
+            order = sorted(range(len(s_ax)), key=lambda j: (abs(j - guess), j))
+            seeds = [j for j in order if (j - guess) % 2 == 0][:probes]
+            j0 = next((j for j in seeds if look(i, j, k, yaw_guess=guess_yaw(i, j, k))), None)
+            if j0 is None:
+                continue
+            for step in (1, -1):
+                misses, j = 0, j0 + step
+                q, y = sol[(i, j0, k)], yaw[i, j0, k]
+                while 0 <= j < len(s_ax) and misses < give_up:
+                    if look(i, j, k, seed_q=q, yaw_guess=y):
+                        misses, q, y = 0, sol[(i, j, k)], yaw[i, j, k]
+                    else:
+                        misses += 1
+                    j += step
+            js = np.flatnonzero(reach[i, :, k])
+            guess = int(round(0.5 * (js[0] + js[-1])))
+        if log:
+            js = np.flatnonzero(reach[i].any(axis=1))
+            span = f", s {s_ax[js[0]]:.2f}..{s_ax[js[-1]]:.2f} m" if js.size else ""
+            log(f"  {family} c={c_ax[i]:+.2f}: {int(reach[i].sum())} of {reach[i].size} cells reachable{span}")
+    # second look, twice the budget, at unreachable cells beside reachable ones (a short budget's miss)
+    for i, j, k in np.argwhere(~reach):
+        nb = [
+            (i, jj, kk)
+            for jj in range(max(j - 1, 0), j + 2)
+            for kk in range(max(k - 1, 0), k + 2)
+            if (i, jj, kk) in sol
+        ]
+        if nb:
+            checked[i, j, k] = False
+            look(i, j, k, budget=2 * checker.budget, seed_q=sol[nb[0]], yaw_guess=float(yaw[nb[0]]))
+    # the ends of each line's reachable run, refined by bisection between its last (first) reachable cell
+    # and the next one out to ``refine`` [m]
+    s_near = np.full((len(c_ax), len(t_ax)), np.nan)
+    s_far = np.full((len(c_ax), len(t_ax)), np.nan)
+    for i in range(len(c_ax)):
+        for k in range(len(t_ax)):
+            js = np.flatnonzero(reach[i, :, k])
+            if js.size == 0:
+                continue
+            for out, j, step in ((s_far, js[-1], 1), (s_near, js[0], -1)):
+                ok_s = float(s_ax[j])
+                q, y = sol.get((i, j, k)), float(yaw[i, j, k])
+                if 0 <= j + step < len(s_ax):
+                    bad_s = float(s_ax[j + step])
+                    while abs(bad_s - ok_s) > refine + 1e-9:
+                        mid = 0.5 * (ok_s + bad_s)
+                        ok, y_mid = checker.check(
+                            family, float(c_ax[i]), mid, float(t_ax[k]), 2 * checker.budget, seed_q=q, yaw_guess=y
+                        )
+                        if ok:
+                            ok_s, q, y = mid, checker.last_q, y_mid
+                        else:
+                            bad_s = mid
+                out[i, k] = ok_s
+    return Family(np.asarray(c_ax, float), np.asarray(s_ax, float), np.asarray(t_ax, float), reach, yaw, s_near, s_far)
+
+
+def _family_job(args):
+    model, standing, family, config, budget, axes, verbose = args
+    t0 = time.process_time()
+    checker = CellChecker(base_swapped_model(model) if standing == FRONT else model, config, budget)
+    log = (lambda m: print(m, file=sys.stderr, flush=True)) if verbose else None
+    f = generate_family(checker, family, *(axis(*a) if isinstance(a, tuple) else axis(a) for a in axes), log=log)
+    return (standing, family), f, time.process_time() - t0
+
+
+def generate(
+    model: ArmModel | None = None,
+    config: PlannerConfig | None = None,
+    grid=None,
+    budget: float = 0.06,
+    log=None,
+    jobs: int = 1,
+) -> ReachTable:
+    """The whole table (both standing feet: the front one plans in the base-swapped model); ``jobs``
+    families at a time in separate processes."""
+    model = model or default_model()
+    config = config or PlannerConfig()
+    grid = grid or DEFAULT_GRID
+    work = [(model, st, fam, config, budget, axes, log is not None) for (st, fam), axes in grid.items()]
+    fams = {}
+    cpu = 0.0
+    if jobs > 1 and len(work) > 1:
+        from concurrent.futures import ProcessPoolExecutor
+
+        with ProcessPoolExecutor(max_workers=min(jobs, len(work))) as ex:
+            results = list(ex.map(_family_job, work))
+    else:
+        results = [_family_job(w) for w in work]
+    for key, f, c in results:
+        fams[key] = f
+        cpu += c
+    meta = {
+        "precontact_offset": config.precontact_offset,
+        "padding": config.padding,
+        "approach_step": config.approach_step,
+        "budget": budget,
+        "start": "P_CONV",
+        "cpu_s": round(cpu, 1),
+        "grid": {f"{a}.{b}": [list(x) for x in v] for (a, b), v in grid.items()},
+    }
+    return ReachTable(fams, meta)
+
+
+def main(argv=None) -> int:
+    """``ara-reach-table``: regenerate the reach table from the URDF."""
+    ap = argparse.ArgumentParser(prog="ara-reach-table", description=__doc__.split("\n")[0])
+    ap.add_argument("--out", default=None, help="output .npz (default: the package's data/reach_table.npz)")
+    ap.add_argument("--urdf", default=None, help="URDF (default: the package's urdf/ara.urdf)")
+    ap.add_argument("--budget", type=float, default=0.06, help="IK budget per cell [s of the counting clock]")
+    ap.add_argument("--quick", action="store_true", help="a coarse grid (tests, a first look)")
+    ap.add_argument("--jobs", type=int, default=1, help="families generated at a time (processes)")
+    ap.add_argument(
+        "--family",
+        action="append",
+        default=None,
+        metavar="STANDING.FAMILY",
+        help="generate only this family (rear.level, rear.wall, front.level); repeatable",
+    )
+    ap.add_argument(
+        "--update",
+        action="store_true",
+        help="keep the other families of the existing --out table, replace the generated ones",
+    )
+    ap.add_argument("--precontact-offset", type=float, default=None, help="[m] the planner's pre-contact offset")
+    args = ap.parse_args(argv)
+    from .robot_model import ArmModel, UrdfError
+
+    try:
+        model = ArmModel.from_urdf(args.urdf) if args.urdf else default_model()
+    except UrdfError as exc:
+        print(f"ara-reach-table: {exc}", file=sys.stderr)
+        return 2
+    if not (args.budget > 0 and math.isfinite(args.budget)):
+        print(f"ara-reach-table: --budget must be > 0, got {args.budget}", file=sys.stderr)
+        return 2
+    config = PlannerConfig()
+    if args.precontact_offset is not None:
+        if not (0.005 <= args.precontact_offset <= 0.2):
+            print("ara-reach-table: --precontact-offset must be in [0.005, 0.2] m", file=sys.stderr)
+            return 2
+        config.precontact_offset = args.precontact_offset
+    grid = None
+    if args.quick:
+        grid = {(REAR, LEVEL): ((-0.08, 0.0, 0.04), (0.30, 0.50, 0.04), (0.0, 0.0, 0.02))}
+    if args.family:
+        keys = {f"{a}.{b}": (a, b) for a, b in DEFAULT_GRID}
+        bad = [f for f in args.family if f not in keys]
+        if bad:
+            print(f"ara-reach-table: unknown --family {bad} (one of {sorted(keys)})", file=sys.stderr)
+            return 2
+        grid = {keys[f]: DEFAULT_GRID[keys[f]] for f in args.family}
+    from .paths import PACKAGE_ROOT
+
+    out = Path(args.out) if args.out else PACKAGE_ROOT / "data" / "reach_table.npz"
+    t0 = time.perf_counter()
+    if args.jobs < 1:
+        print(f"ara-reach-table: --jobs must be >= 1, got {args.jobs}", file=sys.stderr)
+        return 2
+    table = generate(
+        model, config, grid, args.budget, log=lambda m: print(m, file=sys.stderr, flush=True), jobs=args.jobs
+    )
+    if args.update and out.exists():
+        from .reach import ReachError
+
+        try:
+            old = ReachTable.load(out)
+        except ReachError as exc:
+            print(f"ara-reach-table: --update: {exc}", file=sys.stderr)
+            return 2
+        meta = {**old.meta, "cpu_s": round(old.meta.get("cpu_s", 0.0) + table.meta["cpu_s"], 1)}
+        meta["grid"] = {**old.meta.get("grid", {}), **table.meta["grid"]}
+        table = ReachTable({**old.families, **table.families}, meta)
+    try:
+        out.parent.mkdir(parents=True, exist_ok=True)
+        table.save(out)
+    except OSError as exc:
+        print(f"ara-reach-table: cannot write {out}: {exc}", file=sys.stderr)
+        return 2
+    n = sum(int(f.reach.sum()) for f in table.families.values())
+    cells = sum(f.reach.size for f in table.families.values())
+    print(
+        f"wrote {out}: {n} of {cells} cells reachable, {time.perf_counter() - t0:.1f} s wall, "
+        f"{table.meta['cpu_s']} s CPU"
+    )
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

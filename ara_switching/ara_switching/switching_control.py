@@ -803,6 +803,11 @@ class SwitchingMachine:
             if s > self._approach_distance + self.config.approach_overrun_m:
                 return self._to_hold(out, "approach_overrun",
                                      f"drove {s:.3f} m of a {self._approach_distance:.3f} m approach", now)
+            if s >= self._approach_distance:
+                # stop on the odometry, not on the tracker's arrival (measured: ~3 cm past the end
+                # of a 0.165 m approach at 0.02 m/s before the goal finished)
+                return self._enter_assess(out, "approach_done", f"approach done ({s:.3f} m of "
+                                          f"{self._approach_distance:.3f} m, by odometry): assessing afresh", now)
         return out
 
     def _on_tick(self, ev: Tick, now: float) -> Outcome:

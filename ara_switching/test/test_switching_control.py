@@ -662,14 +662,18 @@ def test_approach_drives_stops_assesses_afresh_then_jumps_to_the_fresh_foothold(
     assert cmd.distance == pytest.approx(0.2)
     assert "approaching 0.200 m" in m.history[-1].reason
     fresh(m, now, 0.0, 0.0)
-    for i in range(1, 21):  # drives 0.2 m, 1 cm per 0.1 s: never a stall
+    for i in range(1, 20):  # drives 0.19 m, 1 cm per 0.1 s: never a stall
         now += 0.1
         fresh(m, now, 0.01 * i, 0.0)
         assert m.state == State.APPROACH
-    out = m.handle(PathFinished(now, cmd.token, True))
+    # the odometry reaches the distance: stopped there (the goal cancelled), not on the tracker's word
+    now += 0.1
+    out = fresh(m, now, 0.2, 0.0)
     assert m.state == State.ASSESS and m.history[-1].event == "approach_done"
-    assert "0.200 m of 0.200 m" in m.history[-1].reason
-    assert not any(isinstance(c, (SendJump, SendPath, SendApproach)) for c in out.commands)
+    assert "0.200 m of 0.200 m, by odometry" in m.history[-1].reason
+    assert [type(c) for c in out.commands] == [CancelPath] and out.commands[0].token == cmd.token
+    # the goal's own result after the stop changes nothing
+    assert m.handle(PathFinished(now, cmd.token, True)).transition is None
     # a cloud captured while still approaching does not vote
     m.handle(far(now + 0.05, now - 0.05, d=0.0))
     assert m.state == State.ASSESS
@@ -679,6 +683,14 @@ def test_approach_drives_stops_assesses_afresh_then_jumps_to_the_fresh_foothold(
     assert m.state == State.INCHWORM
     jump = [c for c in out.commands if isinstance(c, SendJump)]
     assert jump[0].foot_pose == new_pose and jump[0].moving_foot == Foot.FRONT
+
+
+def test_an_approach_whose_goal_finishes_first_is_assessed_too():
+    m, cmd, now = approaching(d=0.2)
+    fresh(m, now, 0.0, 0.0)
+    fresh(m, now + 0.1, 0.195, 0.0)
+    m.handle(PathFinished(now + 0.2, cmd.token, True))
+    assert m.state == State.ASSESS and "0.195 m of 0.200 m" in m.history[-1].reason
 
 
 def test_an_approach_past_the_measured_edge_is_refused_with_the_reason():

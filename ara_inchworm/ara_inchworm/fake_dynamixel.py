@@ -90,10 +90,13 @@ class FakeServo:
             vmax = vmax_units * m.velocity_unit * m.position_ticks_per_rad  # [tick/s]
             err = self.get("goal_position") - self.position
             d = max(-vmax * dt, min(vmax * dt, err))
-            self.velocity = d / dt if dt > 0 else 0.0
             self.position += d
+            inst = d / dt if dt > 0 else 0.0
         else:
-            self.velocity = 0.0
+            inst = 0.0
+        # the reported velocity is smoothed over ~30 ms of servo time, like a servo's own estimate: the
+        # bus steps at every packet, often between a goal's arrival and the next
+        self.velocity += (inst - self.velocity) * min(1.0, dt / 0.03)
         self._publish()
 
     def _publish(self) -> None:

@@ -290,8 +290,11 @@ def bus(tmp_path):
 
 
 def driver(launch_node, bus, sequence="two_step", **params):
+    # goal_tolerance 0.002 rad: "done" once the servos are at the end (they lag the streamed goals by up
+    # to a cycle); with 0.01 rad the next phase planned from joints up to 4 mm off at the foot, and the
+    # swing's lying foot then dug past the 2 mm contact slack ("start configuration in collision")
     p = {"backend": "dynamixel", "port": bus.link, "sim_speed": SPEED, "comm_timeout_s": 0.3,
-         "reconnect_interval_s": 0.2}
+         "reconnect_interval_s": 0.2, "goal_tolerance": 0.002}
     p.update(params)
     launch_node("arm_driver", params_file=DRIVER_CFG, params=p)
     launch_node("inchworm_planner", params_file=PLANNER_CFG, params={"sequence": sequence})

@@ -7,7 +7,7 @@ arm_driver:
     rate_hz: 50.0                # [Hz] control + joint_states rate (dynamixel: one sync write + one sync read each)
     sim_speed: 1.0               # trajectory time per wall-clock second (tests; on the robot 1)
     # --- trajectory acceptance
-    goal_tolerance: 0.01         # [rad] done when every joint is this close to the last point
+    goal_tolerance: 0.01         # [rad] done when every joint is this close to the last point (servo bus: 0.002)
     start_tolerance: 0.05        # [rad] reject a trajectory starting farther from the arm
     # --- dynamixel bus (backend: dynamixel)
     port: /dev/ttyUSB0           # serial device of the servo bus (U2D2)

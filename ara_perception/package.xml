@@ -9,6 +9,7 @@
 
   <exec_depend>rclpy</exec_depend>
   <exec_depend>ara_msgs</exec_depend>
+  <exec_depend>ara_inchworm</exec_depend>  <!-- the arm's reach table (ara_inchworm.reach, NumPy only) -->
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>visualization_msgs</exec_depend>

@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from . import area, boundary, foothold, plane
+from . import area, boundary, foothold, plane, reach_choice
 from .geometry import RigidTransform, frame_from_axes, matrix_to_quat
 from .height import HeightResult, height_check
 from .params import AssessorParams
@@ -61,6 +61,8 @@ class Assessment:
     foot_orientation: np.ndarray | None = None   # [qx, qy, qz, qw]
     foot_clearance: float = float('nan')
     foot_corners: np.ndarray | None = None       # (4, 3)
+    approach_distance: float = float('nan')     # [m] drive along +x before the arm reaches the foot (reach_choice)
+    standing_edge_distance: float = float('nan')  # [m] along +x to the measured standing surface's end
     plane: PlaneReport | None = None
     other_planes: list[PlaneReport] = field(default_factory=list)
     input_points: int = 0
@@ -99,9 +101,17 @@ class Assessment:
             'foot_pose': pose,
             'plane': None if self.plane is None else self.plane.as_dict(),
             'height_difference': self.height_difference,
+            'foot_clearance': _num(self.foot_clearance),
+            'approach_distance': _num(self.approach_distance),
+            'standing_edge_distance': _num(self.standing_edge_distance),
             'reason': self.reason,
             'timing_ms': {k: round(float(v), 3) for k, v in self.timing_ms.items()},
         }
+
+
+def _num(v: float) -> float | None:
+    """A float for JSON: NaN (unknown / none) is null."""
+    return float(v) if np.isfinite(v) else None
 
 
 @dataclass
@@ -113,6 +123,7 @@ class _Eval:
     rects: list[np.ndarray] = field(default_factory=list)
     boundary: np.ndarray | None = None
     area_reason: str = ''
+    raster: Any = None   # the footprint search's occupancy raster (reach_choice)
 
 
 class _Timer:
@@ -237,6 +248,7 @@ def assess(points: np.ndarray, params: AssessorParams | None = None,
     else:
         out.mode = HOLD
         out.reason = f'no foothold on {len(evals)} plane(s): {target.area_reason}'
+    reach_choice.apply(out, target, evals, cam, p, tm)
     out.inlier_points = cam.points(target.plane.points)
     if target.boundary is not None:
         out.boundary_points = cam.points(target.boundary)
@@ -293,7 +305,7 @@ def _area(ev: _Eval, box: np.ndarray, p: AssessorParams, tm: _Timer,
         foreign_uv = pl.to_plane_coords(
             np.take(box, far[::max(1, far.size // _FOREIGN_POINTS)], axis=0))
     try:
-        fh, _ = foothold.find_foothold(uv, p.foot_length, p.foot_width, p.foothold_cell_size,
+        fh, ev.raster = foothold.find_foothold(uv, p.foot_length, p.foot_width, p.foothold_cell_size,
                                        p.foothold_yaw_step_deg, p.foothold_min_clearance,
                                        p.foothold_fill_cells, max_gap=p.foothold_max_gap,
                                        foreign_uv=foreign_uv)

@@ -57,6 +57,11 @@ def _print(a: Assessment, as_json: bool) -> None:
         print('foot pose: position [{}] orientation [{}] clearance {:.3f} m'.format(
             ', '.join(f'{v:.3f}' for v in fp['position']),
             ', '.join(f'{v:.3f}' for v in fp['orientation']), a.foot_clearance))
+
+    def m(v):
+        return 'none' if v is None else f'{v:.3f} m'
+
+    print(f"approach distance: {m(j['approach_distance'])}  standing edge: {m(j['standing_edge_distance'])}")
     print('timing [ms]: ' + ', '.join(f'{k} {v:.1f}' for k, v in j['timing_ms'].items()))
 
 

@@ -18,6 +18,7 @@ import yaml
 
 NODE_NAME = 'surface_assessor'
 AREA_METHODS = ('footprint', 'paper')
+REACH_METHODS = ('table', 'none')
 
 
 class ParameterError(ValueError):
@@ -62,6 +63,16 @@ class AssessorParams:
     height_base_height: float = 0.0
     height_tolerance: float = 0.02
     height_max_tilt_deg: float = 10.0
+    reach_method: str = 'table'
+    reach_table: str = ''
+    reach_margin: float = 0.005
+    reach_yaw_tolerance: float = 0.05
+    reach_foot_separation: float = 0.22
+    reach_wheel_contact_x: float = 0.17
+    reach_wheel_contact_y: float = 0.10
+    reach_edge_margin: float = 0.01
+    reach_approach_step: float = 0.005
+    reach_candidate_step: float = 0.005
 
     # -- conversion -------------------------------------------------------------------------
     def to_dict(self) -> dict[str, Any]:
@@ -91,6 +102,8 @@ class AssessorParams:
             raise ParameterError(
                 f'passthrough.min {self.passthrough_min} must be below passthrough.max '
                 f'{self.passthrough_max} on every axis')
+        if self.reach_method not in REACH_METHODS:
+            raise ParameterError(f'reach.method={self.reach_method!r} not one of {REACH_METHODS}')
         if self.area_method not in AREA_METHODS:
             raise ParameterError(f'area.method={self.area_method!r} not one of {AREA_METHODS}')
         for name in ('ransac.iterations', 'ransac.seed', 'ransac.sample_points',
@@ -145,6 +158,16 @@ PARAM_NAMES: dict[str, str] = {
     'height.base_height': 'height_base_height',
     'height.tolerance': 'height_tolerance',
     'height.max_tilt_deg': 'height_max_tilt_deg',
+    'reach.method': 'reach_method',
+    'reach.table': 'reach_table',
+    'reach.margin': 'reach_margin',
+    'reach.yaw_tolerance': 'reach_yaw_tolerance',
+    'reach.foot_separation': 'reach_foot_separation',
+    'reach.wheel_contact_x': 'reach_wheel_contact_x',
+    'reach.wheel_contact_y': 'reach_wheel_contact_y',
+    'reach.edge_margin': 'reach_edge_margin',
+    'reach.approach_step': 'reach_approach_step',
+    'reach.candidate_step': 'reach_candidate_step',
 }
 
 # numeric ranges [lo, hi] (units as in the YAML comments)
@@ -171,6 +194,14 @@ RANGES: dict[str, tuple[float, float]] = {
     'height.base_height': (-10.0, 10.0),
     'height.tolerance': (1e-4, 1.0),
     'height.max_tilt_deg': (0.0, 90.0),
+    'reach.margin': (0.0, 0.1),
+    'reach.yaw_tolerance': (0.0, 0.5),
+    'reach.foot_separation': (0.1, 1.0),
+    'reach.wheel_contact_x': (0.0, 1.0),
+    'reach.wheel_contact_y': (0.0, 1.0),
+    'reach.edge_margin': (0.0, 0.5),
+    'reach.approach_step': (1e-3, 0.05),
+    'reach.candidate_step': (1e-3, 0.05),
 }
 
 DESCRIPTIONS: dict[str, str] = {
@@ -204,6 +235,16 @@ DESCRIPTIONS: dict[str, str] = {
     'height.base_height': '[m] standing surface height in base_link',
     'height.tolerance': '[m] allowed plane height difference for S_hc',
     'height.max_tilt_deg': '[deg] allowed plane normal tilt from base z for S_hc',
+    'reach.method': 'table (footholds the arm reaches, ara_inchworm reach table) or none (most clearance)',
+    'reach.table': 'reach table .npz (empty: the one installed with ara_inchworm)',
+    'reach.margin': '[m] kept from the border of the arm\'s reachable region',
+    'reach.yaw_tolerance': '[rad] free yaw of the jump planner (its yaw_tolerance)',
+    'reach.foot_separation': '[m] distance between the feet in the mobile configuration',
+    'reach.wheel_contact_x': '[m] front wheel contacts ahead of base_link',
+    'reach.wheel_contact_y': '[m] wheel contacts either side of base_link',
+    'reach.edge_margin': '[m] an approach stops the front wheels this short of the standing edge',
+    'reach.approach_step': '[m] resolution of the approach distance',
+    'reach.candidate_step': '[m] spacing of the foot centres tried for reach',
 }
 
 _ATTR_TO_NAME = {a: n for n, a in PARAM_NAMES.items()}

@@ -93,6 +93,8 @@ def assessment_to_msg(a: Assessment, stamp, frame_id: str = BASE_FRAME) -> Surfa
         (m.foot_pose.orientation.x, m.foot_pose.orientation.y, m.foot_pose.orientation.z,
          m.foot_pose.orientation.w) = (float(v) for v in q)
     m.foot_clearance = float(a.foot_clearance)
+    m.approach_distance = float(a.approach_distance)
+    m.standing_edge_distance = float(a.standing_edge_distance)
     nan = float('nan')
     m.height_difference = nan
     m.tilt_deg = nan

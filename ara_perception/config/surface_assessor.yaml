@@ -42,3 +42,15 @@ surface_assessor:
       base_height: 0.0              # [m] standing surface z in base_link
       tolerance: 0.02               # [m] |z - base_height| allowed (paper: 7 cm step must fail)
       max_tilt_deg: 10.0            # [deg] plane normal vs base z (a wall is not drivable)
+    # --- stage 5: reach (the arm's reach table of ara_inchworm; inch-worm mode only)
+    reach:
+      method: table                 # table: a foothold the arm reaches (now or after an approach) | none: most clearance
+      table: ''                     # reach table .npz ('' = the one installed with ara_inchworm)
+      margin: 0.005                 # [m] kept from the border of the reachable region
+      yaw_tolerance: 0.05           # [rad] the jump planner's free yaw (inchworm_planner yaw_tolerance)
+      foot_separation: 0.22         # [m] feet distance in the mobile configuration (inchworm_planner)
+      wheel_contact_x: 0.17         # [m] front wheel contacts ahead of base_link
+      wheel_contact_y: 0.10         # [m] wheel contacts either side of base_link (the edge is measured there)
+      edge_margin: 0.01             # [m] an approach stops the front wheels this short of the standing edge
+      approach_step: 0.005          # [m] resolution of approach_distance
+      candidate_step: 0.005         # [m] spacing of the foot centres tried

@@ -53,17 +53,24 @@ def test_flat_standing_surface_is_mobile():
 
 def test_paper_seven_cm_step_down_is_inchworm():
     # the standing surface ends at x = 0.2; a wide surface 7 cm lower continues beyond
-    a = assess(frame(base_surface(Shape([(-0.5, -2, 0.2, 2)])),
-                     base_surface(Shape([(0.2, -2, 3, 2)]), -0.07)))
+    pts = frame(base_surface(Shape([(-0.5, -2, 0.2, 2)])), base_surface(Shape([(0.2, -2, 3, 2)]), -0.07))
+    a = assess(pts, P.replace(reach_method='none'))
     assert a.mode == 'inchworm' and not a.height_available and a.area_available
     assert a.plane.height_difference == pytest.approx(-0.07, abs=0.005)
     _check_foot_on(a, -0.07)
     assert a.foot_corners[:, 0].min() > 0.2  # wholly past the edge, on the lower plate
+    # the arm's reach: this view shows the lower plate only from ~0.3 m ahead (the lab's depth band),
+    # where a foot is beyond the arm's reach at 7 cm lower, and not the standing surface's edge (0.2 m)
+    # to approach it: hold, with the reach model's reason
+    r = assess(pts)
+    assert r.mode == 'hold' and r.area_available and 'beyond reach' in r.reason
+    assert math.isnan(r.approach_distance) and math.isnan(r.standing_edge_distance)
 
 
 def test_step_up_is_inchworm():
+    # reach none: the geometry (test_reach_choice.py covers the reach)
     a = assess(frame(base_surface(Shape([(-0.5, -2, 0.15, 2)])),
-                     base_surface(Shape([(0.15, -2, 3, 2)]), 0.05)))
+                     base_surface(Shape([(0.15, -2, 3, 2)]), 0.05)), P.replace(reach_method='none'))
     assert a.mode == 'inchworm' and a.plane.height_difference == pytest.approx(0.05, abs=0.005)
 
 
@@ -90,7 +97,7 @@ def test_tilted_plate(tilt, drivable):
     u = np.array([math.cos(t), 0, math.sin(t)])     # rising ahead
     s = Surface(Shape([(-0.5, -2, 3, 2)]), np.array([0.39, 0, 0.0]) - 0.39 * u, u,
                 np.array([0, 1.0, 0]))
-    a = assess(frame(s))
+    a = assess(frame(s), P.replace(reach_method='none'))  # the geometry, not the reach
     assert a.plane.tilt_deg == pytest.approx(tilt, abs=1.0)
     assert a.height_available == drivable
     assert a.mode == ('mobile' if drivable else 'inchworm')
@@ -102,7 +109,7 @@ def test_wall_at_base_height_is_not_drivable():
     wall = Surface(Shape([(-0.3, -0.3, 0.3, 0.3)]), np.array([0.45, 0, 0.0]),
                    np.array([0, 1.0, 0]), np.array([0, 0, 1.0]))   # normal -x: faces the robot
     pts = to_camera(sample_surface(wall, 0.003, np.random.default_rng(1)))
-    p = from_dict({'passthrough.min': [-2, -2, 0.05], 'passthrough.max': [2, 2, 2]})
+    p = from_dict({'passthrough.min': [-2, -2, 0.05], 'passthrough.max': [2, 2, 2], 'reach.method': 'none'})
     a = assess(pts, p)
     assert abs(a.plane.height_difference) < p.height_tolerance
     assert a.plane.tilt_deg == pytest.approx(90, abs=2)

@@ -17,7 +17,8 @@ from ara_perception.params import AssessorParams
 from ara_perception.synthetic import Shape, base_surface, render_depth
 
 KEYS = {'plane_available', 'area_available', 'height_available', 'switch_value', 'mode',
-        'foot_pose', 'plane', 'height_difference', 'reason', 'timing_ms'}
+        'foot_pose', 'plane', 'height_difference', 'reason', 'timing_ms', 'foot_clearance',
+        'approach_distance', 'standing_edge_distance'}
 CONFIG = Path(__file__).resolve().parents[1] / 'config' / 'surface_assessor.yaml'
 EXE = Path(sys.executable).parent / 'ara-assess'
 
@@ -41,9 +42,12 @@ def run(capsys, *args) -> tuple[int, dict]:
 
 
 def test_json_contract(capsys, step_cloud):
-    rc, j = run(capsys, step_cloud, '--params', CONFIG, '--json')
+    # reach none: the foothold of most clearance (this view's footholds are beyond the arm's reach,
+    # test_reach_choice.py covers that)
+    rc, j = run(capsys, step_cloud, '--params', CONFIG, '--set', 'reach.method=none', '--json')
     assert rc == 0 and set(j) == KEYS
     assert j['mode'] == 'inchworm' and j['switch_value'] is False
+    assert j['approach_distance'] == 0.0 and j['standing_edge_distance'] is None
     assert j['plane_available'] and j['area_available'] and not j['height_available']
     assert j['height_difference'] == pytest.approx(-0.07, abs=0.005)
     pose = j['foot_pose']
@@ -101,10 +105,13 @@ def test_console_script(step_cloud):
     out = subprocess.run([str(EXE), str(step_cloud), '--json'], capture_output=True,
                          text=True, timeout=60)
     assert out.returncode == 0, out.stderr
-    assert json.loads(out.stdout)['mode'] == 'inchworm'
+    j = json.loads(out.stdout)
+    # the lab's view sees the lower plate only beyond the arm's reach, and not the standing edge
+    assert j['mode'] == 'hold' and 'beyond reach' in j['reason'] and j['approach_distance'] is None
 
 
 def test_human_readable_output(capsys, step_cloud):
-    assert main([str(step_cloud)]) == 0
+    assert main([str(step_cloud), '--set', 'reach.method=none']) == 0
     out = capsys.readouterr().out
     assert 'mode: inchworm' in out and 'foot pose' in out and 'height difference' in out
+    assert 'approach distance: 0.000 m  standing edge: none' in out

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import numpy as np
@@ -82,12 +83,17 @@ def test_floor_is_mobile_and_step_is_inchworm(ros, node):
     m = rig.send(pointcloud2_msg(FLOOR, 'camera_depth_optical_frame', height=240),
                  lambda m: True)
     assert m.mode == SurfaceAssessment.MOBILE and m.switch_value and m.foot_pose_valid
+    assert m.approach_distance == 0.0 and 0.4 < m.standing_edge_distance < 1.0  # the end of the view
     assert m.header.frame_id == 'base_link' and m.input_points == 320 * 240
     assert abs(m.foot_pose.position.z) < 0.01 and m.plane_normal.z > 0.99
     assert m.processing_time_ms > 0 and m.plane_count >= 1 and m.inlier_count > 100
     s = rig.send(pointcloud2_msg(STEP, 'camera_depth_optical_frame', height=240),
                  lambda m: m.mode != SurfaceAssessment.MOBILE)
-    assert s.mode == SurfaceAssessment.INCHWORM and not s.height_available
+    # the lab's view: a foot fits on the lower plate only beyond the arm's reach, and the standing
+    # surface's edge (0.2 m) is out of view, so no approach: hold with the reach model's reason
+    assert s.mode == SurfaceAssessment.HOLD and s.area_available and not s.height_available
+    assert 'beyond reach' in s.reason and math.isnan(s.approach_distance)
+    assert math.isnan(s.standing_edge_distance)
     assert s.height_difference == pytest.approx(-0.07, abs=0.006)
     assert s.foot_pose.position.z == pytest.approx(-0.07, abs=0.01)
     q = s.foot_pose.orientation

@@ -10,7 +10,6 @@ has them); no ara_sim import here.
 from __future__ import annotations
 
 import math
-import threading
 from pathlib import Path
 
 import numpy as np
@@ -131,32 +130,10 @@ def defect_figure(path: str | Path, world, defects: list[dict], trajectory: np.n
     return path
 
 
-def fetch_defect_map(node, timeout: float = 10.0, topic: str = "defect_map"):
-    """The latest ``ara_msgs/DefectMap`` on the latched ``topic``, received with a spinning rclpy
-    ``node`` (None when none arrives within ``timeout`` s)."""
-    from ara_msgs.msg import DefectMap
-    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
-
-    got: list = []
-    ev = threading.Event()
-
-    def on_map(msg):
-        got.append(msg)
-        ev.set()
-
-    qos = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
-    sub = node.create_subscription(DefectMap, topic, on_map, qos)
-    try:
-        ev.wait(timeout)
-    finally:
-        node.destroy_subscription(sub)
-    return got[-1] if got else None
-
-
-def demo_defect_outputs(out: Path, world, node, trajectory: np.ndarray | None = None) -> tuple[list[str], dict]:
-    """The mission demo's hook: fetch the inspector's map, write ``defects.geojson``/``.csv`` and
-    ``defect_map.png`` into ``out``; returns (files, the report's ``defect_map`` entry)."""
-    msg = fetch_defect_map(node)
+def demo_defect_outputs(out: Path, world, msg, trajectory: np.ndarray | None = None) -> tuple[list[str], dict]:
+    """The mission demo's hook: from the inspector's ``ara_msgs/DefectMap`` ``msg`` (None when none
+    arrived), write ``defects.geojson``/``.csv`` and ``defect_map.png`` into ``out``; returns (files,
+    the report's ``defect_map`` entry)."""
     if msg is None:
         return [], {"available": False, "why": "no defect_map message from the inspector"}
     T = getattr(world, "T_world_start", None)  # the inspector's map frame is odometry's: the start pose

@@ -337,8 +337,30 @@ def figures(out: Path, world, mission: MissionLog, node: DemoNode | None) -> lis
     # The inspector's merged defect map: defect_map.png, defects.geojson/.csv, the report's "defects".
     from ara_inspection.defect_figure import demo_defect_outputs
 
-    files, node.defect_map = demo_defect_outputs(out, world, node.node, traj)
+    files, node.defect_map = demo_defect_outputs(out, world, fetch_defect_map(node.node), traj)
     return made + files
+
+
+def fetch_defect_map(node, timeout: float = 10.0, topic: str = "defect_map"):
+    """The latest ``ara_msgs/DefectMap`` on the latched ``topic``, received with a spinning rclpy
+    ``node`` (None when none arrives within ``timeout`` s)."""
+    from ara_msgs.msg import DefectMap
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+
+    got: list = []
+    ev = threading.Event()
+
+    def on_map(msg):
+        got.append(msg)
+        ev.set()
+
+    qos = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+    sub = node.create_subscription(DefectMap, topic, on_map, qos)
+    try:
+        ev.wait(timeout)
+    finally:
+        node.destroy_subscription(sub)
+    return got[-1] if got else None
 
 
 def assessment_figure(path: Path, cloud) -> list[str]:

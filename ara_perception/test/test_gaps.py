@@ -144,10 +144,7 @@ CAM = RigidTransform(P.camera_to_base_translation, P.camera_to_base_rotation)
 
 def _params(**kw):
     values = {'passthrough.min': [-1, -1, 0.3], 'passthrough.max': [1, 1, 1.2]} | kw
-    try:
-        return from_dict(values | {'reach.method': 'off'})
-    except Exception:  # noqa: BLE001 - no reach parameters in this version
-        return from_dict(values)
+    return from_dict(values | {'reach.method': 'none'})  # the geometry, not the arm's reach
 
 
 def test_striped_step_down_through_the_pipeline_organized_or_shuffled():

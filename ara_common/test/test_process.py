@@ -13,6 +13,8 @@ from ara_common.process import escalation, stop_process, stop_processes
 # A child that says READY once its handlers are set, then ignores the signals it is told to.
 _CHILD = """
 import signal, sys, time
+# a job started in the background by a non-interactive shell inherits SIGINT ignored: undo that
+signal.signal(signal.SIGINT, signal.SIG_DFL)
 for name in sys.argv[1:]:
     signal.signal(getattr(signal, name), signal.SIG_IGN)
 print("READY", flush=True)

@@ -47,6 +47,9 @@ SERVICES = ("start_mission", "pause_mission", "abort_mission", "set_magnet_mode"
 ACTIONS = ("track_path", "inchworm_jump")
 
 
+UNKNOWN_NODE_NAME = "_NODE_NAME_UNKNOWN_"  # rmw's name for an endpoint of an undiscovered node
+
+
 def _full(ns: str, name: str) -> str:
     ns = ns if ns.startswith("/") else "/" + ns
     return f"{ns.rstrip('/')}/{name}"
@@ -84,8 +87,15 @@ class SuiteNames:
 def take_snapshot(node, names: SuiteNames) -> GraphSnapshot:
     """Graph queries on an rclpy node (duck-typed: this module imports no rclpy)."""
     nodes = tuple(_full(ns, n) for n, ns in node.get_node_names_and_namespaces())
+    # An endpoint whose participant's node names are not discovered yet reads as rmw's placeholder
+    # name: it cannot be told from the owner (seen at start-up on the suite's own arduino_bridge), so
+    # it is no evidence; a second suite shows by its node names and their endpoints.
     pubs = {
-        t: tuple(_full(i.node_namespace, i.node_name) for i in node.get_publishers_info_by_topic(t))
+        t: tuple(
+            _full(i.node_namespace, i.node_name)
+            for i in node.get_publishers_info_by_topic(t)
+            if i.node_name != UNKNOWN_NODE_NAME
+        )
         for t in names.topics()
     }
     servers = {s: int(node.count_services(s)) for s in names.services()}

@@ -117,3 +117,38 @@ def test_the_guard_raises_the_ending_with_the_reason():
     with pytest.raises(RunEnded) as exc:
         dead.check(0.0)
     assert exc.value.ending == "node_died" and "ara-bringup" in exc.value.reason
+
+
+class _Info:
+    def __init__(self, ns: str, name: str) -> None:
+        self.node_namespace, self.node_name = ns, name
+
+
+class _GraphNode:
+    """Duck-typed graph queries: the suite, plus endpoints whose node is not discovered yet."""
+
+    def __init__(self, unknown_on: str, foreign_on: str | None = None) -> None:
+        self.unknown_on, self.foreign_on = unknown_on, foreign_on
+
+    def get_node_names_and_namespaces(self):
+        return [(n, "/") for n in SUITE_NODES]
+
+    def get_publishers_info_by_topic(self, topic):
+        owner = PUBLISHERS[topic.lstrip("/")]
+        infos = [_Info("/", owner)]
+        if topic.lstrip("/") == self.unknown_on:
+            infos.append(_Info("/_NODE_NAMESPACE_UNKNOWN_", "_NODE_NAME_UNKNOWN_"))
+        if topic.lstrip("/") == self.foreign_on:
+            infos.append(_Info("/", "foreign_camera"))
+        return infos
+
+    def count_services(self, name):
+        return 1
+
+
+def test_an_endpoint_of_an_undiscovered_node_is_no_cross_talk_but_a_named_stranger_is():
+    from ara_sim.demo_graph import take_snapshot
+
+    assert foreign(take_snapshot(_GraphNode("magnet_state"), NAMES), NAMES) == []
+    found = foreign(take_snapshot(_GraphNode("magnet_state", foreign_on="surface_assessment"), NAMES), NAMES)
+    assert found and "/foreign_camera" in found[0]

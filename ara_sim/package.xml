@@ -20,12 +20,12 @@
   <exec_depend>ara_msgs</exec_depend>
   <exec_depend>ara_magnet</exec_depend>
   <exec_depend>ara_perception</exec_depend>
+  <exec_depend>ara_mobile</exec_depend>  <!-- the wheel plant (diff_drive_sim) -->
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-opencv</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
-  <test_depend>ara_mobile</test_depend>  <!-- test/test_marker_fix_on_sim.py: its marker localizer on sim frames -->
 
   <export>
     <build_type>ament_python</build_type>

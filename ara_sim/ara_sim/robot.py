@@ -3,8 +3,8 @@
 The base (``base_link``: on the standing surface between the feet, x forward, z along the
 surface normal) moves two ways:
 
-- on wheels, :meth:`SimRobot.drive`: the :class:`~ara_sim.diff_drive.DiffDriveBase` plant
-  integrates wheel speeds in the standing surface's plane. A step that would put a wheel off the
+- on wheels, :meth:`SimRobot.drive`: ara_mobile's :class:`~ara_mobile.diff_drive_sim.DiffDriveSim`
+  plant integrates wheel speeds in the standing surface's plane. A step that would put a wheel off the
   steel (over the edge or a hole) is refused and the wheels stall: the sim never lets the robot
   drive off a cliff silently, it reports ``blocked``. Wheels can be locked (arm unfolded, magnets
   touched) with a reason.
@@ -19,7 +19,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ara_sim.diff_drive import BodyMotion, DiffDriveBase, DiffDriveParams
+from ara_mobile.diff_drive_sim import BodyMotion, DiffDriveSim, SimParams
+
 from ara_sim.world import Surface, World
 
 #: Wheel contact points (x, y) [m] in base_link: two wheels under each foot.
@@ -39,13 +40,28 @@ class DriveResult:
     motion: BodyMotion | None = None
 
 
-class SimRobot:
-    """The base pose on a :class:`World`, driven by a :class:`DiffDriveBase`."""
+def sim_drive_params(
+    track_width: float = 0.30,
+    wheel_radius: float = 0.05,
+    max_wheel_speed: float = 0.60,
+    motor_time_constant: float = 0.05,
+) -> SimParams:
+    """The sim's wheel plant: motor lag and saturation, no slip and no sensor noise (the world's
+    steel is ideal; ara_mobile's tests add slip and noise themselves)."""
+    return SimParams.ideal(
+        track_width=track_width,
+        wheel_radius=wheel_radius,
+        max_wheel_speed=max_wheel_speed,
+        motor_time_constant=motor_time_constant,
+    )
 
-    def __init__(self, world: World, drive: DiffDriveParams | None = None,
-                 wheel_contacts=DEFAULT_WHEEL_CONTACTS) -> None:
+
+class SimRobot:
+    """The base pose on a :class:`World`, driven by a :class:`DiffDriveSim`."""
+
+    def __init__(self, world: World, drive: SimParams | None = None, wheel_contacts=DEFAULT_WHEEL_CONTACTS) -> None:
         self.world = world
-        self.base = DiffDriveBase(drive)
+        self.base = DiffDriveSim(drive or sim_drive_params())
         contacts = np.asarray(wheel_contacts, dtype=float).reshape(-1, 2)
         if len(contacts) < 1 or not np.all(np.isfinite(contacts)):
             raise ValueError(f"wheel contacts must be finite (x, y) pairs, got {wheel_contacts!r}")
@@ -58,7 +74,8 @@ class SimRobot:
         if bad.any():
             raise OffSurfaceError(
                 f"world '{world.name}': at the start pose the wheel contacts {contacts[bad].tolist()} are not on "
-                f"the steel of '{self.surface.name}'")
+                f"the steel of '{self.surface.name}'"
+            )
 
     # ------------------------------------------------------------------------------------------
     def _contacts_world(self, T: np.ndarray) -> np.ndarray:
@@ -78,12 +95,13 @@ class SimRobot:
         self.locks.pop(name, None)
 
     def drive(self, v_left: float, v_right: float, dt: float) -> DriveResult:
-        """Integrate commanded rim speeds [m/s] for ``dt`` [s] (see :meth:`DiffDriveBase.step`)."""
+        """Integrate commanded rim speeds [m/s] for ``dt`` [s] (see :meth:`DiffDriveSim.advance`;
+        raises its ``SimError`` for a non-finite command or time step, nothing changed then)."""
         if self.locks:
             self.base.stop()
             return DriveResult(False, "wheels locked: " + "; ".join(f"{k}: {v}" for k, v in self.locks.items()))
-        before = (self.base.v_left, self.base.v_right, self.base.angle_left, self.base.angle_right)
-        motion = self.base.step(v_left, v_right, dt)
+        before = (self.base.wheel_angle.copy(), self.base.pose)
+        motion = self.base.advance(v_left, v_right, dt)
         T_new = self.T_world_base @ motion.as_transform()
         # A wheel may not leave the steel; one already off it (a jump can leave a foot's wheels
         # past the new surface's edge, at the corner) does not block driving the rest onto it.
@@ -91,11 +109,15 @@ class SimRobot:
         off = ~self._contacts_on(self.surface, T_new) & was_on
         if off.any():
             # Stall at the edge: the plant's speeds drop to zero, the pose stays.
-            self.base.v_left, self.base.v_right, self.base.angle_left, self.base.angle_right = before
+            self.base.wheel_angle[:] = before[0]
+            self.base.x, self.base.y, self.base.yaw = before[1]
             self.base.stop()
             where = self._contacts_world(T_new)[off][0]
-            return DriveResult(False, f"edge: wheel at {np.round(where, 3).tolist()} would leave the steel of "
-                                      f"'{self.surface.name}'", motion)
+            return DriveResult(
+                False,
+                f"edge: wheel at {np.round(where, 3).tolist()} would leave the steel of '{self.surface.name}'",
+                motion,
+            )
         self.T_world_base = T_new
         self.odometer += math.hypot(motion.dx, motion.dy)
         return DriveResult(True, "", motion)
@@ -146,8 +168,9 @@ class SimRobot:
         self.base.stop()
         return s
 
-    def pose_after_jump(self, T_base_foot: np.ndarray, foot_offset: float = 0.17,
-                        moving_foot: str = "front") -> np.ndarray:
+    def pose_after_jump(
+        self, T_base_foot: np.ndarray, foot_offset: float = 0.17, moving_foot: str = "front"
+    ) -> np.ndarray:
         """Where base_link ends up when the moving foot's sole is put at ``T_base_foot`` (in the
         current base frame, as InchwormJump's target) and the other foot follows it onto the same
         surface, in line: the new base lies ``foot_offset`` behind a front foot (ahead of a rear one)

@@ -33,12 +33,13 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import CameraInfo, Image, JointState, PointCloud2, PointField
 from std_srvs.srv import SetBool, Trigger
 
+from ara_mobile.diff_drive_sim import SimError as DriveError
+from ara_mobile.diff_drive_sim import SimParams, wheel_speeds
 from ara_perception.cloud_io import cloud_from_msg, pointcloud2_fields
 
 from ara_sim.camera import CameraError, CameraIntrinsics, DepthNoise, VirtualRgbdCamera
-from ara_sim.diff_drive import DiffDriveBase, DiffDriveParams, DriveError
 from ara_sim.geometry import GeometryError, extrinsic_transform, make_transform, matrix_to_quat, quat_to_matrix
-from ara_sim.robot import OffSurfaceError, SimRobot
+from ara_sim.robot import OffSurfaceError, SimRobot, sim_drive_params
 from ara_sim.world import WorldError, load_world, resolve_world
 
 DRIVE_SOURCES = ("cmd_vel", "fake_arduino", "wheel_joint_states", "external", "none")
@@ -99,13 +100,13 @@ class SimWorldParams:
                           self.camera__noise__max_incidence_deg, self.camera__noise__shadow_jump,
                           self.camera__noise__rgb_noise)
 
-    def drive(self) -> DiffDriveParams:
+    def drive(self) -> SimParams:
         # With the fake Arduino (or measured wheel speeds) the speeds come out of the plant's own
         # motor model already lagged and limited: the sim must not filter them a second time.
         fake = self.drive__source in ("fake_arduino", "wheel_joint_states")
-        return DiffDriveParams(self.base__track_width, self.base__wheel_radius,
-                               1e3 if fake else self.base__max_wheel_speed,
-                               0.0 if fake else self.base__motor_time_constant)
+        return sim_drive_params(self.base__track_width, self.base__wheel_radius,
+                                1e3 if fake else self.base__max_wheel_speed,
+                                0.0 if fake else self.base__motor_time_constant)
 
     def wheel_contacts(self) -> list[tuple[float, float]]:
         """Wheel contact points (x, y) in base_link: under both feet, on both sides."""
@@ -457,7 +458,7 @@ class SimWorldNode(Node):
         if not (math.isfinite(v) and math.isfinite(w)):
             self.get_logger().error(f"cmd_vel refused: non-finite linear.x={v} angular.z={w}; wheels stopped")
             v = w = 0.0
-        self._cmd = DiffDriveBase.wheel_speeds(v, w, self.params.base__track_width)
+        self._cmd = wheel_speeds(v, w, self.params.base__track_width)
         self._cmd_time = time.monotonic()
 
     def _wheel_command(self, now: float) -> tuple[float, float]:

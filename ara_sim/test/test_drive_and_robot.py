@@ -1,63 +1,16 @@
-"""The wheel plant (DiffDriveBase), the base on the world (SimRobot) and the camera extrinsic."""
+"""The base on the world (SimRobot, on ara_mobile's wheel plant) and the camera extrinsic."""
 
 import math
 
 import numpy as np
 import pytest
 
-from ara_sim.diff_drive import DiffDriveBase, DiffDriveParams, DriveError
+from ara_mobile.diff_drive_sim import SimError
 from ara_sim.geometry import GeometryError, extrinsic_transform, make_transform, quat_to_matrix
-from ara_sim.robot import OffSurfaceError, SimRobot
+from ara_sim.robot import OffSurfaceError, SimRobot, sim_drive_params
 from ara_sim.world import load_world, resolve_world
 
-IDEAL = DiffDriveParams(motor_time_constant=0.0, max_wheel_speed=1.0)
-
-
-def run(base, vl, vr, seconds, dt):
-    T = np.eye(4)
-    for _ in range(int(round(seconds / dt))):
-        T = T @ base.step(vl, vr, dt).as_transform()
-    return T
-
-
-def test_straight_turn_and_arc_are_exact():
-    T = run(DiffDriveBase(IDEAL), 0.1, 0.1, 1.0, 0.01)
-    np.testing.assert_allclose(T[:3, 3], [0.1, 0, 0], atol=1e-12)
-    T = run(DiffDriveBase(IDEAL), -0.05, 0.05, 1.0, 0.01)  # omega = 0.1 / 0.2 = 0.5 rad/s
-    assert math.atan2(T[1, 0], T[0, 0]) == pytest.approx(0.5)
-    np.testing.assert_allclose(T[:2, 3], 0, atol=1e-12)
-    # Arc: v = 0.1, omega = 0.25 -> R = 0.4; the closed form regardless of the step size.
-    vl, vr = DiffDriveBase.wheel_speeds(0.1, 0.25, 0.2)
-    for dt in (0.2, 0.013):
-        T = run(DiffDriveBase(IDEAL), vl, vr, 2.6, dt)
-        th = 0.25 * 2.6
-        np.testing.assert_allclose(T[:2, 3], [0.4 * math.sin(th), 0.4 * (1 - math.cos(th))], atol=1e-9)
-
-
-def test_motor_lag_saturation_and_encoders():
-    base = DiffDriveBase(DiffDriveParams(motor_time_constant=0.05, max_wheel_speed=0.3))
-    for _ in range(50):  # 0.05 s at 1 kHz
-        base.step(0.2, 0.2, 0.001)
-    assert base.v_left == pytest.approx(0.2 * (1 - math.exp(-1)), rel=1e-6)
-    for _ in range(2000):
-        base.step(5.0, -5.0, 0.001)
-    assert base.v_left == pytest.approx(0.3) and base.v_right == pytest.approx(-0.3)
-    base = DiffDriveBase(IDEAL)
-    run(base, 0.1, 0.05, 1.0, 0.01)
-    assert base.angle_left == pytest.approx(0.1 / 0.025) and base.angle_right == pytest.approx(0.05 / 0.025)
-
-
-@pytest.mark.parametrize("vl,vr,dt", [(float("nan"), 0.0, 0.01), (0.0, float("inf"), 0.01), (0.1, 0.1, 0.0),
-                                      (0.1, 0.1, -0.01), (0.1, 0.1, float("nan"))])
-def test_bad_commands_refused_without_changing_state(vl, vr, dt):
-    base = DiffDriveBase(IDEAL)
-    base.step(0.1, 0.1, 0.1)
-    before = (base.v_left, base.v_right, base.angle_left)
-    with pytest.raises(DriveError):
-        base.step(vl, vr, dt)
-    assert (base.v_left, base.v_right, base.angle_left) == before
-    with pytest.raises(DriveError, match="track_width"):
-        DiffDriveBase(DiffDriveParams(track_width=0.0))
+IDEAL = sim_drive_params(motor_time_constant=0.0, max_wheel_speed=1.0)
 
 
 def test_robot_drives_and_stalls_at_the_edge():
@@ -67,11 +20,18 @@ def test_robot_drives_and_stalls_at_the_edge():
     x = robot.T_world_base[0, 3]
     assert 0.70 < x <= 0.73  # front wheels (0.17 m ahead) stop on the steel
     assert results[-1].blocked.startswith("edge") and not results[-1].moved
-    assert robot.base.v_left == 0.0 and robot.wheels_on_steel().all()
+    assert list(robot.base.wheel_speed) == [0.0, 0.0] and robot.wheels_on_steel().all()
     assert robot.T_world_base[2, 3] == pytest.approx(0.0)
     assert robot.odometer == pytest.approx(x, abs=1e-9)
     # Backing away still works.
     assert robot.drive(-0.1, -0.1, 0.1).moved
+    # A bad command is refused by the plant; the pose stays.
+    before = robot.T_world_base.copy()
+    with pytest.raises(SimError):
+        robot.drive(float("nan"), 0.0, 0.02)
+    with pytest.raises(SimError):
+        robot.drive(0.1, 0.1, 0.0)
+    np.testing.assert_array_equal(robot.T_world_base, before)
 
 
 def test_wheels_left_past_the_edge_by_a_jump_do_not_block_driving_onto_the_steel():
@@ -113,10 +73,12 @@ def test_teleport_onto_the_wall_snaps_and_refuses_the_air():
     np.testing.assert_allclose(robot.T_world_base[:3, 2], [-1, 0, 0], atol=1e-12)
     assert robot.T_world_base[0, 3] == pytest.approx(1.30)
     before = robot.T_world_base.copy()
-    for bad, msg in ((make_transform(R, [1.0, 0.0, 0.5]), "no surface plane"),  # in the air
-                     (make_transform(R, [1.30, 0.0, 0.65]), "not over its steel"),  # the cut-out
-                     (make_transform(np.eye(3), [1.30, 0.0, 0.35]), "deg off its normal"),
-                     (np.full((4, 4), np.nan), "finite")):
+    for bad, msg in (
+        (make_transform(R, [1.0, 0.0, 0.5]), "no surface plane"),  # in the air
+        (make_transform(R, [1.30, 0.0, 0.65]), "not over its steel"),  # the cut-out
+        (make_transform(np.eye(3), [1.30, 0.0, 0.35]), "deg off its normal"),
+        (np.full((4, 4), np.nan), "finite"),
+    ):
         with pytest.raises(OffSurfaceError, match=msg):
             robot.teleport(bad)
         np.testing.assert_array_equal(robot.T_world_base, before)

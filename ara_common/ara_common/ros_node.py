@@ -44,14 +44,17 @@ def declare(node: Any, params_cls: type, specs: Mapping[str, Spec], *, check: Ca
             desc.floating_point_range = [FloatingPointRange(from_value=float(spec.lo), to_value=float(spec.hi))]
         if isinstance(value, tuple):
             value = list(value)  # rclpy declares arrays from lists
+        if isinstance(value, list) and not value:
+            value = _array_type(f.type)  # an empty list has no type in ROS: declare the type, unset
         try:
             node.declare_parameter(ros_name(f.name), value, desc)
         except (InvalidParameterValueException, InvalidParameterTypeException) as exc:
             raise ParamError(f"{ros_name(f.name)}: {exc}") from exc
-    values = {
-        f.name: coerce(getattr(defaults, f.name), node.get_parameter(ros_name(f.name)).value)
-        for f in dataclasses.fields(params_cls)
-    }
+    values = {}
+    for f in dataclasses.fields(params_cls):
+        value = node.get_parameter_or(ros_name(f.name)).value  # an unset typed array: None
+        default = getattr(defaults, f.name)
+        values[f.name] = default if value is None else coerce(default, value)
     params = validate(params_cls(**values), specs)
     if check is not None:
         try:
@@ -61,6 +64,22 @@ def declare(node: Any, params_cls: type, specs: Mapping[str, Spec], *, check: Ca
         except ValueError as exc:
             raise ParamError(str(exc)) from exc
     return params
+
+
+def _array_type(annotation: Any):
+    """The ROS array type of an empty list / tuple field, from its annotation (``tuple[str, ...]``:
+    strings; ``int``, ``bool`` likewise; anything else: doubles)."""
+    from rclpy.parameter import Parameter
+
+    text = str(annotation)
+    for word, kind in (
+        ("str", Parameter.Type.STRING_ARRAY),
+        ("bool", Parameter.Type.BOOL_ARRAY),
+        ("int", Parameter.Type.INTEGER_ARRAY),
+    ):
+        if f"[{word}" in text:
+            return kind
+    return Parameter.Type.DOUBLE_ARRAY
 
 
 def on_set(

@@ -110,6 +110,28 @@ def test_updates_are_refused_with_a_reason_and_applied_otherwise(node_factory):
     assert not ro.successful and "read-only" in ro.reason.lower()
 
 
+@dataclasses.dataclass(frozen=True)
+class EmptyArrays:
+    home: tuple[float, ...] = ()
+    names: tuple[str, ...] = ()
+
+
+EMPTY_SPECS = {"home": Spec("[rad] folded arm; empty = none"), "names": Spec("joint names")}
+
+
+def test_empty_array_fields_are_typed_and_may_stay_unset(node_factory):
+    node = node_factory()
+    node.params = declare(node, EmptyArrays, EMPTY_SPECS)
+    assert node.params == EmptyArrays()  # unset reads as the empty default
+    node.add_on_set_parameters_callback(on_set(node, EmptyArrays, EMPTY_SPECS))
+    assert node.set_parameters([Parameter("home", value=[0.5, -0.25])])[0].successful
+    assert node.params.home == (0.5, -0.25)
+    assert not node.set_parameters([Parameter("home", value=["a"])])[0].successful  # doubles only
+    assert node.set_parameters([Parameter("names", value=["j1"])])[0].successful
+    given = node_factory([Parameter("home", value=[1.0, 2.0]), Parameter("names", value=["a", "b"])])
+    assert declare(given, EmptyArrays, EMPTY_SPECS) == EmptyArrays(home=(1.0, 2.0), names=("a", "b"))
+
+
 class _Child:
     def __init__(self, *args: str) -> None:
         self.proc = subprocess.Popen(

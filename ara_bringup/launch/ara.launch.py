@@ -2,7 +2,8 @@
 
 Arguments: ``namespace:=/ara1`` (the whole robot under a namespace), ``sim:=true`` (also the
 simulated world; the fake Arduino is started by ``ara-bringup --sim``, or by hand:
-``ara-fake-arduino --link /tmp/ara_arduino``), ``params_dir:=DIR`` (a folder of <node>.yaml
+``ara-fake-arduino --link /tmp/ara_arduino``), ``foxglove:=true`` (also the live view, a Foxglove
+WebSocket server: ara_inspection's ``live_view``), ``params_dir:=DIR`` (a folder of <node>.yaml
 files replacing the packages' own). Same nodes, executables and parameter files as
 ``ara-bringup`` (a test checks that every one named here exists).
 """
@@ -16,18 +17,20 @@ from launch.conditions import IfCondition
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 
-# (package, executable, parameter file in <package>/config/, only with sim:=true)
+# (package, executable, parameter file in <package>/config/, the launch argument that must be true
+# for it to start: None = always)
 NODES = [
-    ("ara_sim", "sim_world", "sim_world.yaml", True),
-    ("ara_magnet", "arduino_bridge", "arduino_bridge.yaml", False),
-    ("ara_perception", "surface_assessor", "surface_assessor.yaml", False),
-    ("ara_mobile", "odometry", "odometry.yaml", False),
-    ("ara_mobile", "marker_localizer", "marker_localizer.yaml", False),
-    ("ara_mobile", "mobile_tracker", "mobile_tracker.yaml", False),
-    ("ara_inchworm", "arm_driver", "arm_driver.yaml", False),
-    ("ara_inchworm", "inchworm_planner", "inchworm_planner.yaml", False),
-    ("ara_inspection", "inspector", "inspector.yaml", False),
-    ("ara_switching", "switching_controller", "switching_controller.yaml", False),
+    ("ara_sim", "sim_world", "sim_world.yaml", "sim"),
+    ("ara_magnet", "arduino_bridge", "arduino_bridge.yaml", None),
+    ("ara_perception", "surface_assessor", "surface_assessor.yaml", None),
+    ("ara_mobile", "odometry", "odometry.yaml", None),
+    ("ara_mobile", "marker_localizer", "marker_localizer.yaml", None),
+    ("ara_mobile", "mobile_tracker", "mobile_tracker.yaml", None),
+    ("ara_inchworm", "arm_driver", "arm_driver.yaml", None),
+    ("ara_inchworm", "inchworm_planner", "inchworm_planner.yaml", None),
+    ("ara_inspection", "inspector", "inspector.yaml", None),
+    ("ara_switching", "switching_controller", "switching_controller.yaml", None),
+    ("ara_inspection", "live_view", "live_view.yaml", "foxglove"),
 ]
 
 
@@ -49,7 +52,7 @@ def _nodes(context):
     params_dir = LaunchConfiguration("params_dir").perform(context)
     sim = LaunchConfiguration("sim").perform(context).lower() in ("true", "1")
     actions = []
-    for package, executable, filename, sim_only in NODES:
+    for package, executable, filename, only_with in NODES:
         actions.append(Node(
             package=package,
             executable=executable,
@@ -58,7 +61,7 @@ def _nodes(context):
             parameters=_params(package, filename, params_dir, sim),
             output="screen",
             respawn=LaunchConfiguration("respawn").perform(context) == "true",
-            condition=IfCondition(LaunchConfiguration("sim")) if sim_only else None,
+            condition=IfCondition(LaunchConfiguration(only_with)) if only_with else None,
         ))
     return actions
 
@@ -67,6 +70,8 @@ def generate_launch_description():
     return LaunchDescription([
         DeclareLaunchArgument("namespace", default_value="", description="robot namespace, e.g. /ara1"),
         DeclareLaunchArgument("sim", default_value="false", description="also start ara_sim's sim_world"),
+        DeclareLaunchArgument("foxglove", default_value="false",
+                              description="also start the live view (Foxglove WebSocket server)"),
         DeclareLaunchArgument("params_dir", default_value="", description="folder of <node>.yaml overrides"),
         DeclareLaunchArgument("respawn", default_value="false", description="restart nodes that die"),
         OpaqueFunction(function=_nodes),

@@ -27,12 +27,12 @@ def test_launch_file_parses_and_defines_the_entry_point():
     names = {n.name for n in tree.body if isinstance(n, ast.FunctionDef)}
     assert "generate_launch_description" in names
     args = re.findall(r'DeclareLaunchArgument\("(\w+)"', LAUNCH.read_text())
-    assert set(args) == {"namespace", "sim", "params_dir", "respawn"}
+    assert set(args) == {"namespace", "sim", "foxglove", "params_dir", "respawn"}
 
 
 @pytest.mark.parametrize("entry", launch_nodes(), ids=lambda e: f"{e[0]}/{e[1]}")
 def test_every_package_executable_and_param_file_exists(entry):
-    package, executable, params, _sim_only = entry
+    package, executable, params, _only_with = entry
     pkg = REPO / package
     assert (pkg / "package.xml").is_file(), f"no package {package}"
     assert f"<name>{package}</name>" in (pkg / "package.xml").read_text()
@@ -45,8 +45,9 @@ def test_every_package_executable_and_param_file_exists(entry):
 
 
 def test_launch_file_and_ara_bringup_start_the_same_nodes():
-    # (the live view, --foxglove, is an optional viewer that ara-bringup alone starts)
-    ros_nodes = [(s.package, s.executable, s.config, s.mode == "sim") for s in NODES if s.ros and s.mode != "foxglove"]
+    # in the same order, each under the same switch: sim:=true / --sim, foxglove:=true / --foxglove
+    ros_nodes = [(s.package, s.executable, s.config, s.mode if s.mode in ("sim", "foxglove") else None)
+                 for s in NODES if s.ros]
     assert launch_nodes() == ros_nodes
 
 

@@ -22,19 +22,19 @@ from __future__ import annotations
 import math
 import threading
 import time
-from dataclasses import dataclass, field, fields, replace
+from dataclasses import dataclass
 from pathlib import Path
 
 import cv2
 import numpy as np
-from ara_common.ros_node import run_node
+from ara_common.params import Spec
+from ara_common.ros_node import declare, on_set, run_node
 from ara_common.stamps import stamp_to_seconds
 from ara_common.transforms import QuaternionError, TransformError, pose_to_matrix, yaw_from_quaternion
 from ara_msgs.msg import Defect, DefectMap, DefectRegion, DefectSummary
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import Point, PoseStamped, Vector3
 from nav_msgs.msg import Odometry
-from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import CameraInfo, Image, PointCloud2
@@ -78,8 +78,8 @@ class InspectorParams:
     image_reliability: str = "reliable"
     require_depth: bool = True
     sync_slop_s: float = 0.05
-    camera_to_base__translation: list = field(default_factory=lambda: [0.10, 0.0, 0.50])
-    camera_to_base__rotation: list = field(default_factory=lambda: [0.6830127, -0.6830127, 0.1830127, -0.1830127])
+    camera_to_base__translation: tuple = (0.10, 0.0, 0.50)
+    camera_to_base__rotation: tuple = (0.6830127, -0.6830127, 0.1830127, -0.1830127)
     registration__tolerance: float = 0.012
     registration__max_depth: float = 1.2
     map__threshold: float = 0.95
@@ -90,26 +90,16 @@ class InspectorParams:
     marker_dictionary: str = "DICT_4X4_50"
 
     def validate(self) -> InspectorParams:
-        for name, lo, hi in (("threshold", 0.01, 0.99), ("odom_tolerance_s", 0.0, 10.0),
-                             ("odom_history_s", 0.1, 600.0), ("drop_report_s", 0.1, 3600.0),
-                             ("sync_slop_s", 0.0, 1.0), ("registration__tolerance", 0.001, 0.2),
-                             ("registration__max_depth", 0.1, 20.0), ("map__threshold", 0.01, 0.999),
-                             ("map__merge_distance", 0.0, 0.5), ("map__cell_size", 0.0005, 0.05),
-                             ("map__min_vote", 0.01, 1.0), ("map__publish_period_s", 0.0, 3600.0)):
-            v = getattr(self, name)
-            if not math.isfinite(v) or not lo <= v <= hi:
-                raise InspectorConfigError(f"{name} must be in [{lo}, {hi}], got {v!r}")
-        for name, lo, hi in (("min_region_px", 0, 307200), ("max_regions", 0, 10000), ("threads", 1, 64)):
-            v = getattr(self, name)
-            if not lo <= v <= hi:
-                raise InspectorConfigError(f"{name} must be in [{lo}, {hi}], got {v!r}")
+        """The checks across fields and beyond ranges (the ranges are in :data:`SPECS`)."""
         if self.image_reliability not in ("reliable", "best_effort"):
             raise InspectorConfigError(
-                f"image_reliability must be 'reliable' or 'best_effort', got {self.image_reliability!r}")
+                f"image_reliability must be 'reliable' or 'best_effort', got {self.image_reliability!r}"
+            )
         t, q = list(self.camera_to_base__translation), list(self.camera_to_base__rotation)
         if len(t) != 3 or len(q) != 4 or not all(math.isfinite(float(v)) for v in t + q):
-            raise InspectorConfigError(f"camera_to_base needs translation [x, y, z] and rotation [qx, qy, qz, qw], "
-                                       f"got {t!r}, {q!r}")
+            raise InspectorConfigError(
+                f"camera_to_base needs translation [x, y, z] and rotation [qx, qy, qz, qw], got {t!r}, {q!r}"
+            )
         if abs(math.sqrt(sum(float(v) ** 2 for v in q)) - 1.0) > 1e-3:
             raise InspectorConfigError(f"camera_to_base.rotation must be a unit quaternion, got {q!r}")
         if self.marker_dictionary:
@@ -121,58 +111,64 @@ class InspectorParams:
 
     def T_base_cam(self) -> np.ndarray:
         """The camera extrinsic: p_base = R p_cam + t."""
-        return pose_to_matrix([float(v) for v in self.camera_to_base__translation],
-                              [float(v) for v in self.camera_to_base__rotation])
+        return pose_to_matrix(
+            [float(v) for v in self.camera_to_base__translation], [float(v) for v in self.camera_to_base__rotation]
+        )
 
     def registration(self) -> RegistrationParams:
-        return RegistrationParams(tolerance=self.registration__tolerance, max_depth=self.registration__max_depth,
-                                  fit_tolerance=min(0.004, self.registration__tolerance)).validate()
+        return RegistrationParams(
+            tolerance=self.registration__tolerance,
+            max_depth=self.registration__max_depth,
+            fit_tolerance=min(0.004, self.registration__tolerance),
+        ).validate()
 
     def map_params(self) -> DefectMapParams:
-        return DefectMapParams(merge_distance=self.map__merge_distance, cell_size=self.map__cell_size,
-                               min_vote=self.map__min_vote, min_region_px=max(1, self.min_region_px)).validate()
+        return DefectMapParams(
+            merge_distance=self.map__merge_distance,
+            cell_size=self.map__cell_size,
+            min_vote=self.map__min_vote,
+            min_region_px=max(1, self.min_region_px),
+        ).validate()
 
 
-def _ros_name(field_name: str) -> str:
-    return field_name.replace("__", ".")
-
-
-_DESCRIPTIONS = {
-    "model_path": ("model file; empty = the model shipped in the package (read-only)", None, True),
-    "threshold": ("rust probability above which a pixel is corroded", (0.01, 0.99), False),
-    "min_region_px": ("[px at 640x480, scaled with the image] smaller regions are dropped", (0, 307200), False),
-    "max_regions": ("most regions listed per summary (0 = all)", (0, 10000), False),
-    "odom_tolerance_s": ("[s] largest gap between the image stamp and odometry for a valid pose", (0.0, 10.0), False),
-    "odom_history_s": ("[s] odometry history kept for capture-time look-up (read-only)", (0.1, 600.0), True),
-    "publish_overlay": ("publish defect_overlay (rgb8)", None, False),
-    "log_dir": ("inspection log folder (CSV + JSONL); empty = no log (read-only)", None, True),
-    "save_overlays": ("also write an overlay PNG into log_dir/overlays for frames with rust", None, False),
-    "drop_report_s": ("[s] period of the 'dropped frames' warning", (0.1, 3600.0), False),
-    "threads": ("torch CPU threads for inference (read-only)", (1, 64), True),
-    "image_reliability": ("image subscription QoS: 'reliable' or 'best_effort' (sensor-data cameras; read-only)",
-                          None, True),
-    "require_depth": ("inspect only registered (image, depth) pairs on the steel and map them; false = whole "
-                      "images, no map (read-only)", None, True),
-    "sync_slop_s": ("[s] largest image-cloud stamp difference of a pair", (0.0, 1.0), False),
-    "camera_to_base__translation": ("[m] camera -> base_link: p_base = R p_cam + t (read-only)", None, True),
-    "camera_to_base__rotation": ("[qx, qy, qz, qw] camera optical frame -> base_link (read-only)", None, True),
-    "registration__tolerance": ("[m] largest distance of a steel pixel's point from its plane", (0.001, 0.2),
-                                False),
-    "registration__max_depth": ("[m] farther pixels are not inspected", (0.1, 20.0), False),
-    "map__threshold": ("rust probability above which a pixel enters the map (the model over-segments rims)",
-                       (0.01, 0.999), False),
-    "map__merge_distance": ("[m] rust this close to a defect joins it (read-only)", (0.0, 0.5), True),
-    "map__cell_size": ("[m] vote grid cell on the surfaces (read-only)", (0.0005, 0.05), True),
-    "map__min_vote": ("fraction of the views of a cell that must call it rust (read-only)", (0.01, 1.0), True),
-    "map__publish_period_s": ("[s] shortest period between defect_map messages", (0.0, 3600.0), False),
-    "marker_dictionary": ("ArUco dictionary of the localisation markers, not inspected; empty = none (read-only)",
-                          None, True),
+#: Every parameter's description, range and read-only flag (names: ``a__b`` is ``a.b``).
+SPECS = {
+    "model_path": Spec("model file; empty = the model shipped in the package", read_only=True),
+    "threshold": Spec("rust probability above which a pixel is corroded", 0.01, 0.99),
+    "min_region_px": Spec("[px at 640x480, scaled with the image] smaller regions are dropped", 0, 307200),
+    "max_regions": Spec("most regions listed per summary (0 = all)", 0, 10000),
+    "odom_tolerance_s": Spec("[s] largest gap between the image stamp and odometry for a valid pose", 0.0, 10.0),
+    "odom_history_s": Spec("[s] odometry history kept for capture-time look-up", 0.1, 600.0, read_only=True),
+    "publish_overlay": Spec("publish defect_overlay (rgb8)"),
+    "log_dir": Spec("inspection log folder (CSV + JSONL); empty = no log", read_only=True),
+    "save_overlays": Spec("also write an overlay PNG into log_dir/overlays for frames with rust"),
+    "drop_report_s": Spec("[s] period of the 'dropped frames' warning", 0.1, 3600.0),
+    "threads": Spec("torch CPU threads for inference", 1, 64, read_only=True),
+    "image_reliability": Spec(
+        "image subscription QoS (best_effort for sensor-data cameras)",
+        read_only=True,
+        choices=("reliable", "best_effort"),
+    ),
+    "require_depth": Spec(
+        "inspect only registered (image, depth) pairs on the steel and map them; false = whole images, no map",
+        read_only=True,
+    ),
+    "sync_slop_s": Spec("[s] largest image-cloud stamp difference of a pair", 0.0, 1.0),
+    "camera_to_base__translation": Spec("[m] camera -> base_link: p_base = R p_cam + t", read_only=True),
+    "camera_to_base__rotation": Spec("[qx, qy, qz, qw] camera optical frame -> base_link", -1.0, 1.0, read_only=True),
+    "registration__tolerance": Spec("[m] largest distance of a steel pixel's point from its plane", 0.001, 0.2),
+    "registration__max_depth": Spec("[m] farther pixels are not inspected", 0.1, 20.0),
+    "map__threshold": Spec(
+        "rust probability above which a pixel enters the map (the model over-segments rims)", 0.01, 0.999
+    ),
+    "map__merge_distance": Spec("[m] rust this close to a defect joins it", 0.0, 0.5, read_only=True),
+    "map__cell_size": Spec("[m] vote grid cell on the surfaces", 0.0005, 0.05, read_only=True),
+    "map__min_vote": Spec("fraction of the views of a cell that must call it rust", 0.01, 1.0, read_only=True),
+    "map__publish_period_s": Spec("[s] shortest period between defect_map messages", 0.0, 3600.0),
+    "marker_dictionary": Spec(
+        "ArUco dictionary of the localisation markers, not inspected; empty = none", read_only=True
+    ),
 }
-
-
-def _param_value(v):
-    # Array parameters come back as array.array: plain lists for the dataclass.
-    return list(v) if hasattr(v, "tolist") and not isinstance(v, (str, bytes)) else v
 
 
 def _to_time(t: float) -> Time:
@@ -192,16 +188,19 @@ def defect_markers(msg: DefectMap) -> MarkerArray:
         line.header = msg.header
         line.ns, line.id, line.type, line.action = "defect_outlines", int(d.id), Marker.LINE_STRIP, Marker.ADD
         lift = d.surface_normal  # 2 mm off the steel, so the line is not hidden in the surface
-        line.points = [Point(x=p.x + 0.002 * lift.x, y=p.y + 0.002 * lift.y, z=p.z + 0.002 * lift.z)
-                       for p in list(d.outline) + list(d.outline[:1])]
+        line.points = [
+            Point(x=p.x + 0.002 * lift.x, y=p.y + 0.002 * lift.y, z=p.z + 0.002 * lift.z)
+            for p in list(d.outline) + list(d.outline[:1])
+        ]
         line.scale.x = 0.004
         line.color.r, line.color.g, line.color.b, line.color.a = 1.0, 0.15, 0.1, 1.0
         line.pose.orientation.w = 1.0
         text = Marker()
         text.header = msg.header
         text.ns, text.id, text.type, text.action = "defect_labels", int(d.id), Marker.TEXT_VIEW_FACING, Marker.ADD
-        text.pose.position = Point(x=d.centroid.x + 0.03 * lift.x, y=d.centroid.y + 0.03 * lift.y,
-                                   z=d.centroid.z + 0.03 * lift.z)
+        text.pose.position = Point(
+            x=d.centroid.x + 0.03 * lift.x, y=d.centroid.y + 0.03 * lift.y, z=d.centroid.z + 0.03 * lift.z
+        )
         text.pose.orientation.w = 1.0
         text.scale.z = 0.03
         text.color.r = text.color.g = text.color.b = text.color.a = 1.0
@@ -227,25 +226,17 @@ class InspectorNode(Node):
 
     def __init__(self, **kwargs) -> None:
         super().__init__("inspector", **kwargs)
-        defaults = InspectorParams()
-        for f in fields(InspectorParams):
-            text, rng, read_only = _DESCRIPTIONS[f.name]
-            desc = ParameterDescriptor(description=text, read_only=read_only)
-            if rng is not None and isinstance(rng[0], int):
-                desc.integer_range = [IntegerRange(from_value=rng[0], to_value=rng[1], step=1)]
-            elif rng is not None:
-                desc.floating_point_range = [FloatingPointRange(from_value=float(rng[0]), to_value=float(rng[1]))]
-            self.declare_parameter(_ros_name(f.name), getattr(defaults, f.name), desc)
-        self.params = InspectorParams(**{f.name: _param_value(self.get_parameter(_ros_name(f.name)).value)
-                                         for f in fields(InspectorParams)})
-        self.params.validate()
+        self.params: InspectorParams = declare(self, InspectorParams, SPECS, check=InspectorParams.validate)
 
         import torch
 
         torch.set_num_threads(self.params.threads)
-        self._inspector = CorrosionInspector(self.params.model_path or None, threshold=self.params.threshold,
-                                             min_region_px=self.params.min_region_px,
-                                             max_regions=self.params.max_regions)
+        self._inspector = CorrosionInspector(
+            self.params.model_path or None,
+            threshold=self.params.threshold,
+            min_region_px=self.params.min_region_px,
+            max_regions=self.params.max_regions,
+        )
         self._poses = PoseHistory(self.params.odom_history_s, self.params.odom_tolerance_s)
         self._log: InspectionLog | None = InspectionLog(self.params.log_dir) if self.params.log_dir else None
         self._lock = threading.Condition()
@@ -266,28 +257,37 @@ class InspectorNode(Node):
         self._last_map_pub = -1e9
         self._odom_frame = "odom"
 
-        self.add_on_set_parameters_callback(self._on_set_parameters)
+        self.add_on_set_parameters_callback(on_set(self, InspectorParams, SPECS, self._apply_params))
         # The image callback only moves the message into the one-frame slot, so the executor drains
         # DDS at once and the small depth is no queue: it only lets the slot see (and count) the
         # frames it replaces, where a depth of 1 would drop them silently inside DDS.
         # Reliable by default: best-effort loses
         # whole 640x480 frames (900 kB, many fragments) on a loaded machine; a best-effort camera
         # (sensor-data QoS) needs image_reliability = best_effort, or it will not match.
-        rel = (ReliabilityPolicy.RELIABLE if self.params.image_reliability == "reliable"
-               else ReliabilityPolicy.BEST_EFFORT)
+        rel = (
+            ReliabilityPolicy.RELIABLE if self.params.image_reliability == "reliable" else ReliabilityPolicy.BEST_EFFORT
+        )
         img_qos = QoSProfile(depth=4, history=HistoryPolicy.KEEP_LAST, reliability=rel)
         self._mask_pub = self.create_publisher(Image, "defect_mask", 10)
         self._overlay_pub = self.create_publisher(Image, "defect_overlay", 10)
         self._summary_pub = self.create_publisher(DefectSummary, "defect_summary", 10)
-        latched = QoSProfile(depth=1, history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.RELIABLE,
-                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
+        latched = QoSProfile(
+            depth=1,
+            history=HistoryPolicy.KEEP_LAST,
+            reliability=ReliabilityPolicy.RELIABLE,
+            durability=DurabilityPolicy.TRANSIENT_LOCAL,
+        )
         self._map_pub = self.create_publisher(DefectMap, "defect_map", latched)
         self._markers_pub = self.create_publisher(MarkerArray, "defect_markers", latched)
         self.create_subscription(Odometry, "odom", self._on_odom, 50)
         self.create_subscription(Image, "image", self._on_image, img_qos)
         if self.params.require_depth:
-            self.create_subscription(PointCloud2, "points", self._on_points,
-                                     QoSProfile(depth=4, history=HistoryPolicy.KEEP_LAST, reliability=rel))
+            self.create_subscription(
+                PointCloud2,
+                "points",
+                self._on_points,
+                QoSProfile(depth=4, history=HistoryPolicy.KEEP_LAST, reliability=rel),
+            )
             self.create_subscription(CameraInfo, "camera_info", self._on_camera_info, 10)
             self.create_service(Trigger, "save_defect_map", self._on_save)
         self._worker = threading.Thread(target=self._work, name="inspector-worker", daemon=True)
@@ -299,33 +299,27 @@ class InspectorNode(Node):
             f" net, input {self._inspector.config.input_size[0]}x{self._inspector.config.input_size[1]}, "
             f"trained epoch {meta.get('epoch', '?')}), threshold {self.params.threshold}, "
             f"log {self._log.folder if self._log else 'off'}; "
-            + ("registered frames only (image + points), defect map on" if self.params.require_depth
-               else "whole images (require_depth false), no defect map"))
+            + (
+                "registered frames only (image + points), defect map on"
+                if self.params.require_depth
+                else "whole images (require_depth false), no defect map"
+            )
+        )
 
     # ---------------------------------------------------------------- parameters
-    def _on_set_parameters(self, params) -> SetParametersResult:
-        names = {f.name for f in fields(InspectorParams)}
-        updates = {}
-        for p in params:
-            if p.name not in names:
-                continue
-            if _DESCRIPTIONS[p.name][2]:
-                return SetParametersResult(successful=False, reason=f"{p.name} is read-only (restart the node)")
-            updates[p.name] = p.value
-        try:
-            new = replace(self.params, **updates).validate()
-            if new.threshold != self.params.threshold or new.min_region_px != self.params.min_region_px \
-                    or new.max_regions != self.params.max_regions:
-                self._inspector.set_postprocessing(new.threshold, new.min_region_px, new.max_regions)
-            reg = new.registration()
-            self._poses.tolerance_s = new.odom_tolerance_s
-            self._sync.slop_s = new.sync_slop_s
-            self._reg_params = reg
-        except (InspectorConfigError, RegistrationError, TypeError) as exc:
-            self.get_logger().warning(f"refused parameter update {updates}: {exc}")
-            return SetParametersResult(successful=False, reason=str(exc))
-        self.params = new
-        return SetParametersResult(successful=True)
+    def _apply_params(self, new: InspectorParams) -> None:
+        # Called with a range-checked candidate; a ValueError refuses it (logged with its reason).
+        new.validate()
+        reg = new.registration()
+        if (
+            new.threshold != self.params.threshold
+            or new.min_region_px != self.params.min_region_px
+            or new.max_regions != self.params.max_regions
+        ):
+            self._inspector.set_postprocessing(new.threshold, new.min_region_px, new.max_regions)
+        self._poses.tolerance_s = new.odom_tolerance_s
+        self._sync.slop_s = new.sync_slop_s
+        self._reg_params = reg
 
     # ---------------------------------------------------------------- inputs
     def _on_odom(self, msg: Odometry) -> None:
@@ -367,9 +361,14 @@ class InspectorNode(Node):
                     self._map.refuse()
                 self._map_dirty = True
             self._bad += lost
-            self._log_refusal(msg, FrameRefused(
-                f"{lost} image(s) had no cloud within {self.params.sync_slop_s} s of their stamp (is 'points' "
-                f"published, registered to the image?)"), kind="image")
+            self._log_refusal(
+                msg,
+                FrameRefused(
+                    f"{lost} image(s) had no cloud within {self.params.sync_slop_s} s of their stamp (is 'points' "
+                    f"published, registered to the image?)"
+                ),
+                kind="image",
+            )
         if pair is not None:
             self._offer((pair[1], pair[2]))
 
@@ -386,7 +385,8 @@ class InspectorNode(Node):
         if self._dropped > self._dropped_reported and now - self._last_drop_report >= self.params.drop_report_s:
             self.get_logger().warning(
                 f"falling behind: dropped {self._dropped - self._dropped_reported} frames since the last report "
-                f"({self._dropped} of {self._received} in total); inspecting the newest frame only")
+                f"({self._dropped} of {self._received} in total); inspecting the newest frame only"
+            )
             self._dropped_reported = self._dropped
             self._last_drop_report = now
 
@@ -401,8 +401,15 @@ class InspectorNode(Node):
                 msg, self._slot = self._slot, None
             try:
                 self._process(*msg)
-            except (ImageMessageError, InspectionDataError, CloudMessageError, FrameRefused, RegistrationError,
-                    DefectMapError, TransformError) as exc:
+            except (
+                ImageMessageError,
+                InspectionDataError,
+                CloudMessageError,
+                FrameRefused,
+                RegistrationError,
+                DefectMapError,
+                TransformError,
+            ) as exc:
                 self._bad += 1
                 if isinstance(exc, (CloudMessageError, FrameRefused, DefectMapError, TransformError)):
                     with self._map_lock:
@@ -425,7 +432,8 @@ class InspectorNode(Node):
         self.get_logger().error(
             f"{kind} refused ({msg.width}x{msg.height} '{getattr(msg, 'encoding', 'cloud')}', "
             f"stamp {stamp_to_seconds(msg.header.stamp):.3f}): {exc}"
-            f" [{self._bad} refused so far]")
+            f" [{self._bad} refused so far]"
+        )
 
     def _process(self, msg: Image, cloud: PointCloud2 | None) -> None:
         rgb = image_to_rgb(msg)
@@ -446,9 +454,18 @@ class InspectorNode(Node):
                 raise FrameRefused(f"no odometry within {self.params.odom_tolerance_s} s of the capture time")
             T_map_cam = pose_to_matrix(pose.position, pose.orientation) @ self._T_base_cam
             with self._map_lock:
-                mf = inspect_and_map(self._inspector, self._map, rgb, xyz, self._camera, T_map_cam, stamp,
-                                     self._reg_params, map_threshold=self.params.map__threshold,
-                                     markers=self._markers)
+                mf = inspect_and_map(
+                    self._inspector,
+                    self._map,
+                    rgb,
+                    xyz,
+                    self._camera,
+                    T_map_cam,
+                    stamp,
+                    self._reg_params,
+                    map_threshold=self.params.map__threshold,
+                    markers=self._markers,
+                )
                 self._map_dirty = True
             res, steel = mf.result, mf.steel.steel
 
@@ -457,16 +474,25 @@ class InspectorNode(Node):
         summary.defect_fraction = float(res.defect_fraction)
         summary.inference_ms = float(res.inference_ms)
         for r in res.regions:
-            summary.regions.append(DefectRegion(x=r.x, y=r.y, width=r.width, height=r.height, area_px=r.area_px,
-                                                area_fraction=float(r.area_fraction)))
+            summary.regions.append(
+                DefectRegion(
+                    x=r.x,
+                    y=r.y,
+                    width=r.width,
+                    height=r.height,
+                    area_px=r.area_px,
+                    area_fraction=float(r.area_fraction),
+                )
+            )
         summary.robot_pose_valid = pose is not None
         ps = PoseStamped()
         ps.header.stamp = header.stamp
         ps.header.frame_id = getattr(self, "_odom_frame", "odom")
         if pose is not None:
             ps.pose.position.x, ps.pose.position.y, ps.pose.position.z = pose.position
-            (ps.pose.orientation.x, ps.pose.orientation.y, ps.pose.orientation.z,
-             ps.pose.orientation.w) = pose.orientation
+            (ps.pose.orientation.x, ps.pose.orientation.y, ps.pose.orientation.z, ps.pose.orientation.w) = (
+                pose.orientation
+            )
         summary.robot_pose = ps
 
         self._mask_pub.publish(_image_msg(header, res.mask.astype(np.uint8) * 255, "mono8"))
@@ -495,9 +521,16 @@ class InspectorNode(Node):
                     lp = LoggedPose(*pose.position, yaw_from_quaternion(pose.orientation))
                 except QuaternionError as exc:
                     self.get_logger().warning(f"pose not logged: {exc}", throttle_duration_sec=5.0)
-            self._log.record(frame=self._processed, stamp_s=stamp, camera_frame=header.frame_id, pose=lp,
-                             defect_fraction=res.defect_fraction, regions=res.regions,
-                             inference_ms=res.inference_ms, overlay_file=overlay_file)
+            self._log.record(
+                frame=self._processed,
+                stamp_s=stamp,
+                camera_frame=header.frame_id,
+                pose=lp,
+                defect_fraction=res.defect_fraction,
+                regions=res.regions,
+                inference_ms=res.inference_ms,
+                overlay_file=overlay_file,
+            )
 
     # ---------------------------------------------------------------- the defect map
     def _maybe_publish_map(self, force: bool = False) -> None:
@@ -548,8 +581,11 @@ class InspectorNode(Node):
     def save_map(self):
         with self._map_lock:
             summary = self._map.summary()
-            meta = dict(inspected_area_m2=self._map.inspected_area_m2, frames_used=self._map.frames_used,
-                        frames_refused=self._map.frames_refused)
+            meta = dict(
+                inspected_area_m2=self._map.inspected_area_m2,
+                frames_used=self._map.frames_used,
+                frames_refused=self._map.frames_refused,
+            )
         return write_defect_files(summary, self._log.folder, frame_id=self._odom_frame, **meta)
 
     def shutdown(self) -> None:
@@ -565,10 +601,12 @@ class InspectorNode(Node):
                 self.get_logger().error(f"defect map not written: {exc}")
         if self._log is not None:
             self._log.close()
-        self.get_logger().info(f"inspected {self._processed} of {self._received} frames "
-                               f"({self._dropped} dropped while busy, {self._bad} refused); "
-                               f"map: {len(self._map.defects)} defects, {self._map.frames_used} frames used, "
-                               f"{self._map.frames_refused} refused")
+        self.get_logger().info(
+            f"inspected {self._processed} of {self._received} frames "
+            f"({self._dropped} dropped while busy, {self._bad} refused); "
+            f"map: {len(self._map.defects)} defects, {self._map.frames_used} frames used, "
+            f"{self._map.frames_refused} refused"
+        )
 
 
 def _shutdown(node: InspectorNode) -> None:
@@ -577,8 +615,13 @@ def _shutdown(node: InspectorNode) -> None:
 
 def main(args=None) -> int:
     # A bad model file or parameter at start-up: one line naming it, exit code 2.
-    return run_node(InspectorNode, args=args, name="inspector", on_stop=_shutdown,
-                    config_errors=(ModelLoadError, InspectorConfigError, InspectionLogError, PoseHistoryError))
+    return run_node(
+        InspectorNode,
+        args=args,
+        name="inspector",
+        on_stop=_shutdown,
+        config_errors=(ModelLoadError, InspectorConfigError, InspectionLogError, PoseHistoryError),
+    )
 
 
 if __name__ == "__main__":

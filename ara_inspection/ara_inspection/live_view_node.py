@@ -19,17 +19,16 @@ A separate process: the server's sends never block the inspector or perception.
 
 from __future__ import annotations
 
-import math
 import threading
 import time
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass
 
 import foxglove
-from ara_common.ros_node import run_node
+from ara_common.params import Spec
+from ara_common.ros_node import declare, on_set, run_node
 from ara_common.stamps import stamp_to_seconds
 from foxglove.channels import FrameTransformsChannel, PointCloudChannel, RawImageChannel, SceneUpdateChannel
 from nav_msgs.msg import Odometry
-from rcl_interfaces.msg import IntegerRange, ParameterDescriptor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Image, PointCloud2
@@ -53,18 +52,14 @@ class LiveViewParams:
     image_max_hz: float = 5.0
     cloud_max_hz: float = 2.0
     base_frame: str = "base_link"
-    camera_to_base__translation: list = field(default_factory=lambda: [0.10, 0.0, 0.50])
-    camera_to_base__rotation: list = field(default_factory=lambda: [0.6830127, -0.6830127, 0.1830127, -0.1830127])
+    camera_to_base__translation: tuple = (0.10, 0.0, 0.50)
+    camera_to_base__rotation: tuple = (0.6830127, -0.6830127, 0.1830127, -0.1830127)
 
     def validate(self) -> LiveViewParams:
-        if not 0 <= self.port <= 65535:
-            raise LiveViewConfigError(f"port must be in [0, 65535] (0 = any free port), got {self.port}")
-        if self.max_cloud_points < 1:
-            raise LiveViewConfigError(f"max_cloud_points must be >= 1, got {self.max_cloud_points}")
+        """The checks beyond the ranges of :data:`SPECS`."""
         for name in ("image_max_hz", "cloud_max_hz"):
-            v = getattr(self, name)
-            if not (math.isfinite(v) and 0.0 < v <= 100.0):
-                raise LiveViewConfigError(f"{name} must be in (0, 100] Hz, got {v}")
+            if not getattr(self, name) > 0.0:  # the range [0, 100] includes 0; a rate of 0 Hz does not
+                raise LiveViewConfigError(f"{name} must be in (0, 100] Hz, got {getattr(self, name)}")
         if len(self.camera_to_base__translation) != 3 or len(self.camera_to_base__rotation) != 4:
             raise LiveViewConfigError("camera_to_base needs translation [x, y, z] and rotation [qx, qy, qz, qw]")
         if not self.host or not self.base_frame:
@@ -72,15 +67,16 @@ class LiveViewParams:
         return self
 
 
-_DESCRIPTIONS = {
-    "host": "address the WebSocket server listens on (0.0.0.0 = every interface)",
-    "port": "WebSocket port; 0 = any free port (logged)",
-    "max_cloud_points": "clouds are decimated to at most this many points",
-    "image_max_hz": "[Hz] most images forwarded per second per image channel",
-    "cloud_max_hz": "[Hz] most clouds forwarded per second",
-    "base_frame": "frame of the robot model (the odometry's child frame)",
-    "camera_to_base__translation": "[m] camera -> base_link: p_base = R p_cam + t",
-    "camera_to_base__rotation": "[qx, qy, qz, qw] camera optical frame -> base_link",
+#: Every parameter (all read-only: the server and subscriptions are set up once; restart to change).
+SPECS = {
+    "host": Spec("address the WebSocket server listens on (0.0.0.0 = every interface)", read_only=True),
+    "port": Spec("WebSocket port; 0 = any free port (logged)", 0, 65535, read_only=True),
+    "max_cloud_points": Spec("clouds are decimated to at most this many points", 1, 10_000_000, read_only=True),
+    "image_max_hz": Spec("[Hz] most images forwarded per second per image channel", 0.0, 100.0, read_only=True),
+    "cloud_max_hz": Spec("[Hz] most clouds forwarded per second", 0.0, 100.0, read_only=True),
+    "base_frame": Spec("frame of the robot model (the odometry's child frame)", read_only=True),
+    "camera_to_base__translation": Spec("[m] camera -> base_link: p_base = R p_cam + t", read_only=True),
+    "camera_to_base__rotation": Spec("[qx, qy, qz, qw] camera optical frame -> base_link", -1.0, 1.0, read_only=True),
 }
 
 
@@ -89,20 +85,10 @@ class LiveViewNode(Node):
 
     def __init__(self, **kwargs) -> None:
         super().__init__("live_view", **kwargs)
-        defaults = LiveViewParams()
-        for f in fields(LiveViewParams):
-            desc = ParameterDescriptor(description=_DESCRIPTIONS[f.name], read_only=True)
-            if f.name == "port":
-                desc.integer_range = [IntegerRange(from_value=0, to_value=65535, step=1)]
-            self.declare_parameter(f.name.replace("__", "."), getattr(defaults, f.name), desc)
-        vals = {}
-        for f in fields(LiveViewParams):
-            v = self.get_parameter(f.name.replace("__", ".")).value
-            vals[f.name] = list(v) if hasattr(v, "tolist") and not isinstance(v, str) else v
-        self.params = LiveViewParams(**vals).validate()
+        self.params: LiveViewParams = declare(self, LiveViewParams, SPECS, check=LiveViewParams.validate)
+        self.add_on_set_parameters_callback(on_set(self, LiveViewParams, SPECS))  # refuses: all read-only
         self._ctx = foxglove.Context()
-        self.server = foxglove.start_server(name="ara", host=self.params.host, port=self.params.port,
-                                            context=self._ctx)
+        self.server = foxglove.start_server(name="ara", host=self.params.host, port=self.params.port, context=self._ctx)
         ch = {"context": self._ctx}
         self._image = RawImageChannel("/camera/image", **ch)
         self._overlay = RawImageChannel("/inspection/overlay", **ch)
@@ -118,20 +104,31 @@ class LiveViewNode(Node):
         self._last_defects = None  # the latched map, re-sent to late viewers by the timer
 
         sensor = QoSProfile(depth=2, history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.BEST_EFFORT)
-        latched = QoSProfile(depth=1, history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.RELIABLE,
-                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
-        self.create_subscription(Image, "image", lambda m: self._on_image(m, self._image, "image"), sensor)
-        self.create_subscription(Image, "defect_overlay", lambda m: self._on_image(m, self._overlay, "overlay"),
-                                 sensor)
-        self.create_subscription(PointCloud2, "points", self._on_points, sensor)
+        latched = QoSProfile(
+            depth=1,
+            history=HistoryPolicy.KEEP_LAST,
+            reliability=ReliabilityPolicy.RELIABLE,
+            durability=DurabilityPolicy.TRANSIENT_LOCAL,
+        )
+        p = self.params
+        for msg_type, topic, channel, hz in (
+            (Image, "image", self._image, p.image_max_hz),
+            (Image, "defect_overlay", self._overlay, p.image_max_hz),
+            (PointCloud2, "points", self._points, p.cloud_max_hz),
+        ):
+            self.create_subscription(
+                msg_type, topic, lambda m, c=channel, t=topic, h=hz: self._forward(m, c, t, h), sensor
+            )
         self.create_subscription(MarkerArray, "surface_markers", lambda m: self._on_markers(m, self._assessment), 5)
         self.create_subscription(MarkerArray, "planned_path_markers", lambda m: self._on_markers(m, self._path), 5)
         self.create_subscription(MarkerArray, "defect_markers", self._on_defects, latched)
         self.create_subscription(Odometry, "odom", self._on_odom, 20)
         self.create_timer(1.0, self._on_timer)
-        self.get_logger().info(f"live view: Foxglove WebSocket server on ws://{self.params.host}:{self.server.port} "
-                               f"(channels /camera/image /inspection/overlay /points /assessment /planned_path "
-                               f"/defect_map /robot /tf)")
+        self.get_logger().info(
+            f"live view: Foxglove WebSocket server on ws://{self.params.host}:{self.server.port} "
+            f"(channels /camera/image /inspection/overlay /points /assessment /planned_path "
+            f"/defect_map /robot /tf)"
+        )
 
     # ------------------------------------------------------------------------------------------
     def _due(self, key: str, hz: float) -> bool:
@@ -142,28 +139,24 @@ class LiveViewNode(Node):
             self._last[key] = now
             return True
 
-    def _on_image(self, msg: Image, channel, key: str) -> None:
-        if not self._due(key, self.params.image_max_hz):
-            return
-        try:
-            rgb = image_to_rgb(msg)
-        except ImageMessageError as exc:
-            self.get_logger().warning(f"image on {key} not forwarded: {exc}", throttle_duration_sec=5.0)
-            return
-        self._cam_frame = msg.header.frame_id or self._cam_frame
-        channel.log(lv.raw_image(rgb, stamp_to_seconds(msg.header.stamp), msg.header.frame_id))
+    def _convert(self, msg):
+        """A camera message as its Foxglove message (raises ImageMessageError / CloudMessageError)."""
+        stamp = stamp_to_seconds(msg.header.stamp)
+        if isinstance(msg, Image):
+            return lv.raw_image(image_to_rgb(msg), stamp, msg.header.frame_id)
+        return lv.point_cloud(cloud_to_xyz(msg), stamp, msg.header.frame_id, self.params.max_cloud_points)
 
-    def _on_points(self, msg: PointCloud2) -> None:
-        if not self._due("points", self.params.cloud_max_hz):
+    def _forward(self, msg, channel, topic: str, max_hz: float) -> None:
+        # One path for images and clouds: rate limit per topic, convert, remember the camera frame.
+        if not self._due(topic, max_hz):
             return
         try:
-            xyz = cloud_to_xyz(msg)
-        except CloudMessageError as exc:
-            self.get_logger().warning(f"cloud not forwarded: {exc}", throttle_duration_sec=5.0)
+            out = self._convert(msg)
+        except (ImageMessageError, CloudMessageError) as exc:
+            self.get_logger().warning(f"{topic} not forwarded: {exc}", throttle_duration_sec=5.0)
             return
         self._cam_frame = msg.header.frame_id or self._cam_frame
-        self._points.log(lv.point_cloud(xyz, stamp_to_seconds(msg.header.stamp), msg.header.frame_id,
-                                        self.params.max_cloud_points))
+        channel.log(out)
 
     def _on_markers(self, msg: MarkerArray, channel) -> None:
         channel.log(lv.markers_scene(msg, time.time(), self.params.base_frame))
@@ -176,12 +169,19 @@ class LiveViewNode(Node):
         p, q = msg.pose.pose.position, msg.pose.pose.orientation
         t = stamp_to_seconds(msg.header.stamp)
         child = msg.child_frame_id or self.params.base_frame
-        self._tf.log(lv.transforms([(msg.header.frame_id or "odom", child, (p.x, p.y, p.z), (q.x, q.y, q.z, q.w)),
-                                    self._camera_tf()], t))
+        self._tf.log(
+            lv.transforms(
+                [(msg.header.frame_id or "odom", child, (p.x, p.y, p.z), (q.x, q.y, q.z, q.w)), self._camera_tf()], t
+            )
+        )
 
     def _camera_tf(self):
-        return (self.params.base_frame, self._cam_frame, tuple(self.params.camera_to_base__translation),
-                tuple(self.params.camera_to_base__rotation))
+        return (
+            self.params.base_frame,
+            self._cam_frame,
+            tuple(self.params.camera_to_base__translation),
+            tuple(self.params.camera_to_base__rotation),
+        )
 
     def _on_timer(self) -> None:
         # The robot model, the camera mount and the latest defect map once a second: a viewer that
@@ -201,10 +201,10 @@ def _shutdown(node: LiveViewNode) -> None:
 
 
 def main(args=None) -> int:
-    return run_node(LiveViewNode, args=args, name="live_view", on_stop=_shutdown,
-                    config_errors=(LiveViewConfigError, RuntimeError))
+    return run_node(
+        LiveViewNode, args=args, name="live_view", on_stop=_shutdown, config_errors=(LiveViewConfigError, RuntimeError)
+    )
 
 
 if __name__ == "__main__":
     raise SystemExit(main())
-

@@ -96,8 +96,9 @@ def find_regions(mask: np.ndarray, min_region_px: int = 0, max_regions: int = 0)
     return cleaned, regions
 
 
-def make_overlay(image_rgb: np.ndarray, mask: np.ndarray, regions: list[Region] | None = None,
-                 alpha: float = 0.45) -> np.ndarray:
+def make_overlay(
+    image_rgb: np.ndarray, mask: np.ndarray, regions: list[Region] | None = None, alpha: float = 0.45
+) -> np.ndarray:
     """RGB overlay for a human: rust tinted red, region boxes outlined."""
     out = image_rgb.copy()
     if mask.any():
@@ -119,19 +120,32 @@ class CorrosionInspector:
             area) are dropped (default: the model's own).
         max_regions: most regions listed per image (0 = all).
         net: use this (trained) net instead of loading a file.
+        flip_tta: test-time flips: the logits are the mean of the image's and its left-right
+            mirror's (one batch of two; about 1.6-2x the net's time).
     """
 
-    def __init__(self, model_path=None, *, threshold: float | None = None, min_region_px: int | None = None,
-                 max_regions: int = 0, net: EncoderDecoderNet | None = None):
+    def __init__(
+        self,
+        model_path=None,
+        *,
+        threshold: float | None = None,
+        min_region_px: int | None = None,
+        max_regions: int = 0,
+        net: EncoderDecoderNet | None = None,
+        flip_tta: bool = False,
+    ):
         if net is None:
             net, info = load_model(model_path)
         else:
             info = {"threshold": 0.5, "min_region_px": 0, "meta": {}, "path": None}
         self.info = info
         self.config = net.config
-        self.set_postprocessing(float(info["threshold"] if threshold is None else threshold),
-                                int(info["min_region_px"] if min_region_px is None else min_region_px),
-                                int(max_regions))
+        self.flip_tta = bool(flip_tta)
+        self.set_postprocessing(
+            float(info["threshold"] if threshold is None else threshold),
+            int(info["min_region_px"] if min_region_px is None else min_region_px),
+            int(max_regions),
+        )
         # BN folded into the convolutions, channels-last: half the inference time on one core.
         self._net = fuse_for_inference(net)
 
@@ -145,7 +159,8 @@ class CorrosionInspector:
             raise InspectorConfigError(f"threshold must be in (0, 1), got {threshold}")
         if min_region_px < 0 or max_regions < 0:
             raise InspectorConfigError(
-                f"min_region_px and max_regions must be >= 0, got {min_region_px}, {max_regions}")
+                f"min_region_px and max_regions must be >= 0, got {min_region_px}, {max_regions}"
+            )
         self.threshold = float(threshold)
         self.min_region_px = int(min_region_px)
         self.max_regions = int(max_regions)
@@ -156,12 +171,16 @@ class CorrosionInspector:
     def logits(self, image_rgb: np.ndarray) -> np.ndarray:
         """Per-pixel rust logits (H, W) float32 at the image's own size."""
         h, w = image_rgb.shape[:2]
-        x = preprocess(image_rgb, self.config.input_size).contiguous(memory_format=torch.channels_last)
-        out = self._net(x)[0, 0].numpy()
+        x = preprocess(image_rgb, self.config.input_size)
+        if self.flip_tta:
+            x = torch.cat([x, x.flip(3)])
+        out = self._net(x.contiguous(memory_format=torch.channels_last))
+        out = (0.5 * (out[0, 0] + out[1, 0].flip(1)) if self.flip_tta else out[0, 0]).numpy()
         return cv2.resize(out, (w, h), interpolation=cv2.INTER_LINEAR)
 
-    def inspect(self, image_rgb: np.ndarray, *, name: str = "image",
-                steel: np.ndarray | None = None) -> InspectionResult:
+    def inspect(
+        self, image_rgb: np.ndarray, *, name: str = "image", steel: np.ndarray | None = None
+    ) -> InspectionResult:
         """Segment one RGB uint8 image (H, W, 3).
 
         ``steel`` (bool, H x W): only these pixels are inspected; rust elsewhere (background,
@@ -191,5 +210,11 @@ class CorrosionInspector:
         mask, regions = find_regions(raw, min_px, self.max_regions)
         frac = float(np.count_nonzero(mask)) / inspected if inspected else 0.0
         ms = (time.perf_counter() - t0) * 1000.0
-        return InspectionResult(mask=mask, defect_fraction=frac, regions=regions, inference_ms=ms, logits=lg,
-                                inspected_fraction=inspected / raw.size)
+        return InspectionResult(
+            mask=mask,
+            defect_fraction=frac,
+            regions=regions,
+            inference_ms=ms,
+            logits=lg,
+            inspected_fraction=inspected / raw.size,
+        )

@@ -1,6 +1,6 @@
 """Benchmark: inference time per 640x480 frame on one core, and validation IoU/F1 side by side.
 
-    .venv/bin/python ara_inspection/bench/bench_inspection.py [--frames N]
+    .venv/bin/python ara_inspection/bench/bench_inspection.py [--frames N] [--candidate MODEL.pt ...]
 
 1. Time per 640x480 frame (pre-processing + net + post-processing, one torch thread) of the
    shipped skip model, the paper net, and the HSV baseline; the baseline of the ratios is the same
@@ -9,6 +9,12 @@
    and per kind for the paper net, the skip variant and the HSV baseline (thresholds searched on
    the same split's training frames), at full 640x480 resolution through the deployed pipeline.
    The spread over the blocks of a kind is printed with it.
+3. ``--candidate``: other models of the same split (e.g. a new training run) beside the shipped
+   one, with and without test-time flips (``--tta``), timed and scored the same way: a new model
+   is shipped only if it beats the shipped one on these blocks without more false rust or time.
+
+Times: the median wall time per frame and the median CPU time of this process per frame (the
+CPU time is what the frame costs on a shared machine; the wall time includes waiting for a core).
 """
 
 from __future__ import annotations
@@ -43,15 +49,16 @@ DATA = ROOT.parent / "shared" / "data" / "asbir_rust"
 PAPER_MODEL = shipped_model_path("corrosion_paper.pt")
 
 
-def _time(fn, frames, repeat: int) -> list[float]:
+def _time(fn, frames, repeat: int) -> tuple[list[float], list[float]]:
     fn(frames[0])  # warm-up (allocations, oneDNN kernel selection)
-    out = []
+    wall, cpu = [], []
     for _ in range(repeat):
         for f in frames:
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             fn(f)
-            out.append((time.perf_counter() - t0) * 1000.0)
-    return out
+            wall.append((time.perf_counter() - t0) * 1000.0)
+            cpu.append((time.process_time() - c0) * 1000.0)
+    return wall, cpu
 
 
 def _fmt(v, pct=False) -> str:
@@ -60,7 +67,20 @@ def _fmt(v, pct=False) -> str:
     return f"{100 * v:6.3f}%" if pct else f"{v:6.3f}"
 
 
-def timing(frames: list[np.ndarray], repeat: int) -> None:
+def _models(candidates: list[str], tta: bool) -> dict[str, CorrosionInspector]:
+    """The inspectors compared: shipped, candidates, each also with flips when ``tta``."""
+    out = {"skip (shipped)": CorrosionInspector()}
+    if tta:
+        out["shipped + flips"] = CorrosionInspector(flip_tta=True)
+    for c in candidates:
+        name = Path(c).stem
+        out[name] = CorrosionInspector(c)
+        if tta:
+            out[f"{name} + flips"] = CorrosionInspector(c, flip_tta=True)
+    return out
+
+
+def timing(frames: list[np.ndarray], repeat: int, candidates: list[str], tta: bool) -> None:
     skip = CorrosionInspector()
     rows = []
     net, _ = load_model()
@@ -77,23 +97,28 @@ def timing(frames: list[np.ndarray], repeat: int) -> None:
 
     rows.append(("skip net, plain eval (baseline)", _time(plain, frames, repeat)))
     rows.append(("skip net, shipped pipeline", _time(skip.inspect, frames, repeat)))
+    for name, insp in list(_models(candidates, tta).items())[1:]:
+        rows.append((name, _time(insp.inspect, frames, repeat)))
     if PAPER_MODEL.is_file():
         paper = CorrosionInspector(PAPER_MODEL)
         rows.append(("paper net, shipped pipeline", _time(paper.inspect, frames, repeat)))
     th = hsv_baseline.HsvThresholds(40, 60, 128, 257, 0, 64)
     rows.append(("HSV baseline", _time(lambda f: hsv_baseline.predict(f, th), frames, repeat)))
-    base = statistics.median(rows[0][1])
+    base = statistics.median(rows[0][1][1])
     print(f"\n## Inference per 640x480 frame, 1 torch thread ({len(frames)} frames x {repeat})")
-    print(f"{'pipeline':34s} {'median ms':>10s} {'p90 ms':>8s} {'fps':>6s} {'vs baseline':>12s}")
-    for name, ts in rows:
-        med = statistics.median(ts)
+    print(f"{'pipeline':34s} {'wall ms':>8s} {'p90 ms':>8s} {'cpu ms':>8s} {'cpu p90':>8s} {'vs baseline (cpu)':>18s}")
+    for name, (ts, cs) in rows:
+        med, cmed = statistics.median(ts), statistics.median(cs)
         p90 = sorted(ts)[int(0.9 * (len(ts) - 1))]
-        print(f"{name:34s} {med:10.1f} {p90:8.1f} {1000 / med:6.1f} {base / med:11.2f}x")
-    print(f"params: skip {net.num_parameters()}, input {net.config.input_size[0]}x{net.config.input_size[1]}; "
-          f"must <= 80 ms, goal <= 40 ms")
+        c90 = sorted(cs)[int(0.9 * (len(cs) - 1))]
+        print(f"{name:34s} {med:8.1f} {p90:8.1f} {cmed:8.1f} {c90:8.1f} {base / cmed:17.2f}x")
+    print(
+        f"params: skip {net.num_parameters()}, input {net.config.input_size[0]}x{net.config.input_size[1]}; "
+        f"must <= 80 ms, goal <= 40 ms"
+    )
 
 
-def accuracy() -> None:
+def accuracy(candidates: list[str], tta: bool) -> None:
     files = list_images(DATA / "images")
     imgs = [read_image(f) for f in files]
     masks = [read_mask(DATA / "masks" / f.name, shape=im.shape[:2]) for f, im in zip(files, imgs)]
@@ -114,11 +139,13 @@ def accuracy() -> None:
     print(f"shipped model: epoch {info['meta'].get('epoch')}, trained on {info['meta'].get('split')}")
     t0 = time.perf_counter()
     th = hsv_baseline.fit([imgs[i] for i in split.train], [masks[i] for i in split.train])
-    print(f"HSV thresholds searched on the training frames in {time.perf_counter() - t0:.1f} s: "
-          f"rotated hue [{th.h_lo},{th.h_hi}) S [{th.s_lo},{th.s_hi}) V [{th.v_lo},{th.v_hi}), "
-          f"train IoU {th.train_iou:.3f}")
-    methods = {"skip (shipped)": CorrosionInspector().inspect}
-    if PAPER_MODEL.is_file():
+    print(
+        f"HSV thresholds searched on the training frames in {time.perf_counter() - t0:.1f} s: "
+        f"rotated hue [{th.h_lo},{th.h_hi}) S [{th.s_lo},{th.s_hi}) V [{th.v_lo},{th.v_hi}), "
+        f"train IoU {th.train_iou:.3f}"
+    )
+    methods = {name: insp.inspect for name, insp in _models(candidates, tta).items()}
+    if PAPER_MODEL.is_file() and not candidates:
         methods["paper net"] = CorrosionInspector(PAPER_MODEL).inspect
     methods["HSV baseline"] = None
 
@@ -165,6 +192,8 @@ def main(argv=None) -> int:
     ap.add_argument("--frames", type=int, default=10, help="distinct frames timed")
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--part", choices=("all", "timing", "accuracy"), default="all")
+    ap.add_argument("--candidate", action="append", default=[], help="another model file to compare (repeatable)")
+    ap.add_argument("--tta", action="store_true", help="also each model with test-time flips")
     args = ap.parse_args(argv)
     torch.set_num_threads(1)
     if DATA.is_dir():
@@ -174,14 +203,16 @@ def main(argv=None) -> int:
     else:
         rng = np.random.default_rng(0)
         frames = [generate_sample(rng, SyntheticConfig(size=(640, 480)))[0] for _ in range(args.frames)]
-    print(f"torch {torch.__version__}, {torch.get_num_threads()} thread(s); "
-          f"frames: {'real (asbir_rust)' if DATA.is_dir() else 'synthetic (no shared data)'}")
+    print(
+        f"torch {torch.__version__}, {torch.get_num_threads()} thread(s); "
+        f"frames: {'real (asbir_rust)' if DATA.is_dir() else 'synthetic (no shared data)'}"
+    )
     if args.part in ("all", "timing"):
-        timing(frames, args.repeat)
+        timing(frames, args.repeat, args.candidate, args.tta)
     if args.part == "timing":
         return 0
     if DATA.is_dir():
-        accuracy()
+        accuracy(args.candidate, args.tta)
     else:
         print(f"\n(no {DATA}: accuracy part skipped)")
     return 0

@@ -117,3 +117,17 @@ def test_console_script_runs(tmp_path):
     assert out.returncode == 0, out.stderr
     res = json.loads(out.stdout)
     assert KEYS <= set(res) and res["images"][0]["file"] == "x.png" and "iou" not in res
+
+
+def test_flip_tta_averages_the_image_and_its_mirror():
+    rng = np.random.default_rng(5)
+    img = rng.integers(0, 256, (96, 128, 3), dtype=np.uint8)
+    plain, tta = CorrosionInspector(), CorrosionInspector(flip_tta=True)
+    mirrored = np.ascontiguousarray(img[:, ::-1])
+    expect = 0.5 * (plain.logits(img) + plain.logits(mirrored)[:, ::-1])
+    assert np.allclose(tta.logits(img), expect, atol=1e-4)
+    # the averaged answer is mirror-symmetric; the plain net's is not
+    assert np.allclose(tta.logits(mirrored)[:, ::-1], tta.logits(img), atol=1e-4)
+    assert not np.allclose(plain.logits(mirrored)[:, ::-1], plain.logits(img), atol=1e-4)
+    res = tta.inspect(img)
+    assert res.mask.shape == img.shape[:2]

@@ -20,7 +20,7 @@ import yaml
 from ara_sim.camera import CameraError, DepthNoise, VirtualRgbdCamera
 from ara_sim.geometry import GeometryError, extrinsic_transform, matrix_to_quat
 from ara_sim.plot import plot_world
-from ara_sim.sim_world_node import SimWorldParams
+from ara_sim.sim_world_params import SimWorldParams
 from ara_sim.world import WorldError, load_world, resolve_world
 
 

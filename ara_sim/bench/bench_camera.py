@@ -18,7 +18,8 @@ import numpy as np  # noqa: E402
 
 from ara_sim.camera import CameraIntrinsics, DepthNoise, VirtualRgbdCamera  # noqa: E402
 from ara_sim.geometry import extrinsic_transform  # noqa: E402
-from ara_sim.sim_world_node import SimWorldParams, pack_pointcloud2  # noqa: E402
+from ara_sim.sim_world_node import pack_pointcloud2  # noqa: E402
+from ara_sim.sim_world_params import SimWorldParams  # noqa: E402
 from ara_sim.world import load_world, resolve_world  # noqa: E402
 
 

@@ -35,19 +35,15 @@ sim_world:
       track_width: 0.30              # [m] as ara_magnet (bridge and fake Arduino plant)
       wheel_radius: 0.05             # [m]
       max_wheel_speed: 0.60          # [m/s] rim speed (the plant's 12 rad/s)
-      motor_time_constant: 0.05      # [s] (unused with fake_arduino: its plant has its own motors)
+      motor_time_constant: 0.05      # [s] (unused with wheel_joint_states: the Arduino's plant has its own motors)
       foot_offset: 0.17              # [m] wheels of each foot ahead of / behind base_link
       teleport_tolerance: 0.03       # [m] set_base_pose distance to a surface plane
       teleport_max_tilt_deg: 15.0    # [deg]
     drive:
-      source: cmd_vel                # cmd_vel | fake_arduino | wheel_joint_states | external | none
+      source: cmd_vel                # cmd_vel | wheel_joint_states | none
       cmd_timeout: 0.5               # [s] stale cmd_vel / wheel_joint_states stops the wheels
-      touched_gap_mm: 0.5            # [mm] an array closer than this blocks the wheels (fake_arduino,
-                                     #      wheel_joint_states: from magnet_state)
-    fake_arduino:                    # source fake_arduino: ara_magnet's FakeArduino served on a pty
-      link: /tmp/ara_arduino         # the bridge's `port`
-      seed: 0
-      drop_duration: 1.0             # [s] link outage of the ~/fake_arduino/drop_link service
+      touched_gap_mm: 0.5            # [mm] an array closer than this blocks the wheels
+                                     #      (wheel_joint_states: from magnet_state)
 
     # --- arm ------------------------------------------------------------------------------------
     arm:

@@ -9,7 +9,7 @@ import pytest
 from ara_sim.camera import NO_NOISE, CameraError, CameraIntrinsics, DepthNoise, VirtualRgbdCamera
 from ara_sim.geometry import extrinsic_transform, invert_transform, make_transform, matrix_to_quat
 from ara_sim.geometry import yaw_pitch_camera_rotation
-from ara_sim.sim_world_node import SimWorldParams
+from ara_sim.sim_world_params import SimWorldParams
 from ara_sim.world import load_world, parse_world, resolve_world
 
 SMALL = CameraIntrinsics(width=160, height=120, fx=142.6, fy=142.6, cx=79.5, cy=59.5)

@@ -8,7 +8,7 @@ import pytest
 
 from ara_sim.camera import VirtualRgbdCamera
 from ara_sim.geometry import make_transform
-from ara_sim.sim_world_node import SimWorldParams
+from ara_sim.sim_world_params import SimWorldParams
 from ara_sim.world import load_world, resolve_world
 
 assessment = pytest.importorskip("ara_perception.assessment", reason="ara_perception is not installed")

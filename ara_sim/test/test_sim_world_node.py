@@ -16,7 +16,8 @@ from std_srvs.srv import Trigger
 
 from ara_harness import wait_until
 from ara_sim.geometry import extrinsic_transform, make_transform, quat_to_matrix
-from ara_sim.sim_world_node import SimWorldParams, unpack_pointcloud2
+from ara_sim.sim_world_node import unpack_pointcloud2
+from ara_sim.sim_world_params import SimWorldParams
 
 CONFIG = Path(__file__).resolve().parents[1] / "config" / "sim_world.yaml"
 

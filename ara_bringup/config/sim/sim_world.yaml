@@ -8,7 +8,7 @@ sim_world:
       # ara_mobile's odometry (gyro) read the heading as straight, so the wall came into view
       # rotated and off the arm's reach. With cmd_vel the sim's base and the fake plant both
       # follow the tracker's twist.
-      source: cmd_vel                # cmd_vel | fake_arduino | wheel_joint_states | external | none
+      source: cmd_vel                # cmd_vel | wheel_joint_states | none
     jump:
       follow: true                   # a completed jump (robot_mode INCHWORM -> MOBILE) moves the base
       base_behind_front: 0.15        # [m] half the switching controller's rear_follow_offset_m

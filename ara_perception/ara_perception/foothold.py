@@ -39,24 +39,31 @@ class Raster:
     """Occupancy of a plane in plane coordinates; cell (row, col) centre =
     ``origin + (col, row) * cell``."""
 
-    occupied: np.ndarray     # (H, W) bool
-    origin: np.ndarray       # (2,) uv of cell (0, 0) centre
+    occupied: np.ndarray  # (H, W) bool
+    origin: np.ndarray  # (2,) uv of cell (0, 0) centre
     cell: float
     edt: np.ndarray = field(repr=False, default=None)  # [m] distance to nearest empty centre
     measured: np.ndarray | None = field(repr=False, default=None)  # cells holding points
-    bridged: np.ndarray | None = field(repr=False, default=None)   # filled dropouts / gaps
-    foreign: np.ndarray | None = field(repr=False, default=None)   # other surfaces' cells
+    bridged: np.ndarray | None = field(repr=False, default=None)  # filled dropouts / gaps
+    foreign: np.ndarray | None = field(repr=False, default=None)  # other surfaces' cells
     _tree: cKDTree | None = field(repr=False, default=None)
+    _edge: np.ndarray | None = field(repr=False, default=None)
+
+    def edge_points(self) -> np.ndarray:
+        """``(k, 2)`` uv centres of the empty cells that touch an occupied one (the measured
+        edge)."""
+        if self._edge is None:
+            ring = ~self.occupied & ndimage.binary_dilation(self.occupied, structure=np.ones((3, 3), bool))
+            rc = np.argwhere(ring)
+            if rc.size == 0:  # no edge anywhere: one far away keeps the distances finite
+                rc = np.array([[-1e6, -1e6]])
+            self._edge = self.origin + rc[:, ::-1] * self.cell
+        return self._edge
 
     def empty_tree(self) -> cKDTree:
-        """KD-tree of the empty cells that touch an occupied one (the measured edge)."""
+        """KD-tree of :meth:`edge_points`."""
         if self._tree is None:
-            ring = ~self.occupied & ndimage.binary_dilation(self.occupied,
-                                                            structure=np.ones((3, 3), bool))
-            rc = np.argwhere(ring)
-            if rc.size == 0:   # no edge anywhere: one far away keeps the queries finite
-                rc = np.array([[-1e6, -1e6]])
-            self._tree = cKDTree(self.origin + rc[:, ::-1] * self.cell)
+            self._tree = cKDTree(self.edge_points())
         return self._tree
 
     def is_occupied(self, uv: np.ndarray) -> np.ndarray:
@@ -73,14 +80,15 @@ class Raster:
 class Foothold:
     """Best foot placement, in plane coordinates."""
 
-    center_uv: np.ndarray    # (2,)
-    yaw: float               # [rad] foot x axis (length) angle from the plane's u axis
-    clearance: float         # [m] conservative distance from the rectangle to the edge
+    center_uv: np.ndarray  # (2,)
+    yaw: float  # [rad] foot x axis (length) angle from the plane's u axis
+    clearance: float  # [m] conservative distance from the rectangle to the edge
     candidates: list[tuple[np.ndarray, float, float]] = field(default_factory=list)
 
 
-def rasterize(uv: np.ndarray, cell: float, fill_cells: int = 2, max_gap: float = 0.0,
-              foreign_uv: np.ndarray | None = None) -> Raster:
+def rasterize(
+    uv: np.ndarray, cell: float, fill_cells: int = 2, max_gap: float = 0.0, foreign_uv: np.ndarray | None = None
+) -> Raster:
     """Occupancy raster of plane points (k, 2) with a border of empty cells.
 
     Sensor dropouts leave empty cells inside the surface; two rules fill them:
@@ -96,21 +104,23 @@ def rasterize(uv: np.ndarray, cell: float, fill_cells: int = 2, max_gap: float =
     """
     uv = np.asarray(uv, dtype=np.float64)
     if uv.ndim != 2 or uv.shape[1] != 2 or uv.shape[0] == 0:
-        raise FootholdError(f'need (k, 2) plane coordinates, got shape {uv.shape}')
+        raise FootholdError(f"need (k, 2) plane coordinates, got shape {uv.shape}")
     if not np.isfinite(uv).all():
-        raise FootholdError('plane coordinates contain NaN/inf')
+        raise FootholdError("plane coordinates contain NaN/inf")
     pad = 2
     u, v = uv[:, 0], uv[:, 1]
     # column-wise: axis-0 reductions of an (N, 2) array are strided and much slower
     lo = np.array([u.min(), v.min()]) - pad * cell
     # all offsets are positive: truncation of x + 0.5 rounds (cheaper than np.rint)
-    cu = ((u - lo[0]) * (1.0 / cell) + 0.5).astype(np.int64)
-    cv = ((v - lo[1]) * (1.0 / cell) + 0.5).astype(np.int64)
+    cu = _cell_index(u, lo[0], cell)
+    cv = _cell_index(v, lo[1], cell)
     w, h = int(cu.max()) + pad + 1, int(cv.max()) + pad + 1
     if w * h > 4e7:
-        raise FootholdError(f'raster of {h} x {w} cells too large (cell {cell} m)')
+        raise FootholdError(f"raster of {h} x {w} cells too large (cell {cell} m)")
     occ = np.zeros((h, w), dtype=bool)
-    flat = cv * w + cu
+    flat = cv
+    flat *= w
+    flat += cu
     occ.ravel()[flat] = True
     measured = occ.copy()
     foreign = np.zeros((h, w), dtype=bool)
@@ -128,7 +138,7 @@ def rasterize(uv: np.ndarray, cell: float, fill_cells: int = 2, max_gap: float =
         if fill_cells > 0:
             small = sizes <= fill_cells
             small[0] = False
-            small[lab[0, 0]] = False   # the outside (the padded border is always empty)
+            small[lab[0, 0]] = False  # the outside (the padded border is always empty)
             bridged |= small[lab]
         if max_gap > 0:
             bridged |= bridge_gaps(occ, foreign, lab, uv, flat, cell, max_gap)
@@ -137,11 +147,23 @@ def rasterize(uv: np.ndarray, cell: float, fill_cells: int = 2, max_gap: float =
     return Raster(occ, lo, cell, edt, measured=measured, bridged=bridged, foreign=foreign)
 
 
+def _cell_index(x: np.ndarray, lo: float, cell: float) -> np.ndarray:
+    """``int((x - lo) / cell + 0.5)`` (x >= lo: rounds), in place on one temporary."""
+    t = np.subtract(x, lo)
+    t *= 1.0 / cell
+    t += 0.5
+    return t.astype(np.intp)
+
+
 _SQ = math.sqrt(0.5)
 # run directions (d_row, d_col), the unit vector in (u, v) their widths are measured along,
 # and the offset to the neighbouring parallel run (across the direction)
-_DIRECTIONS = (((0, 1), (1.0, 0.0), (1, 0)), ((1, 0), (0.0, 1.0), (0, 1)),
-               ((1, 1), (_SQ, _SQ), (1, -1)), ((1, -1), (-_SQ, _SQ), (1, 1)))
+_DIRECTIONS = (
+    ((0, 1), (1.0, 0.0), (1, 0)),
+    ((1, 0), (0.0, 1.0), (0, 1)),
+    ((1, 1), (_SQ, _SQ), (1, -1)),
+    ((1, -1), (-_SQ, _SQ), (1, 1)),
+)
 
 
 _ACROSS_K = np.array([0, 1, -1, 2, -2, 3, -3, 4, -4])
@@ -160,12 +182,13 @@ def _lines(h: int, w: int, d: tuple[int, int]) -> np.ndarray:
         rr, cc = np.mgrid[0:h, 0:w]
         out = np.full((h + w - 1, h), -1, dtype=np.int64)
         out[cc - rr + (h - 1) if d == (1, 1) else rr + cc, rr] = idx
-    out.setflags(write=False)   # cached: shared between calls
+    out.setflags(write=False)  # cached: shared between calls
     return out
 
 
-def bridge_gaps(occ: np.ndarray, foreign: np.ndarray, lab: np.ndarray, uv: np.ndarray,
-                flat: np.ndarray, cell: float, max_gap: float) -> np.ndarray:
+def bridge_gaps(
+    occ: np.ndarray, foreign: np.ndarray, lab: np.ndarray, uv: np.ndarray, flat: np.ndarray, cell: float, max_gap: float
+) -> np.ndarray:
     """Empty cells that lie inside a gap narrower than ``max_gap`` (returns an (H, W) mask).
 
     A gap is bridged along a straight run of empty cells (rows, columns, both diagonals)
@@ -185,38 +208,50 @@ def bridge_gaps(occ: np.ndarray, foreign: np.ndarray, lab: np.ndarray, uv: np.nd
     bridged along its short chords.
     """
     h, w = occ.shape
-    # the points of measured cells next to an empty one: their extent along each direction
-    ring = occ & ndimage.binary_dilation(~occ, structure=np.ones((3, 3), dtype=bool))
-    sel = np.flatnonzero(ring.ravel()[flat])
-    pc = flat[sel]
-    pu, pv = np.take(uv[:, 0], sel), np.take(uv[:, 1], sel)
     empty = ~occ & ~foreign
-    out = np.zeros(h * w, dtype=bool)
-    occ_ext = np.append(occ.ravel(), False)          # index -1: outside the raster
+    occ_ext = np.append(occ.ravel(), False)  # index -1: outside the raster
     stop_ext = np.append((occ | foreign).ravel(), True)
-    empty_ext = np.append(empty.ravel(), False)
-    for d, (eu, ev), (ar, ac) in _DIRECTIONS:
+    # the runs of empty cells between two measured cells, per direction: found on the run
+    # boundaries of each line (a line's first and last cells are border cells, never
+    # measured: made stops, so no run crosses from one line into the next)
+    runs = []
+    ends = np.zeros(h * w + 1, dtype=bool)
+    for d, _, _ in _DIRECTIONS:
+        lines = _lines(h, w, d)
+        stop = stop_ext[lines]
+        stop[:, 0] = True
+        stop[:, -1] = True
+        flip = np.diff(stop.ravel().view(np.int8))
+        first = np.flatnonzero(flip == -1) + 1  # first empty cell of each run
+        last = np.flatnonzero(flip == 1)  # its last empty cell
+        lf = lines.ravel()
+        a, b = lf[first - 1], lf[last + 1]  # the stop cells before and after
+        ok = occ_ext[a] & occ_ext[b]
+        first, last, a, b = first[ok], last[ok], a[ok], b[ok]
+        ends[a] = True
+        ends[b] = True
+        runs.append((first, last, a, b, lf))
+    out = np.zeros(h * w, dtype=bool)
+    # the measured points of the run end cells: their extent along each direction
+    sel = np.flatnonzero(ends[flat])
+    pc = flat[sel]
+    # (fancy indexing: np.take would first copy a strided column whole)
+    pu, pv = uv[sel, 0], uv[sel, 1]
+    for (_, (eu, ev), (ar, ac)), (first, last, a, b, lf) in zip(_DIRECTIONS, runs):
+        if first.size == 0:
+            continue
         proj = pu * eu + pv * ev
         pmax = np.full(h * w + 1, -np.inf)
         pmin = np.full(h * w + 1, np.inf)
         np.maximum.at(pmax, pc, proj)
         np.minimum.at(pmin, pc, proj)
-        lines = _lines(h, w, d)
-        n = lines.shape[1]
-        pos = np.arange(n)
-        stop = stop_ext[lines]
-        prev = np.maximum.accumulate(np.where(stop, pos, -1), axis=1)
-        nxt = np.minimum.accumulate(np.where(stop, pos, n)[:, ::-1], axis=1)[:, ::-1]
-        cand = empty_ext[lines] & (prev >= 0) & (nxt < n)
-        li, pi = np.nonzero(cand)
-        a = lines[li, prev[li, pi]]
-        b = lines[li, nxt[li, pi]]
-        ok = occ_ext[a] & occ_ext[b]
-        cells = lines[li[ok], pi[ok]]
-        width = np.full(h * w + 1, np.inf)      # index -1: outside the raster
-        width[cells] = pmin[b[ok]] - pmax[a[ok]]
+        n_run = last - first + 1
+        pos = np.arange(int(n_run.sum())) + np.repeat(first - (np.cumsum(n_run) - n_run), n_run)
+        cells = lf[pos]
+        width = np.full(h * w + 1, np.inf)  # index -1: outside the raster
+        width[cells] = np.repeat(pmin[b] - pmax[a], n_run)
         runlen = np.full(h * w + 1, -10, dtype=np.int64)
-        runlen[cells] = (nxt - prev)[li[ok], pi[ok]]
+        runlen[cells] = np.repeat(n_run + 1, n_run)
         # the parallel runs across, up to 4 cells away (all at once, by flat index)
         rc, cc = np.divmod(cells, w)
         r2 = rc[:, None] + _ACROSS_K * ar
@@ -226,17 +261,15 @@ def bridge_gaps(occ: np.ndarray, foreign: np.ndarray, lab: np.ndarray, uv: np.nd
         best = np.where(same, width[nb], np.inf).min(axis=1)
         out[cells[best < max_gap]] = True
     out = out.reshape(h, w)
+    eight = np.ones((3, 3), dtype=bool)
     # holes: enclosed empty components with a wide inscribed circle stay whole (only a
-    # component of several cells can be one: the distance field is computed for those)
+    # component of several cells can be one)
     sizes = np.bincount(lab.ravel())
     enclosed = sizes >= max(3, int((max_gap - cell) ** 2 / (2 * cell * cell)))
     enclosed[0] = False
     enclosed[np.concatenate([lab[0], lab[-1], lab[:, 0], lab[:, -1]])] = False
-    if enclosed.any():
-        d_occ = ndimage.distance_transform_edt(~occ) * cell
-        widest = np.zeros(sizes.size)
-        np.maximum.at(widest, lab.ravel(), d_occ.ravel())
-        hole = enclosed & (2 * widest >= max_gap - cell)
+    if enclosed.any() and out.any():
+        hole = enclosed & _far_from(occ, lab, sizes.size, cell, max_gap - cell)
         out &= ~hole[lab]
     out &= empty
     # remnants: enclosed empty components, away from foreign cells, every cell of which
@@ -245,15 +278,34 @@ def bridge_gaps(occ: np.ndarray, foreign: np.ndarray, lab: np.ndarray, uv: np.nd
     if max_gap >= 2 * cell:
         surf = occ | out
         rest = empty & ~out
-        lab2, n2 = ndimage.label(rest, structure=np.ones((3, 3), dtype=bool))
+        lab2, n2 = ndimage.label(rest, structure=eight)
         if n2:
-            eight = np.ones((3, 3), dtype=bool)
             bad = np.zeros(n2 + 1, dtype=bool)
             bad[lab2[~ndimage.binary_dilation(surf, structure=eight)]] = True  # no surface near
-            bad[lab2[ndimage.binary_dilation(foreign, structure=eight)]] = True
+            if foreign.any():
+                bad[lab2[ndimage.binary_dilation(foreign, structure=eight)]] = True
             bad[np.concatenate([lab2[0], lab2[-1], lab2[:, 0], lab2[:, -1]])] = True
             bad[0] = True
             out |= ~bad[lab2]
+    return out
+
+
+def _far_from(occ: np.ndarray, lab: np.ndarray, n_labels: int, cell: float, across: float) -> np.ndarray:
+    """Per label of ``lab``: whether one of its cells is at least ``across / 2`` from every
+    occupied cell centre (``2 * distance * cell >= across``, distances between centres)."""
+    # the offsets (in cells) nearer than that: a cell is far iff no occupied cell lies at one
+    r = int(math.ceil(max(across, 0.0) / (2 * cell))) + 1
+    dr, dc = np.mgrid[-r : r + 1, -r : r + 1]
+    near = ~(2 * (np.sqrt((dr * dr + dc * dc).astype(np.float64)) * cell) >= across)
+    k = int(np.abs(dr[near]).max()) if near.any() else -1
+    if k < 0:
+        far_cell = np.ones(occ.shape, dtype=bool)
+    elif k <= 2:  # a small disk: one dilation is cheaper than a distance transform
+        far_cell = ~ndimage.binary_dilation(occ, structure=near[r - k : r + k + 1, r - k : r + k + 1])
+    else:
+        far_cell = 2 * (ndimage.distance_transform_edt(~occ) * cell) >= across
+    out = np.zeros(n_labels, dtype=bool)
+    out[lab[far_cell]] = True
     return out
 
 
@@ -266,25 +318,21 @@ def _rotated(edt: np.ndarray, theta: float) -> tuple[np.ndarray, dict]:
     ri0, ci0 = (h - 1) / 2, (w - 1) / 2
     mat = np.array([[c, s], [-s, c]])
     off = np.array([ri0 - c * rc0 - s * cc0, ci0 + s * rc0 - c * cc0])
-    out = ndimage.affine_transform(edt, mat, offset=off, output_shape=(d, d), order=0,
-                                   mode='constant', cval=0.0)
-    return out, {'c': c, 's': s, 'rc0': rc0, 'cc0': cc0, 'ri0': ri0, 'ci0': ci0}
+    out = ndimage.affine_transform(edt, mat, offset=off, output_shape=(d, d), order=0, mode="constant", cval=0.0)
+    return out, {"c": c, "s": s, "rc0": rc0, "cc0": cc0, "ri0": ri0, "ci0": ci0}
 
 
-def rect_samples(center_uv, yaw: float, length: float, width: float,
-                 spacing: float) -> np.ndarray:
+def rect_samples(center_uv, yaw: float, length: float, width: float, spacing: float) -> np.ndarray:
     """Points covering a rectangle (edges included) at ``spacing`` or finer."""
     nl = max(2, int(math.ceil(length / spacing)) + 1)
     nw = max(2, int(math.ceil(width / spacing)) + 1)
-    x, y = np.meshgrid(np.linspace(-length / 2, length / 2, nl),
-                       np.linspace(-width / 2, width / 2, nw))
+    x, y = np.meshgrid(np.linspace(-length / 2, length / 2, nl), np.linspace(-width / 2, width / 2, nw))
     c, s = math.cos(yaw), math.sin(yaw)
     pts = np.stack([x.ravel(), y.ravel()], axis=1)
     return np.asarray(center_uv) + pts @ np.array([[c, s], [-s, c]])
 
 
-def rect_clearance(raster: Raster, center_uv, yaw: float, length: float,
-                   width: float) -> float:
+def rect_clearance(raster: Raster, center_uv, yaw: float, length: float, width: float) -> float:
     """Conservative clearance [m] of a rectangle; negative when it leaves measured cells.
 
     The empty cells next to measured ones (the measured edge, :meth:`Raster.empty_tree`)
@@ -300,32 +348,41 @@ def rect_clearance(raster: Raster, center_uv, yaw: float, length: float,
     c0 = np.asarray(center_uv, dtype=np.float64).reshape(2)
     if not raster.is_occupied(c0[None])[0]:
         return -1.0
-    tree = raster.empty_tree()
-    half = 0.5 * math.hypot(length, width)
-    near = tree.query_ball_point(c0, half + raster.cell)
-    if near:
-        q = tree.data[near] - c0
-        c, s = math.cos(yaw), math.sin(yaw)
-        x, y = q[:, 0] * c + q[:, 1] * s, -q[:, 0] * s + q[:, 1] * c
-        if np.any((np.abs(x) <= length / 2) & (np.abs(y) <= width / 2)):
-            return -1.0
+    edge = raster.edge_points()
+    q = edge - c0
+    c, s = math.cos(yaw), math.sin(yaw)
+    x, y = np.abs(q[:, 0] * c + q[:, 1] * s), np.abs(-q[:, 0] * s + q[:, 1] * c)
+    if np.any((x <= length / 2) & (y <= width / 2)):
+        return -1.0
+    # the distance to the outline samples is at least the exact distance to the rectangle and
+    # at most that plus half the samples' spacing: only the edge cells within a spacing of
+    # the nearest one can hold the minimum, measured to every sample
+    dx = np.maximum(x - length / 2, 0.0)
+    dy = np.maximum(y - width / 2, 0.0)
+    exact = dx * dx + dy * dy
+    near = edge[exact <= (math.sqrt(exact.min()) + spacing) ** 2 + 1e-12]
     outline = rect_outline(c0, yaw, length, width, spacing)
-    d, _ = tree.query(outline, k=1)
+    du = outline[:, :1] - near[:, 0]
+    dv = outline[:, 1:] - near[:, 1]
+    d2 = du * du + dv * dv
     margin = raster.cell * (math.sqrt(0.5) + 0.5) + spacing / 2
-    return float(d.min() - margin)
+    return float(math.sqrt(d2.min()) - margin)
 
 
-def rect_outline(center_uv, yaw: float, length: float, width: float,
-                 spacing: float) -> np.ndarray:
+def rect_outline(center_uv, yaw: float, length: float, width: float, spacing: float) -> np.ndarray:
     """Points along a rectangle's outline, at most ``spacing`` apart."""
     nl = max(2, int(math.ceil(length / spacing)) + 1)
     nw = max(2, int(math.ceil(width / spacing)) + 1)
     xl = np.linspace(-length / 2, length / 2, nl)
     yw = np.linspace(-width / 2, width / 2, nw)
-    pts = np.concatenate([
-        np.stack([xl, np.full(nl, -width / 2)], 1), np.stack([xl, np.full(nl, width / 2)], 1),
-        np.stack([np.full(nw, -length / 2), yw], 1), np.stack([np.full(nw, length / 2), yw], 1),
-    ])
+    pts = np.concatenate(
+        [
+            np.stack([xl, np.full(nl, -width / 2)], 1),
+            np.stack([xl, np.full(nl, width / 2)], 1),
+            np.stack([np.full(nw, -length / 2), yw], 1),
+            np.stack([np.full(nw, length / 2), yw], 1),
+        ]
+    )
     c, s = math.cos(yaw), math.sin(yaw)
     return np.asarray(center_uv) + pts @ np.array([[c, s], [-s, c]])
 
@@ -349,9 +406,15 @@ def _pooled_edt(r: Raster, target: int = 80) -> tuple[np.ndarray, float, np.ndar
     return pooled, r.cell * f, origin
 
 
-def _best_at_yaw(edt: np.ndarray, cell: float, origin: np.ndarray, theta: float,
-                 length: float, width: float,
-                 also_turned: bool = False) -> list[tuple[float, np.ndarray, float]]:
+def _best_at_yaw(
+    edt: np.ndarray,
+    cell: float,
+    origin: np.ndarray,
+    theta: float,
+    length: float,
+    width: float,
+    also_turned: bool = False,
+) -> list[tuple[float, np.ndarray, float]]:
     """Best (largest min-EDT) rectangle centre at one yaw: ``[(score [m], centre uv, yaw)]``.
 
     With ``also_turned`` the same resampled image also gives yaw + 90 deg (the footprint with
@@ -361,20 +424,20 @@ def _best_at_yaw(edt: np.ndarray, cell: float, origin: np.ndarray, theta: float,
     nl = int(math.ceil(length / cell)) + 1
     nw = int(math.ceil(width / cell)) + 1
     out = []
-    for size, yaw in (((nw, nl), theta), ((nl, nw), theta + math.pi / 2))[:2 if also_turned
-                                                                           else 1]:
-        mf = ndimage.minimum_filter(img, size=size, mode='constant', cval=0.0)
+    for size, yaw in (((nw, nl), theta), ((nl, nw), theta + math.pi / 2))[: 2 if also_turned else 1]:
+        mf = ndimage.minimum_filter(img, size=size, mode="constant", cval=0.0)
         k = int(np.argmax(mf))
         ro, co = divmod(k, mf.shape[1])
-        xo, yo = co - g['cc0'], ro - g['rc0']
-        col = g['ci0'] + g['c'] * xo - g['s'] * yo
-        row = g['ri0'] + g['s'] * xo + g['c'] * yo
+        xo, yo = co - g["cc0"], ro - g["rc0"]
+        col = g["ci0"] + g["c"] * xo - g["s"] * yo
+        row = g["ri0"] + g["s"] * xo + g["c"] * yo
         out.append((float(mf.flat[k]), origin + np.array([col, row]) * cell, yaw))
     return out
 
 
-def _refine(r: Raster, center_uv: np.ndarray, theta: float, length: float, width: float,
-            slack: float) -> tuple[float, np.ndarray]:
+def _refine(
+    r: Raster, center_uv: np.ndarray, theta: float, length: float, width: float, slack: float
+) -> tuple[float, np.ndarray]:
     """Re-run the search on the fine raster in a window around a coarse candidate."""
     half = 0.5 * math.hypot(length, width) + slack
     lo = np.floor((center_uv - half - r.origin) / r.cell).astype(int)
@@ -385,16 +448,23 @@ def _refine(r: Raster, center_uv: np.ndarray, theta: float, length: float, width
     sub = r.edt[r0:r1, c0:c1]
     if sub.size == 0:
         return 0.0, center_uv
-    score, uv, _ = _best_at_yaw(sub, r.cell, r.origin + np.array([c0, r0]) * r.cell, theta,
-                                length, width)[0]
+    score, uv, _ = _best_at_yaw(sub, r.cell, r.origin + np.array([c0, r0]) * r.cell, theta, length, width)[0]
     return score, uv
 
 
-def find_foothold(uv: np.ndarray, length: float, width: float, cell: float = 0.005,
-                  yaw_step_deg: float = 15.0, min_clearance: float = 0.0,
-                  fill_cells: int = 2, max_verify: int = 8,
-                  raster: Raster | None = None, max_gap: float = 0.0,
-                  foreign_uv: np.ndarray | None = None) -> tuple[Foothold | None, Raster]:
+def find_foothold(
+    uv: np.ndarray,
+    length: float,
+    width: float,
+    cell: float = 0.005,
+    yaw_step_deg: float = 15.0,
+    min_clearance: float = 0.0,
+    fill_cells: int = 2,
+    max_verify: int = 8,
+    raster: Raster | None = None,
+    max_gap: float = 0.0,
+    foreign_uv: np.ndarray | None = None,
+) -> tuple[Foothold | None, Raster]:
     """Largest-clearance placement of a ``length`` x ``width`` foot on measured surface.
 
     Args:
@@ -413,8 +483,7 @@ def find_foothold(uv: np.ndarray, length: float, width: float, cell: float = 0.0
         among the refined candidates.
     """
     if not (length > 0 and width > 0 and cell > 0 and yaw_step_deg > 0):
-        raise FootholdError(f'bad sizes: length {length}, width {width}, cell {cell}, '
-                            f'yaw step {yaw_step_deg}')
+        raise FootholdError(f"bad sizes: length {length}, width {width}, cell {cell}, yaw step {yaw_step_deg}")
     r = raster if raster is not None else rasterize(uv, cell, fill_cells, max_gap, foreign_uv)
     # a rectangle holds its inscribed circle: no position can fit if the EDT never reaches
     # half the shorter side (cheap early exit for small planes)
@@ -425,9 +494,8 @@ def find_foothold(uv: np.ndarray, length: float, width: float, cell: float = 0.0
     yaws = np.arange(0.0, 180.0, yaw_step_deg)
     # when the yaw grid holds yaw + 90 deg for every yaw below 90, one resampling serves both
     paired = bool(np.isclose(90.0 / yaw_step_deg, round(90.0 / yaw_step_deg)))
-    for yaw in (yaws[yaws < 90.0 - 1e-9] if paired else yaws):
-        found = _best_at_yaw(edt, scell, sorigin, math.radians(float(yaw)), length, width,
-                             also_turned=paired)
+    for yaw in yaws[yaws < 90.0 - 1e-9] if paired else yaws:
+        found = _best_at_yaw(edt, scell, sorigin, math.radians(float(yaw)), length, width, also_turned=paired)
         cands.extend(c for c in found if c[0] > 0)
     cands.sort(key=lambda t: -t[0])
     tried: list[tuple[np.ndarray, float, float]] = []

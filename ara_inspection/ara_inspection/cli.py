@@ -48,6 +48,16 @@ def _widths(text: str) -> tuple[int, ...]:
     return ws
 
 
+def _pair(text: str) -> tuple[float, float]:
+    try:
+        lo, hi = (float(v) for v in text.split(","))
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(f"expected LO,HI (e.g. 0.8,1.0), got {text!r}") from exc
+    if not 0.0 <= lo <= hi:
+        raise argparse.ArgumentTypeError(f"expected 0 <= LO <= HI, got {text!r}")
+    return lo, hi
+
+
 def train_main(argv=None) -> int:
     """``ara-train-inspection --data DIR --out MODEL.pt [--epochs E] [--size WxH] [--seed S] ...``."""
     from .training import Trainer, TrainConfig, TrainingError
@@ -94,6 +104,18 @@ def train_main(argv=None) -> int:
         action="store_true",
         help="recompute batch-norm statistics on the real training frames after every epoch",
     )
+    ap.add_argument(
+        "--washout-saturation",
+        type=_pair,
+        default=(0.4, 0.8),
+        help="LO,HI colour saturation kept in washed-out frames (--augment strong)",
+    )
+    ap.add_argument(
+        "--rust-free-penalty",
+        type=float,
+        default=10.0,
+        help="checkpoint selection: IoU lost per unit of rust-free pixels called rust above 0.1 %%",
+    )
     ap.add_argument("--curve", default=None, help="training curve PNG, redrawn after every epoch")
     ap.add_argument("--resume", action="store_true", help="continue from OUT.ckpt")
     ap.add_argument("--no-progress", action="store_true", help="no progress bar (per-epoch lines only)")
@@ -117,6 +139,8 @@ def train_main(argv=None) -> int:
             augment=args.augment,
             init_model=args.init,
             bn_recalibrate=args.bn_recalibrate,
+            washout_saturation=args.washout_saturation,
+            rust_free_penalty=args.rust_free_penalty,
         )
         frames = load_dataset(args.data, size=args.size)
         val = [int(v) for v in args.val_blocks.split(",")] if args.val_blocks else None

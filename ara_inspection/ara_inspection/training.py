@@ -68,6 +68,8 @@ class TrainConfig:
     augment: str = "base"  # "base" | "strong"
     init_model: str = ""  # start from this model's weights (fine-tuning); "" = random init
     bn_recalibrate: bool = False  # recompute batch-norm statistics on the real training frames per epoch
+    washout_saturation: tuple[float, float] = (0.4, 0.8)  # colour kept in washed-out frames (strong)
+    rust_free_penalty: float = 10.0  # selection: IoU lost per unit of rust-free pixels called rust above 0.1 %
 
     def validate(self, net: NetConfig) -> None:
         if self.epochs < 1 or self.batch_size < 1:
@@ -153,13 +155,13 @@ def _specular(img: np.ndarray, rng: np.random.Generator) -> np.ndarray:
     return img + (255.0 - img) * blob
 
 
-def _washed_out(img: np.ndarray, rng: np.random.Generator) -> np.ndarray:
-    """An out-of-focus, over-exposed frame: blurred, low contrast, brighter, paler."""
+def _washed_out(img: np.ndarray, rng: np.random.Generator, saturation: tuple[float, float] = (0.4, 0.8)) -> np.ndarray:
+    """An out-of-focus, over-exposed frame: blurred, low contrast, brighter, paler (``saturation``)."""
     img = cv2.GaussianBlur(img, (0, 0), float(rng.uniform(1.5, 4.0)))
     m = img.mean()
     img = (img - m) * rng.uniform(0.45, 0.8) + m + rng.uniform(10.0, 60.0)
     grey = img.mean(axis=2, keepdims=True)
-    return grey + (img - grey) * rng.uniform(0.4, 0.8)
+    return grey + (img - grey) * rng.uniform(*saturation)
 
 
 def augment(
@@ -169,11 +171,13 @@ def augment(
     crop: tuple[int, int],
     scale_range: tuple[float, float],
     strong: bool = False,
+    washout_saturation: tuple[float, float] = (0.4, 0.8),
 ) -> tuple[np.ndarray, np.ndarray]:
     """Random scale + crop, flip, brightness/contrast/saturation, slight hue, blur.
 
-    ``strong`` adds specular highlights (p 0.4), washed-out defocused frames (p 0.25) and a
-    second, wider blur (p 0.2); without it the random draws are those of the base recipe.
+    ``strong`` adds specular highlights (p 0.4), washed-out defocused frames (p 0.25, colour
+    saturation scaled by ``washout_saturation``) and a second, wider blur (p 0.2); without it the
+    random draws are those of the base recipe.
     """
     cw, ch = crop
     h, w = image.shape[:2]
@@ -203,7 +207,7 @@ def augment(
         if rng.random() < 0.4:
             img = _specular(img, rng)
         if rng.random() < 0.25:
-            img = _washed_out(img, rng)
+            img = _washed_out(img, rng, washout_saturation)
         elif rng.random() < 0.2:
             img = cv2.GaussianBlur(img, (0, 0), float(rng.uniform(2.0, 3.5)))
     img = np.clip(img, 0, 255).astype(np.uint8)
@@ -261,17 +265,18 @@ def evaluate_blocks(
     return total, per_block
 
 
-def selection_score(per_block: list[dict]) -> float:
+def selection_score(per_block: list[dict], penalty: float = 10.0) -> float:
     """Mean IoU over rust blocks, minus a penalty for rust called on rust-free blocks (> 0.1 %).
 
-    The penalty is 10x the excess fraction: 1 % of a rust-free frame called rust costs 0.09 IoU.
-    Much steeper, and an epoch that calls nothing rust at all (IoU 0) wins over good ones.
+    The penalty is ``penalty`` x the excess fraction; at 10, 1 % of a rust-free frame called rust
+    costs 0.09 IoU. Much steeper from scratch, and an epoch that calls nothing rust at all (IoU 0)
+    wins over good ones; when fine-tuning a good model, 100 keeps the false rust near 0.1 %.
     """
     ious = [b["iou"] or 0.0 for b in per_block if b["kind"] != KIND_RUST_FREE]
     score = float(np.mean(ious)) if ious else 0.0
     for b in per_block:
         if b["kind"] == KIND_RUST_FREE:
-            score -= 10.0 * max(0.0, (b["predicted_fraction"] or 0.0) - 0.001)
+            score -= penalty * max(0.0, (b["predicted_fraction"] or 0.0) - 0.001)
     return score
 
 
@@ -389,7 +394,10 @@ class Trainer:
             chunk = samples[k : k + t.batch_size]
             if len(chunk) < 2:  # batch norm needs more than one sample
                 continue
-            aug = [augment(img, m, rng, t.crop, t.scale_range, t.augment == "strong") for img, m in chunk]
+            aug = [
+                augment(img, m, rng, t.crop, t.scale_range, t.augment == "strong", tuple(t.washout_saturation))
+                for img, m in chunk
+            ]
             x = batch_to_tensor(np.stack([a[0] for a in aug]))
             y = torch.from_numpy(np.stack([a[1] for a in aug])).float().unsqueeze(1)
             loss = seg_loss(self.net(x), y, t.loss)
@@ -437,7 +445,7 @@ class Trainer:
             counts, per_block = evaluate_blocks(
                 self.net, self.frames, self.split, self.tcfg.threshold, min_region_px=self.tcfg.min_region_px
             )
-            score = selection_score(per_block)
+            score = selection_score(per_block, self.tcfg.rust_free_penalty)
             rep = EpochReport(
                 epoch=self.epoch,
                 loss=loss,

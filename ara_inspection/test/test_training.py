@@ -20,6 +20,7 @@ from ara_inspection.training import (
     augment,
     lovasz_hinge,
     seg_loss,
+    selection_score,
 )
 from ara_inspection.training_curve import plot_history
 
@@ -267,6 +268,10 @@ def test_train_cli_writes_the_training_curve(tiny_data, tmp_path, capsys):
             "--augment",
             "strong",
             "--bn-recalibrate",
+            "--washout-saturation",
+            "0.8,1.0",
+            "--rust-free-penalty",
+            "100",
             "--curve",
             str(curve),
             "--no-progress",
@@ -277,3 +282,15 @@ def test_train_cli_writes_the_training_curve(tiny_data, tmp_path, capsys):
     assert png is not None and png.shape[1] > png.shape[0] > 100
     with pytest.raises(ValueError, match="no epochs"):
         plot_history([], tmp_path / "empty.png")
+
+
+def test_selection_penalises_false_rust_above_a_tenth_of_a_percent():
+    blocks = [
+        {"kind": "small_patches", "iou": 0.8, "predicted_fraction": 0.05},
+        {"kind": "heavy_rust", "iou": 0.9, "predicted_fraction": 0.3},
+        {"kind": "rust_free", "iou": None, "predicted_fraction": 0.002},
+    ]
+    assert selection_score(blocks) == pytest.approx(0.85 - 10 * 0.001)
+    assert selection_score(blocks, penalty=100.0) == pytest.approx(0.85 - 100 * 0.001)
+    blocks[2]["predicted_fraction"] = 0.0005  # under 0.1 %: no penalty
+    assert selection_score(blocks, penalty=100.0) == pytest.approx(0.85)

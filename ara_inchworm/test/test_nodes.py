@@ -142,8 +142,11 @@ def test_arm_driver_follows_rejects_and_refuses_parameters(ros, launch_node):
     js.clear()
     np.testing.assert_allclose(latest_joints(js), goal, atol=0.0101)
     client = ros.client(SetParameters, "/arm_driver/set_parameters")
-    req = SetParameters.Request(parameters=[Parameter(
-        name="sim_speed", value=ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=500.0))])
+    req = SetParameters.Request(
+        parameters=[
+            Parameter(name="sim_speed", value=ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=500.0))
+        ]
+    )
     res = ros.call(client, req).results[0]
     assert not res.successful and "sim_speed" in res.reason
 
@@ -176,29 +179,44 @@ def test_plan_only_returns_a_trajectory_and_markers(ros, stack, magnets):
     accepted, _ = ros.send_goal(client, InchwormJump.Goal(moving_foot=7, target_foot_pose=target("foot_rear", 0.3)))
     assert not accepted
     # A goal's free-yaw bound must be >= 0 (0: the parameter)
-    bad = InchwormJump.Goal(moving_foot=FRONT, target_foot_pose=target("foot_rear", 0.3), plan_only=True,
-                            yaw_tolerance=-0.2)
+    bad = InchwormJump.Goal(
+        moving_foot=FRONT, target_foot_pose=target("foot_rear", 0.3), plan_only=True, yaw_tolerance=-0.2
+    )
     accepted, res = ros.send_goal(client, bad)
     assert accepted and not res.result.success and "yaw_tolerance" in res.result.message
     # Parameter updates are checked: a bogus sequence and an out-of-range offset are refused.
     params = ros.client(SetParameters, "/inchworm_planner/set_parameters")
-    req = SetParameters.Request(parameters=[Parameter(
-        name="sequence", value=ParameterValue(type=ParameterType.PARAMETER_STRING, string_value="bogus"))])
+    req = SetParameters.Request(
+        parameters=[
+            Parameter(name="sequence", value=ParameterValue(type=ParameterType.PARAMETER_STRING, string_value="bogus"))
+        ]
+    )
     r1 = ros.call(params, req).results[0]
     assert not r1.successful and "sequence" in r1.reason
     seven = ParameterValue(type=ParameterType.PARAMETER_DOUBLE_ARRAY, double_array_value=[1.0] * 7)
     req = SetParameters.Request(parameters=[Parameter(name="obstacles", value=seven)])
     r2 = ros.call(params, req).results[0]
     assert not r2.successful and "10 numbers" in r2.reason
-    req = SetParameters.Request(parameters=[Parameter(
-        name="ik_clock", value=ParameterValue(type=ParameterType.PARAMETER_STRING, string_value="sundial"))])
+    req = SetParameters.Request(
+        parameters=[
+            Parameter(
+                name="ik_clock", value=ParameterValue(type=ParameterType.PARAMETER_STRING, string_value="sundial")
+            )
+        ]
+    )
     r3 = ros.call(params, req).results[0]
     assert not r3.successful and "ik_clock" in r3.reason
-    req = SetParameters.Request(parameters=[Parameter(
-        name="attempt_time", value=ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=1.0))])
+    req = SetParameters.Request(
+        parameters=[
+            Parameter(name="attempt_time", value=ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=1.0))
+        ]
+    )
     assert ros.call(params, req).results[0].successful
-    req = SetParameters.Request(parameters=[Parameter(
-        name="ik_clock", value=ParameterValue(type=ParameterType.PARAMETER_STRING, string_value="wall"))])
+    req = SetParameters.Request(
+        parameters=[
+            Parameter(name="ik_clock", value=ParameterValue(type=ParameterType.PARAMETER_STRING, string_value="wall"))
+        ]
+    )
     assert ros.call(params, req).results[0].successful
 
 
@@ -219,8 +237,12 @@ def test_lead_and_follow_steps_move_the_feet_and_sequence_the_magnets(ros, stack
     follow = InchwormJump.Goal(moving_foot=REAR, target_foot_pose=target("foot_front", -0.22))
     accepted, res = ros.send_goal(client, follow, timeout=60)
     assert accepted and res.result.success, res.result.message
-    assert magnets.calls == [(FRONT, MagnetState.TOUCHED), (REAR, MagnetState.UNTOUCHED),
-                             (REAR, MagnetState.UNTOUCHED), (FRONT, MagnetState.UNTOUCHED)]
+    assert magnets.calls == [
+        (FRONT, MagnetState.TOUCHED),
+        (REAR, MagnetState.UNTOUCHED),
+        (REAR, MagnetState.UNTOUCHED),
+        (FRONT, MagnetState.UNTOUCHED),
+    ]
     q_front_base = swap_base(M, settled_joints(js))
     np.testing.assert_allclose(M.fk(q_front_base)[:3, 3], [-0.22, 0, 0], atol=0.01)
 
@@ -236,19 +258,28 @@ def test_failed_touch_never_releases_the_standing_foot(ros, stack, magnets):
     assert magnets.mode[REAR] == MagnetState.TOUCHED
 
 
+def full_jump_ends_in_the_mobile_configuration(ros, magnets, js, timeout: float) -> None:
+    """One ``sequence: full`` goal: the magnets in the interlock's order, the rear foot landed beside the
+    front one (the mobile configuration with the front foot as the base)."""
+    client = ros.action_client(InchwormJump, "inchworm_jump")
+    goal = InchwormJump.Goal(moving_foot=FRONT, target_foot_pose=target("foot_rear", 0.36))
+    accepted, res = ros.send_goal(client, goal, timeout=timeout)
+    assert accepted and res.result.success, res.result.message
+    assert magnets.calls == [
+        (REAR, MagnetState.TOUCHED),
+        (FRONT, MagnetState.TOUCHED),
+        (REAR, MagnetState.UNTOUCHED),
+        (REAR, MagnetState.UNTOUCHED),
+        (FRONT, MagnetState.UNTOUCHED),
+    ]
+    q_front_base = swap_base(M, settled_joints(js))
+    np.testing.assert_allclose(M.fk(q_front_base)[:3, 3], M.fk(np.array(MOBILE))[:3, 3], atol=0.01)
+
+
 def test_full_sequence_in_one_goal_ends_in_the_mobile_configuration(ros, launch_node, magnets):
     launch_node("arm_driver", params_file=DRIVER_CFG, params={"sim_speed": 8.0})
     launch_node("inchworm_planner", params_file=PLANNER_CFG, params={"sequence": "full"})
-    js = ros.collector(JointState, "joint_states")
-    client = ros.action_client(InchwormJump, "inchworm_jump")
-    goal = InchwormJump.Goal(moving_foot=FRONT, target_foot_pose=target("foot_rear", 0.36))
-    accepted, res = ros.send_goal(client, goal, timeout=90)
-    assert accepted and res.result.success, res.result.message
-    assert magnets.calls == [(REAR, MagnetState.TOUCHED), (FRONT, MagnetState.TOUCHED), (REAR, MagnetState.UNTOUCHED),
-                             (REAR, MagnetState.UNTOUCHED), (FRONT, MagnetState.UNTOUCHED)]
-    # The rear foot landed beside the front one: the mobile configuration with the front foot as the base.
-    q_front_base = swap_base(M, settled_joints(js))
-    np.testing.assert_allclose(M.fk(q_front_base)[:3, 3], M.fk(np.array(MOBILE))[:3, 3], atol=0.01)
+    full_jump_ends_in_the_mobile_configuration(ros, magnets, ros.collector(JointState, "joint_states"), 90)
 
 
 def test_cancel_mid_motion_stops_the_arm_and_releases_nothing(ros, launch_node, magnets):
@@ -279,12 +310,29 @@ def test_cancel_mid_motion_stops_the_arm_and_releases_nothing(ros, launch_node, 
 # failed safely (the standing foot's magnet is never released).
 PRO = load_model("pro_plus")
 SPEED = 8.0
+# Servo time per wall time in the fault tests: the move to P_conv lasts about 1 s of wall time, several
+# comm_timeout_s (a dropped servo shows only after that), so the fault lands in the motion it must stop.
+FAULT_SPEED = 2.0
+
+
+def _bus(tmp_path, speed):
+    b = FakeDynamixelProcess(
+        tmp_path / "ttyDXL", speed=speed, initial_ticks=[round(v * PRO.position_ticks_per_rad) for v in MOBILE]
+    )
+    b.speed = speed  # the driver's sim_speed must match the bus's
+    return b
 
 
 @pytest.fixture
 def bus(tmp_path):
-    b = FakeDynamixelProcess(tmp_path / "ttyDXL", speed=SPEED,
-                             initial_ticks=[round(v * PRO.position_ticks_per_rad) for v in MOBILE])
+    b = _bus(tmp_path, SPEED)
+    yield b
+    b.stop()
+
+
+@pytest.fixture
+def fault_bus(tmp_path):
+    b = _bus(tmp_path, FAULT_SPEED)
     yield b
     b.stop()
 
@@ -293,8 +341,14 @@ def driver(launch_node, bus, sequence="two_step", **params):
     # goal_tolerance 0.002 rad: "done" once the servos are at the end (they lag the streamed goals by up
     # to a cycle); with 0.01 rad the next phase planned from joints up to 4 mm off at the foot, and the
     # swing's lying foot then dug past the 2 mm contact slack ("start configuration in collision")
-    p = {"backend": "dynamixel", "port": bus.link, "sim_speed": SPEED, "comm_timeout_s": 0.3,
-         "reconnect_interval_s": 0.2, "goal_tolerance": 0.002}
+    p = {
+        "backend": "dynamixel",
+        "port": bus.link,
+        "sim_speed": bus.speed,
+        "comm_timeout_s": 0.3,
+        "reconnect_interval_s": 0.2,
+        "goal_tolerance": 0.002,
+    }
     p.update(params)
     launch_node("arm_driver", params_file=DRIVER_CFG, params=p)
     launch_node("inchworm_planner", params_file=PLANNER_CFG, params={"sequence": sequence})
@@ -305,20 +359,13 @@ def test_full_jump_on_the_dynamixel_bus(ros, launch_node, bus, magnets):
     js = ros.collector(JointState, "joint_states")
     m = js.wait_for(1)[-1]
     assert len(m.velocity) == 6 and len(m.effort) == 6 and all(e > 0 for e in m.effort)  # currents [A]
-    client = ros.action_client(InchwormJump, "inchworm_jump")
-    goal = InchwormJump.Goal(moving_foot=FRONT, target_foot_pose=target("foot_rear", 0.36))
-    accepted, res = ros.send_goal(client, goal, timeout=120)
-    assert accepted and res.result.success, res.result.message
-    assert magnets.calls == [(REAR, MagnetState.TOUCHED), (FRONT, MagnetState.TOUCHED), (REAR, MagnetState.UNTOUCHED),
-                             (REAR, MagnetState.UNTOUCHED), (FRONT, MagnetState.UNTOUCHED)]
-    q_front_base = swap_base(M, settled_joints(js))
-    np.testing.assert_allclose(M.fk(q_front_base)[:3, 3], M.fk(np.array(MOBILE))[:3, 3], atol=0.01)
+    full_jump_ends_in_the_mobile_configuration(ros, magnets, js, 120)
 
 
 def _jump_with_fault(ros, bus, magnets, command, expect, before_hold=None):
-    """A lead step; ``command`` goes to the fake bus once the arm moves to P_conv. The jump must fail with
-    ``expect`` in its message, the standing (rear) foot stays TOUCHED, and the arm holds (checked after
-    ``before_hold()``, if given)."""
+    """A lead step; ``command`` goes to the fake bus once joint_states show the arm moving to P_conv. The
+    jump must fail with ``expect`` in its message, the standing (rear) foot stays TOUCHED, and the arm holds
+    (checked after ``before_hold()``, if given)."""
     js = ros.collector(JointState, "joint_states")
     status = ros.collector(DiagnosticStatus, "arm_status")
     client = ros.action_client(InchwormJump, "inchworm_jump")
@@ -327,11 +374,17 @@ def _jump_with_fault(ros, bus, magnets, command, expect, before_hold=None):
     handle = ros.send_goal_handle(client, goal, feedback_cb=lambda f: phases.append(f.feedback.phase))
     assert handle.accepted
     wait_until(lambda: "p_conv" in phases, 30)
-    status.wait_for(1, lambda s: s.message == "executing", timeout=10)
+    status.wait_for(1, lambda s: s.message == "executing", timeout=30)
+    q_rest = _joints(js.wait_for(1)[0])
+    js.wait_for(1, lambda m: np.max(np.abs(_joints(m) - q_rest)) > 0.01, timeout=30)  # moving
     bus.send(command)
     res = ros.wait(handle.get_result_async(), 60)
+    msg = res.result.message
     assert not res.result.success
-    assert expect in res.result.message and "arm_driver: fault" in res.result.message, res.result.message
+    # Mid-motion the driver reports ``fault: <cause>``. Should the move end before the fault shows (a
+    # dropped servo is a fault comm_timeout_s after its last answer; a starved machine can finish the
+    # move first), the next trajectory is refused with the same cause: either way the jump stops on it.
+    assert expect in msg and ("arm_driver: fault" in msg or "arm_driver: rejected: servo fault" in msg), msg
     assert (REAR, MagnetState.UNTOUCHED) not in magnets.calls and magnets.mode[REAR] == MagnetState.TOUCHED
     assert (FRONT, MagnetState.TOUCHED) not in magnets.calls
     if before_hold is not None:
@@ -353,11 +406,13 @@ def _trajectory(q0, dq, duration=1.0):
     return msg
 
 
-def test_hardware_error_fails_the_jump_and_blocks_motion_until_cleared(ros, launch_node, bus, magnets):
+def test_hardware_error_fails_the_jump_and_blocks_motion_until_cleared(ros, launch_node, fault_bus, magnets):
+    bus = fault_bus
     driver(launch_node, bus)
     diag = ros.collector(DiagnosticArray, "diagnostics")
-    js, status, q1 = _jump_with_fault(ros, bus, magnets, "error 3 overheating",
-                                      "servo id 3 (link_02__link_03) hardware error overheating")
+    js, status, q1 = _jump_with_fault(
+        ros, bus, magnets, "error 3 overheating", "servo id 3 (link_02__link_03) hardware error overheating"
+    )
     d = diag.wait_for(1, lambda a: a.status and a.status[0].level == DiagnosticStatus.ERROR, timeout=10)[-1]
     assert "overheating" in d.status[0].message
     assert any(kv.key.startswith("id 3") and "0x04" in kv.value for kv in d.status[0].values)
@@ -368,25 +423,34 @@ def test_hardware_error_fails_the_jump_and_blocks_motion_until_cleared(ros, laun
     status.wait_for(1, lambda s: s.message.startswith("rejected: servo fault") and "overheating" in s.message)
     status.clear()
     bus.send("clear 3")  # the servo rebooted: the next goal re-arms the bus
-    wait_until(lambda: (pub.publish(_trajectory(q1, dq)), status.messages and status.messages[-1].message in
-                        ("executing", "done"))[1], 15, interval=0.3)
+    wait_until(
+        lambda: (
+            pub.publish(_trajectory(q1, dq)),
+            status.messages and status.messages[-1].message in ("executing", "done"),
+        )[1],
+        15,
+        interval=0.3,
+    )
     status.wait_for(1, lambda s: s.message == "done", timeout=15)
     m = js.messages[-1]
     np.testing.assert_allclose([m.position[list(m.name).index(n)] for n in M.joint_names], q1 + dq, atol=0.011)
 
 
-def test_servo_dropping_off_fails_the_jump(ros, launch_node, bus, magnets):
-    driver(launch_node, bus)
-    _jump_with_fault(ros, bus, magnets, "drop 5", "servo id 5 (link_04__link_05) not answering")
+@pytest.mark.parametrize(
+    ("command", "expect"),
+    [
+        ("drop 5", "servo id 5 (link_04__link_05) not answering"),
+        (f"move 4 {round((M.lower[3] - 0.1) * PRO.position_ticks_per_rad)}", "outside its limits"),
+    ],
+    ids=["servo_dropping_off", "position_outside_the_limits"],
+)
+def test_servo_fault_fails_the_jump(ros, launch_node, fault_bus, magnets, command, expect):
+    driver(launch_node, fault_bus)
+    _jump_with_fault(ros, fault_bus, magnets, command, expect)
 
 
-def test_position_outside_the_limits_fails_the_jump(ros, launch_node, bus, magnets):
-    driver(launch_node, bus)
-    beyond = int(round((M.lower[3] - 0.1) * PRO.position_ticks_per_rad))
-    _jump_with_fault(ros, bus, magnets, f"move 4 {beyond}", "outside its limits")
-
-
-def test_lost_port_fails_the_jump_and_the_driver_reconnects(ros, launch_node, bus, magnets):
+def test_lost_port_fails_the_jump_and_the_driver_reconnects(ros, launch_node, fault_bus, magnets):
+    bus = fault_bus
     driver(launch_node, bus)
     diag = ros.collector(DiagnosticArray, "diagnostics")
 
@@ -396,8 +460,9 @@ def test_lost_port_fails_the_jump_and_the_driver_reconnects(ros, launch_node, bu
 
     # while the port is away, joint_states keep the last reading and the servos finish their last goal
     # (one control cycle ahead): the hold is checked once the port is back, still faulted
-    _jump_with_fault(ros, bus, magnets, "close 1.5", "lost",
-                     before_hold=lambda: diag.wait_for(1, reconnected, timeout=20))
+    _jump_with_fault(
+        ros, bus, magnets, "close 1.5", "lost", before_hold=lambda: diag.wait_for(1, reconnected, timeout=20)
+    )
     # a new jump goal re-arms the bus and runs
     magnets.calls.clear()
     client = ros.action_client(InchwormJump, "inchworm_jump")

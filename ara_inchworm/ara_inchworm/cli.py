@@ -75,7 +75,10 @@ def _emit(res: PlanResult, as_json: bool) -> None:
 
 # ---- benchmark ------------------------------------------------------------------------------------------
 REFERENCE = dict(goal_count=40, goal_ik_timeout=3.0, attempts=6, attempt_time=2.8, max_planning_time=60.0)
-METHODS = ("full", "full_without_start_fix", "rrtconnect_once")
+METHODS = ("full", "full_without_start_fix", "rrtconnect_once", "full_without_approach_fix")
+# The full planner with the approach tracked at one fixed orientation in unrefined 5 mm steps (see
+# PlannerConfig.approach_refine / approach_free_yaw): what that tracking buys, on the same scenes.
+WITHOUT_APPROACH_FIX = dict(approach_refine=0, approach_free_yaw=False)
 
 
 def _stats(rows, key) -> dict:
@@ -104,7 +107,8 @@ def run_benchmark(n: int, seed: int, progress=None, near_contact: float = 0.3) -
     A fraction ``near_contact`` of them start near contact (``scenarios.near_contact_start``: the
     folded foot 1.5-8 mm from the standing foot, or the foot 0.3-4 mm off a box) instead of P_conv;
     ``full_without_start_fix`` is the full planner with ``fix_start`` off (the planner before the
-    start-state fixing), on the same scenarios in the same run.
+    start-state fixing), ``full_without_approach_fix`` the full planner with the approach tracked at a
+    fixed orientation in unrefined steps, on the same scenarios in the same run.
     """
     from .scenarios import START_KINDS, draw_ik, near_contact_start, random_scenario
 
@@ -123,6 +127,7 @@ def run_benchmark(n: int, seed: int, progress=None, near_contact: float = 0.3) -
 
     full = JumpPlanner(model, ik=cpu_ik())
     before = JumpPlanner(model, PlannerConfig(fix_start=False), ik=cpu_ik())
+    fixed_approach = JumpPlanner(model, PlannerConfig(**WITHOUT_APPROACH_FIX), ik=cpu_ik())
     unpadded = JumpPlanner(model, PlannerConfig(padding=0.0), ik=cpu_ik())  # a second reference (near contact)
     rows = []
     for i in range(n):
@@ -143,7 +148,8 @@ def run_benchmark(n: int, seed: int, progress=None, near_contact: float = 0.3) -
         for key, planner, kwargs in (
                 ("full", full, {}), ("full_without_start_fix", before, {}),
                 ("rrtconnect_once", full, dict(goal_count=1, attempts=1, try_direct=False, check_approach=False,
-                                               attempt_time=1.0))):
+                                               attempt_time=1.0)),
+                ("full_without_approach_fix", fixed_approach, {})):
             c0 = time.process_time()
             res = planner.plan(scene, start, target, seed=rng.randrange(1 << 30), **kwargs)
             cpu = time.process_time() - c0
@@ -225,6 +231,7 @@ def worm_bench_main(argv=None) -> int:
             print(f"{i:4d} {row['kind']:10s} {row['start']:7s} full={row['full']['success']!s:5s} "
                   f"{row['full']['time']:.3f}s before={row['full_without_start_fix']['success']!s:5s} "
                   f"once={row['rrtconnect_once']['success']!s:5s} {row['rrtconnect_once']['time']:.3f}s "
+                  f"fixed_approach={row['full_without_approach_fix']['success']!s:5s} "
                   f"solvable={row['solvable']} hard={row['hard']}", file=sys.stderr)
 
     res = run_benchmark(args.scenarios, args.seed, progress, near_contact=args.near_contact)
@@ -235,8 +242,9 @@ def worm_bench_main(argv=None) -> int:
             s = res[key]
             h = s["hard"]
             nc = s["near_contact"]
-            print(f"{key:22s} success {_pct(s['success_rate'])} of {s['solvable']} solvable, median "
-                  f"{_f(s['median_time_s'])} s, p95 {_f(s['p95_time_s'])} s, path {_f(s['mean_path_length_rad'])} rad"
+            print(f"{key:25s} success {_pct(s['success_rate'])} of {s['solvable']} solvable, median "
+                  f"{_f(s['median_time_s'])} s, p95 {_f(s['p95_time_s'])} s (CPU {_f(s['median_cpu_time_s'])} / "
+                  f"{_f(s['p95_cpu_time_s'])} s), path {_f(s['mean_path_length_rad'])} rad"
                   f" | hard: {_pct(h['success_rate'])} of {h['solvable']}"
                   f" | near contact: {_pct(nc['success_rate'])} of {nc['solvable']} | invalid "
                   f"{s['invalid_trajectories']}")

@@ -60,6 +60,8 @@ class PlannerConfig:
     precontact_back: float = 0.03
     approach_step: float = 0.005  # [m] IK-tracked step of the straight approach
     max_approach_joint_step: float = 0.1  # [rad] larger jumps between approach steps = a branch flip
+    approach_refine: int = 3  # times a straight-line step that breaks is halved (5 mm -> 0.625 mm)
+    approach_free_yaw: bool = True  # a free-yaw goal's approach may move the yaw within the tolerance
     goal_count: int = 6  # IK goals (pre-contact configurations) handed to RRTConnect
     goal_ik_timeout: float = 0.25  # [s] budget to collect the goals
     yaw_tolerance: float = 0.05  # [rad] free yaw about the target normal when the exact yaw is out of reach
@@ -145,41 +147,76 @@ class JumpPlanner:
         exact = CollisionChecker(self.model, scene, padding=0.0)
         return plan, contact, exact
 
-    def straight_line(self, q_start, pose_start: np.ndarray, pose_end: np.ndarray, validity) -> list[np.ndarray] | None:
-        """IK-tracked straight Cartesian line (fixed orientation) from ``q_start``; None when it breaks.
+    def straight_line(self, q_start, pose_start: np.ndarray, pose_end: np.ndarray, validity,
+                      yaw_tolerance: float = 0.0) -> list[np.ndarray] | None:
+        """IK-tracked straight Cartesian line from ``q_start``; None when it breaks.
 
-        Each step is solved from the previous solution (one seed, exact orientation) and must be valid
-        per ``validity`` and move no joint more than ``max_approach_joint_step``.
+        The orientation is ``pose_end``'s, exactly, or with ``yaw_tolerance`` [rad] free about its z axis
+        (the surface normal: the sole stays parallel to the surface while its yaw may drift within the
+        tolerance; on this chain a flat foot's yaw is coupled to its position, so a pre-contact pose at
+        a freed yaw may have no straight approach at that fixed yaw). Each ``approach_step`` is solved
+        from the previous solution (one seed) and must
+        be valid per ``validity`` and move no joint more than ``max_approach_joint_step``. A step that does
+        not converge from its seed or moves a joint further is halved, up to ``approach_refine`` times:
+        near the rank-5 configurations (J2, J5 near 0, e.g. a foot on a wall) the joints move fast per
+        millimetre along the line and one 5 mm step breaks although the motion is continuous. A branch
+        flip stays a jump however small the step, so it is still refused.
         """
         c = self.config
         d = float(np.linalg.norm(pose_end[:3, 3] - pose_start[:3, 3]))
         n = max(1, int(math.ceil(d / c.approach_step)))
         qs = [np.asarray(q_start, float)]
-        for k in range(1, n + 1):
-            t = pose_start.copy()
-            t[:3, 3] = pose_start[:3, 3] + (pose_end[:3, 3] - pose_start[:3, 3]) * (k / n)
+        p0 = pose_start[:3, 3]
+        dp = pose_end[:3, 3] - p0
+
+        def solve(q, s):  # one step to the fraction s of the line from q; None = broken here
+            t = pose_end.copy()
+            t[:3, 3] = p0 + dp * s
             try:
-                res = self.ik.solve(t, seed=qs[-1], accept_flip=False, timeout=1e-4)
+                res = self.ik.solve(t, seed=q, accept_flip=False, timeout=1e-4, yaw_tolerance=yaw_tolerance)
             except IKError:
                 return None
-            if res.restarts > 0 or np.max(np.abs(res.q - qs[-1])) > c.max_approach_joint_step:
-                return None  # jumped to another branch: not a straight, continuous motion
-            if not validity(res.q):
+            if res.restarts > 0 or np.max(np.abs(res.q - q)) > c.max_approach_joint_step:
+                return None  # did not converge from the seed, or jumped: not a straight, continuous motion
+            return res.q
+
+        def track(q, s0, s1, depth):  # the points from s0 (at q, excluded) to s1; None when it breaks
+            q1 = solve(q, s1)
+            if q1 is not None:
+                return [q1] if validity(q1) else None
+            if depth <= 0:
                 return None
-            qs.append(res.q)
+            sm = 0.5 * (s0 + s1)
+            first = track(q, s0, sm, depth - 1)
+            if first is None:
+                return None
+            second = track(first[-1], sm, s1, depth - 1)
+            return None if second is None else first + second
+
+        for k in range(1, n + 1):
+            seg = track(qs[-1], (k - 1) / n, k / n, c.approach_refine)
+            if seg is None:
+                return None
+            qs.extend(seg)
         return qs
 
     def approach_from(self, q_pre, target: np.ndarray, contact_checker: CollisionChecker,
-                      offset: float | None = None, back: float = 0.0):
+                      offset: float | None = None, back: float = 0.0, yaw_tolerance: float = 0.0):
         """The approach from a pre-contact configuration (``offset`` [m] above the target, ``back`` [m]
-        towards the base, see :func:`precontact_pose`) to contact, or None."""
+        towards the base, see :func:`precontact_pose`) to contact, or None. ``yaw_tolerance`` [rad]: the
+        foot's yaw about the normal may move within it of the target's on the way (0: the pre-contact
+        pose's orientation is kept exactly)."""
         offset = self.config.precontact_offset if offset is None else offset
         pre = self.model.fk(np.asarray(q_pre, float))
         end = pre.copy()
-        # Keep the orientation reached at the pre-contact pose (its yaw may be freed), go to the target point
-        # (what the IK left of the pre-contact position error carries over).
+        if yaw_tolerance > 0.0:
+            # the target's orientation, or its 180 deg twin (the same foothold) when the IK took that one
+            r = target[:3, :3]
+            twin = r @ np.diag([-1.0, -1.0, 1.0])
+            end[:3, :3] = r if np.trace(pre[:3, :3].T @ r) >= np.trace(pre[:3, :3].T @ twin) else twin
+        # Go to the target point (what the IK left of the pre-contact position error carries over).
         end[:3, 3] = target[:3, 3] + (pre[:3, 3] - precontact_pose(target, offset, back)[:3, 3])
-        return self.straight_line(q_pre, pre, end, contact_checker.is_valid)
+        return self.straight_line(q_pre, pre, end, contact_checker.is_valid, yaw_tolerance=yaw_tolerance)
 
     def find_goals(self, scene: Scene, target: np.ndarray, q_start, plan_checker: CollisionChecker,
                    contact_checker: CollisionChecker, rng: random.Random, count: int | None = None,
@@ -199,6 +236,7 @@ class JumpPlanner:
         diag = {"ik_solutions": 0, "in_collision": 0, "approach_blocked": 0, "collision_pair": None,
                 "free_yaw": False}
         goals = []
+        yaw_now = [0.0]  # the free yaw of the current search: the approach may use the same (approach_free_yaw)
 
         def accept(q):
             diag["ik_solutions"] += 1
@@ -208,7 +246,7 @@ class JumpPlanner:
                 diag["collision_pair"] = hit
                 return False
             if check_approach:
-                app = self.approach_from(q, target, contact_checker, offset, back)
+                app = self.approach_from(q, target, contact_checker, offset, back, yaw_tolerance=yaw_now[0])
                 if app is None:
                     diag["approach_blocked"] += 1
                     return False
@@ -225,6 +263,7 @@ class JumpPlanner:
         yaw_tol = c.yaw_tolerance if yaw_tolerance is None else yaw_tolerance
         if not goals and yaw_tol > 0:
             diag["free_yaw"] = True
+            yaw_now[0] = yaw_tol if c.approach_free_yaw else 0.0
             left = max(timeout - (clock() - t0), 0.02)
             self.ik.solve_many(pre, count, seed=q_start, yaw_tolerance=yaw_tol, timeout=left, rng=rng,
                                accept=accept, patience=patience)

@@ -20,11 +20,15 @@ import numpy as np
 from .collision import CollisionChecker
 from .configurations import P_CONV
 from .ik import IKSolver
-from .planner import JumpPlanner
+from .planner import JumpPlanner, PlannerConfig
 from .robot_model import ArmModel, make_transform, rpy_to_matrix
 from .scene import Box, Scene, foot_on_surface_pose
 
 KINDS = ("same_plane", "step_down", "step_up", "wall", "tilted")
+# The draw's goal test ("a pre-contact pose with a free straight approach exists") with the approach
+# tracked at one fixed orientation and unrefined 5 mm steps: kept as it was, so a seed's scenario set does
+# not move with the planner's own approach tracking (the thing measured on it).
+DRAW_CONFIG = PlannerConfig(approach_refine=0, approach_free_yaw=False)
 FOOT_HALF = 0.095  # [m] half the foot's length along x
 
 
@@ -129,7 +133,7 @@ def random_scenario(model: ArmModel, rng: random.Random, kind: str | None = None
         start = np.array(P_CONV)
         # A jump needs a free start and at least one pre-contact pose with a free straight approach;
         # whether a path connects them is what the planners are measured on.
-        planner = JumpPlanner(model, ik=ik)
+        planner = JumpPlanner(model, DRAW_CONFIG, ik=ik)
         plan_c, contact_c, _ = planner.checkers(scene)
         if not plan_c.is_valid(start):
             continue

@@ -61,7 +61,7 @@ def test_worm_bench_json_keys():
     assert p.returncode == 0, p.stderr[-2000:]
     out = json.loads(p.stdout)
     assert sum(v for k, v in out["starts"].items() if k != "p_conv") >= 1
-    for key in ("full", "full_without_start_fix", "rrtconnect_once"):
+    for key in ("full", "full_without_start_fix", "rrtconnect_once", "full_without_approach_fix"):
         s = out[key]
         for k in ("success_rate", "median_time_s", "p95_time_s", "mean_path_length_rad", "scenarios", "solvable",
                   "median_cpu_time_s", "hard"):

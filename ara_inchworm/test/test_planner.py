@@ -2,6 +2,7 @@
 
 import json
 import math
+import random
 import time
 from pathlib import Path
 
@@ -236,3 +237,51 @@ def test_planning_time_is_bounded_and_the_failure_says_what_was_tried():
     assert 1 <= res.attempts < 1000
     assert "max_planning_time 0.5 s" in res.message and "RRTConnect attempt" in res.message
     assert pl.plan(sc, sc.start_joints, sc.target_foot_pose, max_planning_time=0.0).reason == REASON_BAD_INPUT
+
+
+# Two wall scenes of ara-worm-bench (seed 0) that the planner missed with the approach tracked at one fixed
+# orientation in 5 mm steps (approach_blocked after ~3 s of goal searches, every IK solution "blocked"): the
+# exact yaw has no pre-contact solution there, and at a freed yaw the straight approach broke on IK steps
+# that did not converge from their seed, near the rank-5 configurations, or needed the yaw to move.
+WALL_SCENES = ["wall_free_yaw_a.json", "wall_free_yaw_b.json"]
+
+
+@pytest.mark.parametrize("name", WALL_SCENES)
+def test_free_yaw_approach_to_a_wall_keeps_the_sole_parallel_and_the_yaw_within_tolerance(name):
+    from ara_inchworm.planner import PlannerConfig, precontact_pose
+    from ara_inchworm.scenarios import CountingClock
+
+    sc = Scene.from_dict(json.loads((DATA / name).read_text()))
+    target = sc.target_foot_pose
+    ik = IKSolver(M, clock=CountingClock())  # deterministic: the same IK solutions on any machine
+    new = JumpPlanner(M, ik=ik)
+    old = JumpPlanner(M, PlannerConfig(approach_refine=0, approach_free_yaw=False), ik=ik)
+    _, contact_c, _ = new.checkers(sc)
+    tol = new.config.yaw_tolerance
+    pre = ik.solve_many(precontact_pose(target, 0.04), 10, seed=sc.start_joints, yaw_tolerance=tol, timeout=0.5,
+                        rng=random.Random(0), patience=40)
+    assert pre
+    fixed = [old.approach_from(r.q, target, contact_c) for r in pre]
+    free = [new.approach_from(r.q, target, contact_c, yaw_tolerance=tol) for r in pre]
+    assert sum(a is not None for a in free) > sum(a is not None for a in fixed)
+    for app in (a for a in free if a is not None):
+        tips = [M.fk(q) for q in app]
+        for t in tips:
+            assert float(t[:3, 2] @ target[:3, 2]) > math.cos(2e-3)  # the sole stays parallel to the wall
+            yaw = math.atan2(float(t[:3, 0] @ target[:3, 1]), float(t[:3, 0] @ target[:3, 0]))
+            assert min(abs(yaw), math.pi - abs(yaw)) <= tol + 2e-3
+        # a straight line along the wall's normal, ending at the target
+        off = np.array([t[:3, 3] - target[:3, 3] for t in tips])
+        lateral = off - np.outer(off @ target[:3, 2], target[:3, 2])
+        assert np.max(np.linalg.norm(lateral, axis=1)) < 2e-3
+        assert np.linalg.norm(off[-1]) < 2e-3
+        assert all(contact_c.is_valid(q) for q in app)
+        assert max(float(np.max(np.abs(b - a))) for a, b in zip(app, app[1:])) <= new.config.max_approach_joint_step
+
+
+@pytest.mark.parametrize("name", WALL_SCENES)
+def test_wall_scene_with_only_free_yaw_goals_is_planned(planner, name):
+    sc = Scene.from_dict(json.loads((DATA / name).read_text()))
+    res = planner.plan(sc, sc.start_joints, sc.target_foot_pose, seed=4)
+    assert res.success, res.message
+    assert validate_jump(M, sc, res.trajectory, sc.target_foot_pose, sc.start_joints) == []

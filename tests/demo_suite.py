@@ -22,7 +22,7 @@ ROOT = repo_root()
 BIN = Path(sys.executable).parent
 sys.path.insert(0, str(ROOT / "ara_sim"))
 from ara_sim.demo_report import validate_report  # noqa: E402
-from ara_sim.mission_demo import shortened_world, write_params_dir  # noqa: E402
+from ara_sim.demo_setup import shortened_world, write_params_dir  # noqa: E402
 from ara_sim.world import load_world, resolve_world  # noqa: E402
 
 

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from ara_sim.demo_report import MissionLog, ReportError, validate_report, write_report
-from ara_sim.mission_demo import surface_of
+from ara_sim.demo_setup import surface_of
 from ara_sim.world import load_world, resolve_world
 
 

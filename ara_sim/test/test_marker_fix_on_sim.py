@@ -20,7 +20,8 @@ import yaml
 from ara_common.transforms import pose_to_matrix
 from ara_sim.camera import CameraIntrinsics, DepthNoise, VirtualRgbdCamera
 from ara_sim.geometry import extrinsic_transform, invert_transform, make_transform, yaw_pitch_camera_rotation
-from ara_sim.mission_demo import parse_args, write_params_dir
+from ara_sim.demo_setup import write_params_dir
+from ara_sim.mission_demo import parse_args
 from ara_sim.texture import paint_world
 from ara_sim.world import aruco_bits, load_world, marker_quiet_zone, resolve_world
 

@@ -74,7 +74,7 @@ KINDS = ('plate', 'L', 'T', 'holes', 'notch', 'flange', 'gap')
 
 def _params(values: dict):
     try:   # the footprint search's choice, not a reach-aware one (when configured)
-        return from_dict(values | {'reach.method': 'off'})
+        return from_dict(values | {'reach.method': 'none'})
     except Exception:  # noqa: BLE001 - no reach parameters in this version
         return from_dict(values)
 

@@ -11,12 +11,16 @@ go through
 * new       the defaults: no voxel grid, RANSAC on a 4096-point subsample with one
             vectorised inlier test at full resolution, gap bridging;
 * paper     the defaults with ``area.method: paper`` (Algorithm 1 + 2, the baseline method),
+* +reach    the defaults with the reach-aware foothold choice on (the node's default
+            ``reach.method``; the others run with ``reach.method: none``: the pipeline up to the
+            foothold search),
 
 organized (as the camera publishes it) and shuffled (an unorganized cloud).  Then the
 scaling at 75k / 300k / 1.2M points (same view, resolution changed).  Wall time
 (``timing_ms.total``) and this process's CPU time (``time.process_time``: on a shared
 machine the wall time includes waiting for a core); medians.  Printed, never asserted.
-Run: ``nice .venv/bin/python ara_perception/bench/bench_latency.py`` (``BENCH_REPS``, 15).
+Run: ``nice .venv/bin/python ara_perception/bench/bench_latency.py`` (``BENCH_REPS``, 15;
+about a minute on a 2-core machine).
 """
 
 from __future__ import annotations
@@ -40,18 +44,21 @@ from ara_perception.params import AssessorParams, from_dict  # noqa: E402
 from ara_perception.synthetic import render_depth, steel_scene  # noqa: E402
 
 REPS = int(os.environ.get('BENCH_REPS', '15'))
-STAGES = ('finite', 'passthrough', 'voxel', 'planes', 'height', 'boundary', 'area', 'total')
+STAGES = ('finite', 'passthrough', 'voxel', 'planes', 'height', 'boundary', 'area', 'reach', 'total')
 WIDE = {'passthrough.min': [-1.0, -1.0, 0.3], 'passthrough.max': [1.0, 1.0, 1.2]}
 VARIANTS = {
     'previous': WIDE | {'voxel_size': 0.005, 'ransac.sample_points': 0, 'foothold.max_gap': 0.0},
     'new': WIDE,
     'paper': WIDE | {'area.method': 'paper'},
+    '+reach': WIDE,
 }
 
 
-def params(values: dict) -> AssessorParams:
-    try:   # the pipeline is timed up to the foothold search (not a reach-aware choice)
-        return from_dict(values | {'reach.method': 'off'})
+def params(values: dict, reach: bool = False) -> AssessorParams:
+    if reach:   # the node's default reach.method
+        return from_dict(values)
+    try:   # the pipeline up to the foothold search (not a reach-aware choice)
+        return from_dict(values | {'reach.method': 'none'})
     except Exception:  # noqa: BLE001 - no reach parameters in this version
         return from_dict(values)
 
@@ -86,6 +93,7 @@ def run(points, p, reps):
 
 
 def main() -> int:
+    w0, c0 = time.perf_counter(), time.process_time()
     pts = scene(640, 480)
     sh = pts[np.random.default_rng(1).permutation(len(pts))]
     p_new = params(VARIANTS['new'])
@@ -97,9 +105,9 @@ def main() -> int:
     res = {}
     for name, values in VARIANTS.items():
         for order, cloud in (('organized', pts), ('shuffled', sh)):
-            if name == 'paper' and order == 'shuffled':
+            if name in ('paper', '+reach') and order == 'shuffled':
                 continue
-            res[(name, order)] = run(cloud, params(values), REPS)
+            res[(name, order)] = run(cloud, params(values, reach=name == '+reach'), REPS)
     cols = list(res)
     print(f'{"stage [ms]":<12}' + ''.join(f'{n[:8] + " " + o[:4]:>20}' for n, o in cols))
     print(f'{"":<12}' + ''.join(f'{"wall / cpu":>20}' for _ in cols))
@@ -141,6 +149,7 @@ def main() -> int:
               f'{n[0]["total"]:>9.1f} /{n[1]["total"]:>5.1f}{o[1]["total"] / n[1]["total"]:>9.2f}x'
               f'{n[1]["total"] / ref:>16.2f}')
     print('(linear scaling would be 0.25 / 1.00 / 4.00)')
+    print(f'\nbenchmark run: {time.perf_counter() - w0:.0f} s wall, {time.process_time() - c0:.0f} s CPU')
     return 0
 
 

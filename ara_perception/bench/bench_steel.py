@@ -50,7 +50,7 @@ PREVIOUS = WIDE | {'voxel_size': 0.005, 'ransac.sample_points': 0, 'foothold.max
 
 def _params(values: dict):
     try:   # a reach-aware choice may be configured: this benchmark measures the footholds
-        return from_dict(values | {'reach.method': 'off'})
+        return from_dict(values | {'reach.method': 'none'})
     except Exception:  # noqa: BLE001 - no reach parameters in this version
         return from_dict(values)
 

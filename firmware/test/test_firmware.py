@@ -15,7 +15,7 @@ from hypothesis import strategies as st
 
 from ara_magnet import plant as pl
 from ara_magnet import protocol as p
-from ara_magnet.fake_arduino import FirmwareModel
+from ara_magnet.firmware_model import FirmwareModel
 
 FW = Path(__file__).resolve().parents[1]
 BUILD = FW / 'build'

@@ -1,16 +1,17 @@
 """sim_world over DDS, as its own process: the organized cloud, image, camera_info, ground truth,
-driving on cmd_vel, teleporting with set_base_pose, refused parameters and bad worlds."""
+driving on cmd_vel, teleporting with set_base_pose, refused parameters, bad worlds and jump following."""
 
 import math
 from pathlib import Path
 
 import numpy as np
 import pytest
-from ara_msgs.msg import MagnetState
+from ara_msgs.msg import MagnetState, RobotMode, SurfaceAssessment
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseStamped, Twist
 from rcl_interfaces.srv import SetParameters
 from rclpy.parameter import Parameter
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import CameraInfo, Image, JointState, PointCloud2, PointField
 from std_srvs.srv import Trigger
 
@@ -37,7 +38,10 @@ def test_publishes_an_organized_cloud_consistent_with_the_world(ros, launch_node
     assert (cloud.height, cloud.width) == (480, 640)
     assert cloud.header.frame_id == "camera_depth_optical_frame"
     assert [(f.name, f.offset, f.datatype) for f in cloud.fields] == [
-        ("x", 0, PointField.FLOAT32), ("y", 4, PointField.FLOAT32), ("z", 8, PointField.FLOAT32)]
+        ("x", 0, PointField.FLOAT32),
+        ("y", 4, PointField.FLOAT32),
+        ("z", 8, PointField.FLOAT32),
+    ]
     assert cloud.row_step == cloud.point_step * 640 and not cloud.is_dense
     xyz = unpack_pointcloud2(cloud)
     finite = np.isfinite(xyz).all(axis=2)
@@ -65,8 +69,11 @@ def test_publishes_an_organized_cloud_consistent_with_the_world(ros, launch_node
 def test_drives_on_cmd_vel_teleports_and_refuses_bad_updates(ros, launch_node):
     poses = ros.collector(PoseStamped, "ground_truth_pose")
     diags = ros.collector(DiagnosticArray, "diagnostics")
-    node = launch_node("sim_world", params_file=CONFIG,
-                       params={"world_file": "step_down", "camera.rate_hz": 1.0, "base.motor_time_constant": 0.0})
+    node = launch_node(
+        "sim_world",
+        params_file=CONFIG,
+        params={"world_file": "step_down", "camera.rate_hz": 1.0, "base.motor_time_constant": 0.0},
+    )
     poses.wait_for(1, timeout=10)
     cmd = ros.publisher(Twist, "cmd_vel")
     ros.wait_for_subscribers(cmd)
@@ -81,11 +88,18 @@ def test_drives_on_cmd_vel_teleports_and_refuses_bad_updates(ros, launch_node):
         def step():
             cmd.publish(twist)
             return pred()
+
         wait_until(step, timeout, interval=0.05)
 
     drive_until(lambda: x_now() > 0.15, 10)
-    drive_until(lambda: any(s.values and "edge" in dict((v.key, v.value) for v in s.values)["blocked"]
-                            for d in diags.messages for s in d.status), 15)
+    drive_until(
+        lambda: any(
+            s.values and "edge" in dict((v.key, v.value) for v in s.values)["blocked"]
+            for d in diags.messages
+            for s in d.status
+        ),
+        15,
+    )
     assert 0.70 < x_now() <= 0.731 and abs(poses.messages[-1].pose.position.z) < 1e-9
     # A stale command stops the wheels (cmd_timeout 0.5 s): the pose settles.
     x_stop = x_now()
@@ -114,8 +128,7 @@ def test_drives_on_cmd_vel_teleports_and_refuses_bad_updates(ros, launch_node):
     setp.publish(target)
     wait_until(lambda: "set_base_pose refused" in node.output(), 5)
     assert poses.messages[-1].pose.position.z == pytest.approx(-0.07)
-    reset = ros.call(ros.client(Trigger, "reset_base"),
-                     Trigger.Request())
+    reset = ros.call(ros.client(Trigger, "reset_base"), Trigger.Request())
     assert reset.success and "upper" in reset.message
     wait_until(lambda: abs(poses.messages[-1].pose.position.x) < 1e-9 and poses.messages[-1].pose.position.z == 0.0, 5)
 
@@ -160,8 +173,9 @@ def test_drives_on_cmd_vel_teleports_and_refuses_bad_updates(ros, launch_node):
 
 def test_bad_world_exits_with_a_clear_message(ros, launch_node, tmp_path):
     bad = tmp_path / "bad.yaml"
-    bad.write_text("surfaces: [{name: s, vertices: [[0, 0, 0], [1, 0, 0]]}]\n"
-                   "robot: {surface: s, position: [0, 0, 0]}\n")
+    bad.write_text(
+        "surfaces: [{name: s, vertices: [[0, 0, 0], [1, 0, 0]]}]\nrobot: {surface: s, position: [0, 0, 0]}\n"
+    )
     node = launch_node("sim_world", params={"world_file": str(bad)}, wait=False)
     wait_until(lambda: not node.alive(), 20)
     assert node.proc.returncode == 2
@@ -172,8 +186,7 @@ def test_drives_on_measured_wheel_speeds_and_magnet_state(ros, launch_node):
     """drive.source wheel_joint_states: the base follows the bridge's encoder speeds (any Arduino,
     simavr included) and stays put while magnet_state reports an array touched."""
     poses = ros.collector(PoseStamped, "ground_truth_pose")
-    launch_node("sim_world", params_file=CONFIG,
-                params={"drive.source": "wheel_joint_states", "camera.rate_hz": 0.5})
+    launch_node("sim_world", params_file=CONFIG, params={"drive.source": "wheel_joint_states", "camera.rate_hz": 0.5})
     poses.wait_for(1, timeout=10)
     wheels = ros.publisher(JointState, "wheel_joint_states")
     mags = ros.publisher(MagnetState, "magnet_state")
@@ -192,6 +205,7 @@ def test_drives_on_measured_wheel_speeds_and_magnet_state(ros, launch_node):
             mags.publish(state(MagnetState.FRONT, *front))
             mags.publish(state(MagnetState.REAR, MagnetState.UNTOUCHED, 1.0))
             return pred()
+
         wait_until(step, timeout, interval=0.05)
 
     def x_now():
@@ -217,3 +231,46 @@ def test_drives_on_measured_wheel_speeds_and_magnet_state(ros, launch_node):
 
     spin([-2.0, 2.0, -2.0, 2.0], lambda: yaw() > 0.2, 10)
     assert x_now() == pytest.approx(x, abs=1e-6)
+
+
+def test_follows_a_completed_jump_and_ignores_a_failed_one(ros, launch_node):
+    """jump.follow: the INCHWORM foothold seen before robot_mode entered INCHWORM is where the
+    front foot went; INCHWORM -> MOBILE 'jump_done' puts the base behind it, a failed jump moves nothing."""
+    poses = ros.collector(PoseStamped, "ground_truth_pose")
+    node = launch_node("sim_world", params_file=CONFIG, params={"world_file": "step_down", "camera.rate_hz": 0.5})
+    poses.wait_for(1, timeout=10)
+    setp = ros.publisher(PoseStamped, "set_base_pose")
+    assess = ros.publisher(SurfaceAssessment, "surface_assessment")
+    latched = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+    modes = ros.publisher(RobotMode, "robot_mode", latched)
+    for pub in (setp, assess, modes):
+        ros.wait_for_subscribers(pub)
+    start = PoseStamped()
+    start.header.frame_id = "world"
+    start.pose.position.x = 0.6
+    start.pose.orientation.w = 1.0
+    setp.publish(start)
+    wait_until(lambda: abs(poses.messages[-1].pose.position.x - 0.6) < 1e-9, 5)
+    foothold = SurfaceAssessment(mode=SurfaceAssessment.INCHWORM, foot_pose_valid=True)
+    foothold.foot_pose.position.x, foothold.foot_pose.position.z = 0.55, -0.07  # on the lower slab
+    foothold.foot_pose.orientation.w = 1.0
+
+    def jump(end_state, event):
+        assess.publish(foothold)  # best effort: sent again each try
+        modes.publish(RobotMode(state=RobotMode.INCHWORM, previous_state=RobotMode.ASSESS, event="assessment"))
+        modes.publish(RobotMode(state=end_state, previous_state=RobotMode.INCHWORM, event=event))
+
+    jump(RobotMode.HOLD, "jump_failed")
+    poses.clear()
+    wait_until(lambda: len(poses.messages) >= 10, 5)
+    assert poses.messages[-1].pose.position.x == pytest.approx(0.6, abs=1e-9)
+
+    def landed():
+        jump(RobotMode.MOBILE, "jump_done")
+        p = poses.messages[-1].pose.position
+        return abs(p.z + 0.07) < 1e-9
+
+    wait_until(landed, 10, interval=0.2)
+    p = poses.messages[-1].pose.position
+    assert p.x == pytest.approx(0.6 + 0.55 - 0.15) and abs(p.y) < 1e-9  # base_behind_front 0.15 m
+    assert "jump done: base placed on 'lower'" in node.output()

@@ -400,7 +400,16 @@ def _pooled_edt(r: Raster, target: int = 80) -> tuple[np.ndarray, float, np.ndar
     hp, wp = -(-h // f) * f, -(-w // f) * f
     e = np.zeros((hp, wp))
     e[:h, :w] = r.edt
-    pooled = e.reshape(hp // f, f, wp // f, f).min(axis=(1, 3))
+    # block minimum as f - 1 element-wise minima per axis (a reduction over the strided axes of
+    # the 4-D view is several times slower)
+    rows = e.reshape(hp // f, f, wp)
+    m = np.minimum(rows[:, 0], rows[:, 1])  # f >= 2 here
+    for i in range(2, f):
+        np.minimum(m, rows[:, i], out=m)
+    cols = m.reshape(hp // f, wp // f, f)
+    pooled = np.minimum(cols[:, :, 0], cols[:, :, 1])
+    for i in range(2, f):
+        np.minimum(pooled, cols[:, :, i], out=pooled)
     # pooled cell (i, j) covers fine cells i*f .. i*f+f-1: its centre in fine index units
     origin = r.origin + (f - 1) / 2 * r.cell
     return pooled, r.cell * f, origin

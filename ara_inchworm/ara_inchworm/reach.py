@@ -20,8 +20,9 @@ foothold is reachable when its yaw lies within ``yaw_tolerance - yaw_margin`` of
 
 Each (c, t) line's reachable run of s is stored with its ends refined between the grid cells; a query
 is reachable when it lies within the run shrunk by ``margin`` on every bracketing line (and on the
-lines within ``margin`` laterally), and no grid cell of the run next to it is unreachable; otherwise
-the result says why (``"beyond reach 0.432 m at dz -0.070 m"``, in the standing foot's frame).
+lines within ``margin`` laterally), no grid cell of the run next to it is unreachable, and the yaws of
+the cells around it lie on one IK branch (within ``yaw_branch``; the yaw is interpolated modulo pi);
+otherwise the result says why (``"beyond reach 0.432 m at dz -0.070 m"``, in the standing foot's frame).
 Importing this module pulls NumPy only: perception queries it per assessment.
 """
 
@@ -163,7 +164,9 @@ class ReachModel:
     ``foot_separation`` [m] places the feet at -/+ half of it on base_link's x (the mobile
     configuration); ``margin`` [m] is kept from the reachable region's border in s and t;
     ``yaw_tolerance`` [rad] is the planner's free yaw, ``yaw_margin`` [rad] kept inside it;
-    ``tilt_tolerance`` [rad] is how far a plane's normal may be from a family's.
+    ``tilt_tolerance`` [rad] is how far a plane's normal may be from a family's; ``yaw_branch`` [rad] is
+    the largest spread of the yaws of the cells around a point that still counts as one IK branch (a
+    wider one: no yaw in between is known to be reachable).
     """
 
     table: ReachTable
@@ -172,6 +175,7 @@ class ReachModel:
     yaw_tolerance: float = 0.05
     yaw_margin: float = 0.01
     tilt_tolerance: float = math.radians(15.0)
+    yaw_branch: float = 0.5  # [rad] largest yaw spread of the cells around a point on one IK branch
 
     @classmethod
     def default(cls, **kw) -> ReachModel:
@@ -179,7 +183,7 @@ class ReachModel:
         return cls(ReachTable.load(), **kw)
 
     def __post_init__(self):
-        for name in ("foot_separation", "margin", "yaw_tolerance", "yaw_margin", "tilt_tolerance"):
+        for name in ("foot_separation", "margin", "yaw_tolerance", "yaw_margin", "tilt_tolerance", "yaw_branch"):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
                 raise ReachError(f"{name} must be a finite number >= 0, got {v!r}")
@@ -319,6 +323,11 @@ class ReachModel:
         ok = (c >= f.c[0]) & (c <= f.c[-1]) & (t >= f.t[0]) & (t <= f.t[-1])
         yaw = np.zeros(n_count)
         wsum = np.zeros(n_count)
+        # the yaws around the point, unwrapped against the first one (modulo pi); cells on different IK
+        # branches (a spread beyond ``yaw_branch``) give no yaw the arm reaches in between
+        y_ref = np.full(n_count, np.nan)
+        y_lo = np.full(n_count, np.inf)
+        y_hi = np.full(n_count, -np.inf)
         ic, wc = _bracket(f.c, c)
         it, wt = _bracket(f.t, t)
         js, ws = _bracket(f.s, s)
@@ -342,12 +351,21 @@ class ReachModel:
                 ya, yb = f.yaw[a, ja, k], f.yaw[a, jb, k]
                 ya = np.where(np.isfinite(ya), ya, yb)
                 yb = np.where(np.isfinite(yb), yb, ya)
-                y = ya + (yb - ya) * np.where(ja == jb, 0.0, ws)
+                dab = wrap_half_turn(yb - ya)
+                y = ya + dab * np.where(ja == jb, 0.0, ws)
                 good = used & np.isfinite(y)
+                y_ref = np.where(np.isnan(y_ref) & good, y, y_ref)
+                y = np.where(good, y_ref + wrap_half_turn(y - y_ref), 0.0)
+                for v in (ya, yb):
+                    vv = np.where(good & np.isfinite(v), y_ref + wrap_half_turn(v - y_ref), np.nan)
+                    y_lo = np.where(np.isfinite(vv), np.minimum(y_lo, vv), y_lo)
+                    y_hi = np.where(np.isfinite(vv), np.maximum(y_hi, vv), y_hi)
                 yaw += np.where(good, y * w, 0.0)
                 wsum += np.where(good, w, 0.0)
+        branch_jump = (y_hi - y_lo) > self.yaw_branch
+        ok &= ~branch_jump
         # e_s and e_t are physical directions: the table's yaw is the query's (see family_axes_in)
-        yaw = np.where(wsum > 0, yaw / np.maximum(wsum, 1e-12), np.nan)
+        yaw = np.where(wsum > 0, wrap_half_turn(yaw / np.maximum(wsum, 1e-12)), np.nan)
         inside = (c >= f.c[0]) & (c <= f.c[-1]) & (t >= f.t[0]) & (t <= f.t[-1])
         if not reasons:
             return ok, yaw, (fam, c, s, t, nan, [""] * n_count)
@@ -358,6 +376,12 @@ class ReachModel:
         for i in range(n_count):
             if ok[i]:
                 why.append("reachable")
+                continue
+            if branch_jump[i] and inside[i] and math.isfinite(smax[i]) and smax[i] >= s[i]:
+                why.append(
+                    f"{_where(fam, c[i], s[i], t[i], off, ref)}: the arm's foot yaw changes branch here "
+                    f"({y_lo[i]:+.2f}..{y_hi[i]:+.2f} rad in the reach table's cells around it)"
+                )
                 continue
             why.append(self._reason(fam, f, lines, c[i], s[i], t[i], smax[i], inside[i], off, ref))
         return ok, yaw, (fam, c, s, t, smax, why)
@@ -414,8 +438,10 @@ class ReachModel:
         if not (f.c[0] <= c <= f.c[-1]):
             if fam == LEVEL:
                 return f"{where}: dz {c:+.3f} m is outside the reach table's [{f.c[0]:+.3f}, {f.c[-1]:+.3f}] m"
-            return (f"{where}: a wall {-c - off:.3f} m ahead is outside the reach table's "
-                    f"{-f.c[-1] - off:.3f}-{-f.c[0] - off:.3f} m")
+            return (
+                f"{where}: a wall {-c - off:.3f} m ahead is outside the reach table's "
+                f"{-f.c[-1] - off:.3f}-{-f.c[0] - off:.3f} m"
+            )
         if not (f.t[0] <= t <= f.t[-1]):
             return f"{where}: lateral offset {t:+.3f} m beyond the reach table's +-{f.t[-1]:.3f} m"
         if not math.isfinite(smax):

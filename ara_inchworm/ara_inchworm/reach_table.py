@@ -3,10 +3,18 @@
 Each cell of a family's grid (plane offset c, in-plane distance s, lateral t; see ``reach``) is a flat
 foot on that plane. It is reachable when the planner finds what ``JumpPlanner.find_goals`` requires of
 a goal: an IK solution of the pre-contact pose (the target lifted ``precontact_offset`` along its
-normal, yaw free), collision-free with the planning padding, with a straight IK-tracked approach down
+normal, or, as ``JumpPlanner.plan`` when that fails, also set back ``precontact_back`` towards the
+standing foot), collision-free with the planning padding, with a straight IK-tracked approach down
 to contact that is collision-free (``JumpPlanner.approach_from``), seeded from ``P_CONV`` (where the
 lead step starts) in the scene the ``inchworm_planner`` node builds (a plate under each foot). The yaw
 of the solution found is stored: at that yaw the exact-yaw plan has a goal.
+
+The yaw is searched where the branch of the cells solved before continues: the guessed yaw exactly,
+then within ``yaw_band`` of it. Lines are solved from t = 0 outwards (there the mirror-symmetric
+chain sets the foot at yaw 0), each cell guessing the yaw of the same cell on the previous plane or of
+the nearest one on the line nearer t = 0. (A free-yaw solve over the whole half turn lands on
+isolated far-off branches: on walls it did so on most cells of the t = 0 lines and refused the rest,
+so the table refused wall footholds the planner plans.)
 
 Budgets run on :class:`ara_inchworm.scenarios.CountingClock`, so the table is a function of the URDF,
 the planner configuration and the seed, not of the machine's load. Each (c, t) line is scanned
@@ -29,7 +37,7 @@ from pathlib import Path
 import numpy as np
 
 from .configurations import P_CONV
-from .planner import JumpPlanner, PlannerConfig, _max_reach, offset_along_normal
+from .planner import JumpPlanner, PlannerConfig, _max_reach, precontact_pose
 from .reach import FRONT, LEVEL, REAR, WALL, Family, ReachTable, family_frame, wrap_half_turn
 from .robot_model import SOLE_FLIP, ArmModel, base_swapped_model, default_model, make_transform
 from .scenarios import CountingClock
@@ -43,7 +51,9 @@ DEFAULT_GRID = {
         (0.16, 0.56, 0.02),
         (-0.04, 0.04, 0.02),
     ),
-    (REAR, WALL): ((-0.64, -0.40, 0.06), (-0.02, 0.50, 0.04), (-0.04, 0.04, 0.04)),  # c = -wall distance
+    # c = -wall distance from the rear foot: 0.21-0.54 m ahead of base_link (down to the front toe at
+    # the wall after an approach); t every 0.02 m (on a wall the yaw turns ~0.15 rad per 0.02 m sideways)
+    (REAR, WALL): ((-0.65, -0.32, 0.03), (-0.02, 0.54, 0.04), (-0.04, 0.04, 0.02)),
     (FRONT, LEVEL): ([-0.03, 0.0, 0.03], (0.16, 0.56, 0.02), (-0.04, 0.04, 0.02)),
 }
 
@@ -64,6 +74,7 @@ class CellChecker:
     config: PlannerConfig
     budget: float = 0.06  # [s] of the counting clock (about one IK restart per 0.5 ms)
     seed: int = 0
+    yaw_band: float = 0.35  # [rad] how far from the guessed yaw a cell's solution may turn
 
     def __post_init__(self):
         from .ik import IKSolver
@@ -91,20 +102,21 @@ class CellChecker:
         yaw_guess: float = 0.0,
     ):
         """(reachable, yaw [rad] of the foot found, or NaN). As the planner: the yaw ``yaw_guess``
-        exactly first, then any yaw; the IK starts at ``seed_q`` (default
+        exactly first, then within ``yaw_band`` of it; the IK starts at ``seed_q`` (default
         ``P_CONV``), then random restarts. The solution is kept in ``self.last_q``."""
         tip = self.target(family, c, s, t, yaw_guess)
         if np.linalg.norm(tip[:3, 3] - self.j1) > self.reach + 1e-3:
             return False, float("nan")
         scene = plates_scene(tip)
         plan_c, contact_c, _ = self.planner.checkers(scene)
-        pre = offset_along_normal(tip, self.config.precontact_offset)
+        off = self.config.precontact_offset
         found = []
+        back = [0.0]
 
         def accept(q):
             if plan_c.first_collision(q) is not None:
                 return False
-            if self.planner.approach_from(q, tip, contact_c) is None:
+            if self.planner.approach_from(q, tip, contact_c, off, back[0]) is None:
                 return False
             found.append(np.asarray(q, float))
             return True
@@ -113,14 +125,25 @@ class CellChecker:
         seed = np.array(P_CONV) if seed_q is None else np.asarray(seed_q, float)
         budget = budget or self.budget
         # the guessed yaw exactly, as the planner's first goal search (exact-yaw IK finds the several
-        # branches near the far end that a free-yaw solve misses), then any yaw, from the continuation
-        # seed and from P_CONV
-        for tol, q0 in ((0.0, seed), (math.pi / 2, seed), (math.pi / 2, np.array(P_CONV))):
-            if found or (q0 is not seed and seed_q is None):
-                break
-            self.ik.solve_many(
-                pre, 1, seed=q0, yaw_tolerance=tol, timeout=budget / 2, rng=rng, accept=accept, patience=12
-            )
+        # branches near the far end that a free-yaw solve misses), then a yaw within ``yaw_band`` of the
+        # guess, from the continuation seed and from P_CONV. The band keeps the solution on the branch
+        # the guess continues: a free-yaw solve over the whole half turn lands on isolated far-off yaws
+        # (on a wall: +-1.0..1.5 rad beside cells at 0.0), which the table then interpolates across.
+        tries = [(0.0, seed), (self.yaw_band, seed)]
+        if seed_q is not None:
+            tries.append((self.yaw_band, np.array(P_CONV)))
+        # as JumpPlanner.plan: the pre-contact pose along the normal, then (all of those blocked or out of
+        # reach) set back ``precontact_back`` towards the standing foot, an approach from above-behind
+        # (the far end of the reach on level and higher surfaces)
+        for b in (0.0, self.config.precontact_back) if self.config.precontact_back > 0 else (0.0,):
+            back[0] = b
+            pre = precontact_pose(tip, off, b)
+            for tol, q0 in tries:
+                if found:
+                    break
+                self.ik.solve_many(
+                    pre, 1, seed=q0, yaw_tolerance=tol, timeout=budget / 2, rng=rng, accept=accept, patience=12
+                )
         if not found:
             return False, float("nan")
         self.last_q = found[0]
@@ -151,12 +174,24 @@ def generate_family(
     guess = len(s_ax) // 2
 
     sol = {}  # a cell's IK solution: the seed of its neighbours' (continuation reaches the run's ends)
+    # Lines are solved from t = 0 outwards: there the mirror-symmetric chain sets a flat foot at yaw 0
+    # (the planar configurations), and the yaw of the lines beside it continues from that branch.
+    k_mid = int(np.argmin(np.abs(np.asarray(t_ax, float))))
+    k_order = sorted(range(len(t_ax)), key=lambda k: (abs(k - k_mid), k))
 
     def guess_yaw(i, j, k):
-        """The yaw of the nearest reachable cell already found (this line or the previous lateral one)."""
-        for key in ((i, j, k - 1), (i - 1, j, k), (i, j, k + 1)):
-            if key in sol:
-                return float(yaw[key])
+        """The yaw the cell's branch is expected at: that of the same cell on the previous plane, else of
+        the nearest solved cell on the line nearer t = 0 (scaled by t: the yaw is odd in t), else 0."""
+        if (i - 1, j, k) in sol:
+            return float(yaw[i - 1, j, k])
+        if k != k_mid:
+            kin = k - 1 if k > k_mid else k + 1
+            done = [jj for jj in range(len(s_ax)) if (i, jj, kin) in sol]
+            if done:
+                jj = min(done, key=lambda v: abs(v - j))
+                y = float(yaw[i, jj, kin])
+                t_in, t_k = float(t_ax[kin]), float(t_ax[k])
+                return y * t_k / t_in if abs(t_in) > 1e-9 else y
         return 0.0
 
     def look(i, j, k, budget=None, seed_q=None, yaw_guess=0.0):
@@ -170,7 +205,7 @@ def generate_family(
         return reach[i, j, k]
 
     for i in range(len(c_ax)):
-        for k in range(len(t_ax)):
+        for k in k_order:
             order = sorted(range(len(s_ax)), key=lambda j: (abs(j - guess), j))
             seeds = [j for j in order if (j - guess) % 2 == 0][:probes]
             j0 = next((j for j in seeds if look(i, j, k, yaw_guess=guess_yaw(i, j, k))), None)
@@ -266,6 +301,8 @@ def generate(
         cpu += c
     meta = {
         "precontact_offset": config.precontact_offset,
+        "precontact_back": config.precontact_back,
+        "yaw_band": CellChecker.yaw_band,
         "padding": config.padding,
         "approach_step": config.approach_step,
         "budget": budget,
@@ -274,6 +311,38 @@ def generate(
         "grid": {f"{a}.{b}": [list(x) for x in v] for (a, b), v in grid.items()},
     }
     return ReachTable(fams, meta)
+
+
+def summary(table: ReachTable, half_separation: float = 0.11) -> list[str]:
+    """Markdown rows of each family's reachable runs (refined ends, no margin) on the lines t = 0 and
+    t = +-0.04 m: a level surface's distance ahead of base_link (rear foot standing) or of the standing
+    foot (front), a wall's height range."""
+    rows = []
+    for (st, fam), f in table.families.items():
+        ks = [int(np.argmin(np.abs(f.t - v))) for v in (0.0, -0.04, 0.04)]
+        off = half_separation if st == REAR else 0.0
+        if fam == LEVEL:
+            ref = "base_link" if st == REAR else "the standing foot"
+            head = f"| {st}.{fam} dz [m] | ahead of {ref} at t = 0 [m] | at t = -0.04 | at t = +0.04 |"
+        else:
+            head = (
+                "| rear.wall: wall ahead of base_link [m] | height on it at t = 0 [m] | at t = -0.04 | at t = +0.04 |"
+            )
+        rows += [head, "|---|---|---|---|"]
+        for i, c in enumerate(f.c):
+            cells = []
+            for k in ks:
+                lo, hi = f.s_near[i, k], f.s_far[i, k]
+                if not np.isfinite(lo):
+                    cells.append("-")
+                elif fam == LEVEL:
+                    cells.append(f"{lo - off:.3f}-{hi - off:.3f}")
+                else:
+                    cells.append(f"{lo:.3f}-{hi:.3f}")
+            key = f"{c:+.2f}" if fam == LEVEL else f"{-c - off:.2f}"
+            rows.append(f"| {key} | " + " | ".join(cells) + " |")
+        rows.append("")
+    return rows
 
 
 def main(argv=None) -> int:
@@ -297,7 +366,21 @@ def main(argv=None) -> int:
         help="keep the other families of the existing --out table, replace the generated ones",
     )
     ap.add_argument("--precontact-offset", type=float, default=None, help="[m] the planner's pre-contact offset")
+    ap.add_argument(
+        "--show", action="store_true", help="print the --out table's reachable runs (markdown), generate nothing"
+    )
     args = ap.parse_args(argv)
+    if args.show:
+        from .reach import ReachError
+
+        try:
+            table = ReachTable.load(args.out)
+        except ReachError as exc:
+            print(f"ara-reach-table: {exc}", file=sys.stderr)
+            return 2
+        print("\n".join(summary(table)))
+        print(f"generated with {table.meta}")
+        return 0
     from .robot_model import ArmModel, UrdfError
 
     try:

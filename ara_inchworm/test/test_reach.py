@@ -1,6 +1,7 @@
 """The reach model against the planner itself: what it calls reachable is planned, what it calls
 unreachable is refused; the table's queries, margins, reasons and bad input; ara-reach-table."""
 
+import dataclasses
 import math
 import random
 import subprocess
@@ -108,6 +109,57 @@ def test_reachable_footholds_are_planned_and_unreachable_ones_refused(model):
         assert not res.success, f"{p} yaw {yaw:.3f}: called unreachable, but planned"
 
 
+WALL_N = [-1.0, 0.0, 0.0]  # a wall ahead, facing the robot (base_link)
+
+
+def test_walls_and_steps_reachable_is_planned_unreachable_refused(model):
+    """The wall family and a step up / down against JumpPlanner.plan: where two_slabs meets its wall
+    (0.41-0.48 m ahead of base_link, 0.19-0.25 m up), sideways on a wall at the yaw the table gives,
+    7 cm lower / 5 cm higher; and above the wall's reach, low and sideways on it, beyond the step-up
+    reach: refused."""
+    pl = planners()
+    ok = []
+    # two_slabs' band, straight ahead: the table reaches all of it
+    for x, z in ((0.41, 0.19), (0.48, 0.25)):
+        r = model.query([x, 0.0, z], None, WALL_N)
+        assert r.reachable and r.family == WALL, r.reason
+        ok.append(([x, 0.0, z], r.yaw, WALL_N))
+    # sideways on the wall: the foot turned as the table says (on a wall the yaw follows the offset)
+    side = [model.query([0.44, 0.03, z], None, WALL_N) for z in np.arange(0.24, 0.40, 0.02)]
+    hit = [(r.s, r) for r in side if r.reachable]
+    assert hit, [r.reason for r in side]
+    r = hit[len(hit) // 2][1]
+    assert abs(r.yaw) > 0.1  # turned: the lateral offset is reached with the yaw
+    ok.append(([0.44, 0.03, r.s], r.yaw, WALL_N))
+    # a step up of 5 cm and a step down of 7 cm, 0.27 m ahead of base_link
+    for dz in (0.05, -0.07):
+        r = model.query([0.27, 0.0, dz], None, [0, 0, 1])
+        assert r.reachable and r.family == LEVEL, r.reason
+        ok.append(([0.27, 0.0, dz], r.yaw, [0, 0, 1]))
+    for p, yaw, n in ok:
+        res = plan(pl, model, p, yaw, normal=n)
+        assert res.success, f"{p} yaw {yaw:.3f} on {n}: called reachable, planner: {res.reason}: {res.message}"
+
+    bad = []
+    # above the wall's reach straight ahead
+    _, hi = model.s_limits(WALL_N, [0.44, 0.0, 0.3])
+    high = model.query([0.44, 0.0, hi + 0.04], 0.0, WALL_N)
+    assert not high.reachable and "beyond reach" in high.reason and "wall" in high.reason
+    bad.append(([0.44, 0.0, hi + 0.04], 0.0, WALL_N))
+    # low on the wall and 4 cm sideways
+    low = model.query([0.44, 0.04, 0.10], None, WALL_N)
+    assert not low.reachable, low.reason
+    bad.append(([0.44, 0.04, 0.10], 0.0, WALL_N))
+    # a 5 cm step up, 3 cm beyond the reach there
+    _, hi = model.s_limits([0, 0, 1], [0.2, 0.0, 0.05])
+    up = model.query([hi - 0.11 + 0.03, 0.0, 0.05], None, [0, 0, 1])
+    assert not up.reachable and "beyond reach" in up.reason and "dz +0.050" in up.reason
+    bad.append(([hi - 0.11 + 0.03, 0.0, 0.05], 0.0, [0, 0, 1]))
+    for p, yaw, n in bad:
+        res = plan(pl, model, p, yaw, normal=n)
+        assert not res.success, f"{p} yaw {yaw:.3f} on {n}: called unreachable, but planned"
+
+
 def test_follow_step_and_wall(model):
     pl = planners()
     # the follow step: the front foot stands, the rear one lands 0.30 m behind it on the same plane
@@ -118,17 +170,34 @@ def test_follow_step_and_wall(model):
     far = model.query([-0.62, 0.0, 0.0], 0.0, [0, 0, 1], standing=FRONT, frame="foot")
     assert not far.reachable
     # a wall 0.41 m ahead of base_link (0.52 m of the rear foot), facing the robot, as in two_slabs:
-    # a foot the table calls reachable on it is planned
-    found = [(z, model.query([0.41, 0.0, z], None, [-1, 0, 0])) for z in np.arange(0.2, 0.5, 0.02)]
-    ok = [(z, r) for z, r in found if r.reachable]
-    assert ok and all(r.family == WALL for _, r in found)
-    z, r = ok[len(ok) // 2]
-    res = plan(pl, model, [0.41, 0.0, z], r.yaw, normal=[-1, 0, 0])
-    assert res.success, res.message
-    high = model.query([0.41, 0.0, 0.70], 0.0, [-1, 0, 0])
+    # reachable from 0.2 to 0.4 m up, straight ahead at yaw 0 (the foot's length up the wall)
+    found = [(z, model.query([0.41, 0.0, z], None, WALL_N)) for z in np.arange(0.2, 0.42, 0.02)]
+    assert all(r.family == WALL and r.reachable for _, r in found), [r.reason for _, r in found]
+    assert all(abs(r.yaw) < 0.02 for _, r in found)
+    high = model.query([0.41, 0.0, 0.70], 0.0, WALL_N)
     assert not high.reachable and "wall" in high.reason
-    near = model.query([0.20, 0.0, 0.18], 0.0, [-1, 0, 0])
+    near = model.query([0.15, 0.0, 0.18], 0.0, WALL_N)
     assert not near.reachable and "outside the reach table" in near.reason
+
+
+def test_yaw_across_ik_branches_is_not_interpolated(model):
+    """Where the cells around a point hold yaws of different IK branches (one at -0.5, the next at
+    +0.3 rad), no yaw in between is known to be reachable: unreachable, and the reason says so."""
+    g = dataclasses.replace(model.table.families[(REAR, WALL)])
+    g.yaw = g.yaw.copy()
+    fake = ReachTable({(REAR, WALL): g}, dict(model.table.meta))
+    i = int(np.argmin(np.abs(g.c + 0.53)))
+    k = int(np.argmin(np.abs(g.t)))
+    js = np.flatnonzero(g.reach[i, :, k])
+    j = int(js[len(js) // 2])
+    g.yaw[i, j, k], g.yaw[i, j + 1, k] = -0.5, 0.3
+    m = ReachModel(fake)
+    x = -float(g.c[i]) - 0.11
+    mid = 0.5 * float(g.s[j] + g.s[j + 1])
+    r = m.query([x, 0.0, mid], None, WALL_N)
+    assert not r.reachable and "branch" in r.reason
+    # the same point on the shipped table (one branch) is reachable
+    assert model.query([x, 0.0, mid], None, WALL_N).reachable
 
 
 def test_margin_shrinks_the_region(model):

@@ -12,9 +12,10 @@ each topic's message definition and RIHS01 type hash, so ``ros2 bag info`` on a 
 from __future__ import annotations
 
 import struct
-import sys
 from dataclasses import dataclass
 from pathlib import Path
+
+from ara_common.share import PackageShareError, package_share
 from typing import Iterable, Iterator
 
 from rosbags.rosbag2 import Reader, StoragePlugin, Writer
@@ -29,19 +30,11 @@ class BagError(Exception):
 
 
 def _ara_msgs_dirs() -> list[Path]:
-    dirs = []
     try:
-        from ament_index_python.packages import PackageNotFoundError, get_package_share_directory
-
-        try:
-            dirs.append(Path(get_package_share_directory("ara_msgs")) / "msg")
-        except (PackageNotFoundError, OSError, ValueError):
-            pass
-    except ImportError:
-        pass
-    dirs.append(Path(sys.prefix) / "share" / "ara_msgs" / "msg")  # the venv (make setup)
-    dirs.append(Path(__file__).resolve().parents[2] / "ara_msgs" / "msg")  # the source tree
-    return [d for d in dirs if d.is_dir()]
+        d = package_share("ara_msgs", "msg")
+    except PackageShareError:
+        return []
+    return [d] if d.is_dir() else []
 
 
 _TYPESTORE = None

@@ -21,7 +21,8 @@ import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
-REPO = Path(__file__).resolve().parents[2]
+from ara_common.share import PackageShareError, package_share
+
 
 
 class PlanError(ValueError):
@@ -99,18 +100,11 @@ def find_executable(spec: NodeSpec, search: list[Path] | None = None) -> Path | 
 
 
 def package_config_dirs(package: str) -> list[Path]:
-    dirs = []
+    """The package's installed config/ folder (none when the package has no share directory)."""
     try:
-        from ament_index_python.packages import PackageNotFoundError, get_package_share_directory
-
-        try:
-            dirs.append(Path(get_package_share_directory(package)) / "config")
-        except (PackageNotFoundError, OSError, ValueError):
-            pass
-    except ImportError:
-        pass
-    dirs.append(REPO / package / "config")
-    return dirs
+        return [package_share(package, "config")]
+    except PackageShareError:
+        return []
 
 
 def find_params(spec: NodeSpec, params_dir: Path | None, sim: bool = False) -> list[Path]:
@@ -132,10 +126,7 @@ def find_params(spec: NodeSpec, params_dir: Path | None, sim: bool = False) -> l
 
 
 def bringup_config_dir() -> Path:
-    for d in package_config_dirs("ara_bringup"):
-        if d.is_dir():
-            return d
-    return REPO / "ara_bringup" / "config"
+    return package_share("ara_bringup", "config")
 
 
 @dataclass

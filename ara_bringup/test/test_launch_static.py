@@ -9,7 +9,9 @@ from pathlib import Path
 import pytest
 import yaml
 
-from ara_bringup.plan import NODES, REPO
+from ara_bringup.plan import NODES
+
+REPO = Path(__file__).resolve().parents[2]  # the workspace (source tree) under test
 
 LAUNCH = REPO / "ara_bringup" / "launch" / "ara.launch.py"
 

@@ -7,7 +7,9 @@ from pathlib import Path
 
 import pytest
 
-from ara_bringup.plan import NODES, REPO, PlanError, build_plan, normalize_namespace
+from ara_bringup.plan import NODES, PlanError, build_plan, normalize_namespace
+
+REPO = Path(__file__).resolve().parents[2]  # the workspace (source tree) under test
 
 
 def fake_bin(tmp_path: Path, names) -> Path:

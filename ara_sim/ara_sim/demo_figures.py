@@ -9,6 +9,8 @@ from pathlib import Path
 
 import numpy as np
 
+from ara_common.share import package_share
+
 from ara_sim.demo_node import DemoNode, fetch_defect_map
 from ara_sim.demo_report import MissionLog
 
@@ -48,12 +50,11 @@ def assessment_figure(path: Path, cloud) -> list[str]:
     from ara_perception.cloud_io import cloud_from_msg
     from ara_perception.params import load_yaml
 
-    root = Path(__file__).resolve().parents[2]
     p = None
     for f in (
-        root / "ara_perception" / "config" / "surface_assessor.yaml",
-        root / "ara_bringup" / "config" / "surface_assessor.yaml",
-        root / "ara_bringup" / "config" / "sim" / "surface_assessor.yaml",
+        package_share("ara_perception", "config", "surface_assessor.yaml"),
+        package_share("ara_bringup", "config", "surface_assessor.yaml"),
+        package_share("ara_bringup", "config", "sim", "surface_assessor.yaml"),
     ):
         if f.is_file():
             p = load_yaml(f, p)

@@ -10,6 +10,8 @@ from pathlib import Path
 
 import numpy as np
 
+from ara_common.share import package_share
+
 from ara_sim.demo_process import log
 
 
@@ -35,7 +37,7 @@ def write_params_dir(out: Path, world_path: Path, world, markers: bool = True) -
     d.mkdir(parents=True, exist_ok=True)
     world_yaml = {"sim_world": {"ros__parameters": {"world_file": str(world_path)}}}
     (d / "sim_world.yaml").write_text(yaml.safe_dump(world_yaml))
-    sim_cfg = Path(__file__).resolve().parents[2] / "ara_bringup" / "config" / "sim" / "sim_world.yaml"
+    sim_cfg = package_share("ara_bringup", "config", "sim", "sim_world.yaml")
     cam = {}
     if sim_cfg.is_file():
         cam = yaml.safe_load(sim_cfg.read_text())["sim_world"]["ros__parameters"].get("camera_to_base") or {}

@@ -28,6 +28,8 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from ara_common.share import package_share
+
 from ara_sim.geometry import (
     circle_ring,
     make_transform,
@@ -515,16 +517,8 @@ def _parse_robot(raw, where: str, surfaces: dict[str, Surface]) -> tuple[np.ndar
 
 
 def shipped_worlds_dir() -> Path:
-    """The folder of the worlds shipped with ara_sim (source tree, else the installed share/)."""
-    here = Path(__file__).resolve().parent.parent / "worlds"
-    if here.is_dir():
-        return here
-    try:
-        from ament_index_python.packages import get_package_share_directory
-
-        return Path(get_package_share_directory("ara_sim")) / "worlds"
-    except (ImportError, LookupError, ValueError):
-        return here
+    """The folder of the worlds shipped with ara_sim (its share directory's worlds/)."""
+    return package_share("ara_sim", "worlds")
 
 
 def resolve_world(name_or_path: str) -> Path:

@@ -1,80 +1,29 @@
-"""mobile_tracker over DDS: a closed loop with a simulated plant in the test process.
+"""mobile_tracker over DDS: a closed loop with a simulated plant in its own process.
 
-The test publishes ``odom`` from a DiffDriveSim driven by the node's ``cmd_vel``, sends
+The plant (test/nodes/diff_drive_plant.py) publishes ``odom`` from a DiffDriveSim driven by the
+node's ``cmd_vel``; the test sends
 ``track_path`` goals, and checks success, the stale-odometry stop, cancel, enable/disable,
 invalid goals and parameter refusal.
 """
 
 import itertools
 import math
-import threading
 import time
 from pathlib import Path as FsPath
 
 import pytest
 from action_msgs.msg import GoalStatus
 from ara_msgs.action import TrackPath
-from geometry_msgs.msg import PoseStamped, Twist
-from nav_msgs.msg import Odometry
+from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Path as PathMsg
 from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
 from rcl_interfaces.srv import SetParameters
 from std_srvs.srv import SetBool
 
 from ara_harness import wait_until
-from ara_mobile.diff_drive_sim import DiffDriveSim, SimParams
+from ara_harness.plant import PlantProcess
 
 CONFIG = FsPath(__file__).resolve().parents[1] / "config" / "mobile_tracker.yaml"
-
-
-class Plant:
-    """Sim in the test process: cmd_vel in, odom out at 50 Hz (pausable)."""
-
-    def __init__(self, ros, ns):
-        self.sim = DiffDriveSim(SimParams(slip_std=0.005, lateral_creep_std=0.0005), seed=2)
-        self.cmds = []
-        self.lock = threading.Lock()
-        self.publishing = True
-        self.pub = ros.publisher(Odometry, f"{ns}/odom")
-        self.sub = ros.node.create_subscription(Twist, f"{ns}/cmd_vel", self._on_cmd, 10)
-        self._stop = threading.Event()
-        self.thread = threading.Thread(target=self._run, daemon=True)
-        self.thread.start()
-
-    def _on_cmd(self, msg):
-        with self.lock:
-            self.cmds.append((time.monotonic(), msg.linear.x, msg.angular.z))
-            self.sim.command_twist(msg.linear.x, msg.angular.z)
-
-    def _run(self):
-        nxt = time.monotonic()
-        while not self._stop.is_set():
-            nxt += 0.02
-            # a backlog over 0.1 s is dropped: the world pauses while this process is starved
-            # instead of driving the last command blind (as a simulator below real time does)
-            now = time.monotonic()
-            if now - nxt > 0.1:
-                nxt = now
-            with self.lock:
-                self.sim.step(0.02)
-                x, y, yaw = self.sim.pose
-            if self.publishing:
-                m = Odometry()
-                m.header.frame_id = "odom"
-                m.pose.pose.position.x, m.pose.pose.position.y = x, y
-                m.pose.pose.orientation.z, m.pose.pose.orientation.w = math.sin(yaw / 2), math.cos(yaw / 2)
-                self.pub.publish(m)
-            time.sleep(max(0.0, nxt - time.monotonic()))
-
-    def close(self, ros):
-        self._stop.set()
-        self.thread.join(2)
-        # the subscription stays: destroying entities while the harness's executor thread waits
-        # on them races in rclpy (InvalidHandle in the spin thread); the module's node goes soon
-
-    def last_cmd(self):
-        with self.lock:
-            return self.cmds[-1] if self.cmds else None
 
 
 def _path_msg(points):
@@ -103,18 +52,20 @@ _COUNT = itertools.count()
 def setup(ros, launch_node):
     ns = f"/mobile_tracker_test{next(_COUNT)}"
     node = launch_node("mobile_tracker", namespace=ns, params_file=CONFIG)
-    plant = Plant(ros, ns)
-    ros.wait_for_subscribers(plant.pub)
+    plant = PlantProcess(ros, launch_node, ns, output="odom", seed=2, slip_std=0.005, lateral_creep_std=0.0005)
     client = ros.action_client(TrackPath, f"{ns}/track_path")
     yield ns, node, plant, client
-    plant.close(ros)  # the action client stays, as the subscription (see Plant.close)
 
 
 def test_tracks_a_path_with_a_corner_over_dds(ros, setup):
     ns, node, plant, client = setup
     feedback = []
-    ok, res = ros.send_goal(client, _goal([[0, 0], [0.3, 0], [0.3, 0.2]], speed=0.2),
-                            feedback_cb=lambda fb: feedback.append(fb.feedback), timeout=40)
+    ok, res = ros.send_goal(
+        client,
+        _goal([[0, 0], [0.3, 0], [0.3, 0.2]], speed=0.2),
+        feedback_cb=lambda fb: feedback.append(fb.feedback),
+        timeout=40,
+    )
     assert ok and res.status == GoalStatus.STATUS_SUCCEEDED, res.result.message
     r = res.result
     assert r.success and r.message == "arrived"
@@ -125,7 +76,7 @@ def test_tracks_a_path_with_a_corner_over_dds(ros, setup):
     # DDS, the cross-track figures are reported, and the robot never runs away from the path.
     assert 0.0 <= r.rms_cross_track_error <= r.max_cross_track_error < 0.4
     assert r.final_error < 0.01
-    x, y, _ = plant.sim.pose
+    x, y, _ = plant.settled_pose()
     assert math.hypot(x - 0.3, y - 0.2) < 0.012  # the plant really went there
     assert len(feedback) > 10 and feedback[-1].progress > 0.8
     # wheels stopped at the end (the zero twist may arrive just after the result)
@@ -137,24 +88,25 @@ def test_stale_odometry_stops_then_cancel(ros, setup):
     handle = ros.send_goal_handle(client, _goal([[0, 0], [2.0, 0]]))
     assert handle.accepted
     wait_until(lambda: plant.last_cmd() is not None and plant.last_cmd()[1] > 0.05, 10, message="moving")
-    plant.publishing = False
-    t_stop = time.monotonic()
+    t_stop = plant.set_publishing(False)  # the plant's clock: CLOCK_MONOTONIC, as this process's
     wait_until(lambda: plant.last_cmd()[1] == 0.0 and plant.last_cmd()[0] > t_stop, 2, message="stopped")
-    first_zero = min(c[0] for c in plant.cmds if c[0] > t_stop and c[1] == 0.0)
+    with plant.lock:
+        first_zero = min(c[0] for c in plant.cmds if c[0] > t_stop and c[1] == 0.0)
     # the 200 ms timeout, + a control tick and scheduling slack on a loaded 2-core machine (the
     # order is the property: no stop before the timeout would mean a stale-odometry bug elsewhere)
     assert first_zero - t_stop < 0.2 + 0.4
     t_seen = time.monotonic()
     time.sleep(0.3)  # observe that no motion command follows while odometry is stale
-    assert all(c[1] == 0.0 for c in plant.cmds if c[0] > t_seen)
-    plant.publishing = True
+    with plant.lock:
+        assert all(c[1] == 0.0 for c in plant.cmds if c[0] > t_seen)
+    plant.set_publishing(True)
     wait_until(lambda: plant.last_cmd()[1] > 0.05, 5, message="resumed")
     cancel = ros.wait(handle.cancel_goal_async(), 10, "cancel")
     assert len(cancel.goals_canceling) == 1
     res = ros.wait(handle.get_result_async(), 10, "result")
     assert res.status == GoalStatus.STATUS_CANCELED and not res.result.success
     wait_until(lambda: plant.last_cmd()[1:] == (0.0, 0.0), 2, message="stopped after cancel")
-    x, _, _ = plant.sim.pose
+    x, _, _ = plant.settled_pose()
     assert 0.0 < x < 1.0
 
 

@@ -11,6 +11,7 @@ import tty
 
 import pytest
 
+from ara_harness import wait_until
 from ara_magnet import protocol as p
 from ara_magnet.bridge import BridgeError, Geometry, MagnetBridge, foot_view, twist_to_wheels
 from ara_magnet.link import AckTimeout, ArduinoLink, CommandRefused, LinkConfig
@@ -127,10 +128,8 @@ def test_garbage_and_malformed_frames_lose_nothing(make_device):
         bad_crc = bytearray(p.encode_frame(9, p.MSG_TELEMETRY, telemetry(5)))
         bad_crc[10] ^= 0xFF
         dev.inject += os.urandom(300) + p.encode_frame(8, p.MSG_TELEMETRY, b'\x01\x02') + bytes(bad_crc)
-        deadline = time.monotonic() + 3.0
-        while link.decoder.stats.crc_errors == 0 and time.monotonic() < deadline:
-            time.sleep(0.02)
-        time.sleep(0.2)
+        # the bad CRC is the last of the injected bytes; good telemetry goes on after it
+        wait_until(lambda: link.decoder.stats.crc_errors > 0 and len(got) > n0 + 5, 5, message="past the garbage")
         assert link.connected
         assert 'malformed frame' in link.stats.last_error
         assert link.decoder.stats.dropped_bytes >= 250
@@ -145,11 +144,14 @@ def test_wrong_version_is_refused_and_retried_with_backoff(make_device):
     link = ArduinoLink(LinkConfig(str(dev.link), backoff_min_s=0.05, backoff_max_s=0.2),
                        on_state=lambda up, why: states.append((up, why))).start()
     try:
-        time.sleep(1.2)
+        t0 = time.monotonic()
+        wait_until(lambda: dev.hellos >= 4, 10, message="four handshake attempts")
+        elapsed = time.monotonic() - t0
         assert not link.connected
         assert 'protocol version' in link.stats.last_error
-        # doubling backoff 0.05 .. 0.2 s: a handful of attempts, not hundreds
-        assert 3 <= dev.hellos <= 12, dev.hellos
+        # doubling backoff 0.05, 0.1, 0.2 s between the four attempts: a handful, not a busy loop
+        # (a lower bound on time: load only makes it longer)
+        assert elapsed >= 0.05 + 0.1 + 0.2 - 0.02, elapsed
     finally:
         link.stop()
 
@@ -158,14 +160,14 @@ def test_silent_device_and_missing_port(make_device, tmp_path):
     dev = make_device(answer_hello=False)
     link = ArduinoLink(LinkConfig(str(dev.link), hello_timeout_s=0.2, backoff_min_s=0.05)).start()
     try:
-        time.sleep(0.6)
-        assert not link.connected and 'no handshake reply' in link.stats.last_error
+        wait_until(lambda: 'no handshake reply' in (link.stats.last_error or ''), 5, message="handshake timeout")
+        assert not link.connected
     finally:
         link.stop()
     link = ArduinoLink(LinkConfig(str(tmp_path / 'nothing'), backoff_min_s=0.05)).start()
     try:
-        time.sleep(0.2)
-        assert not link.connected and 'does not exist' in link.stats.last_error
+        wait_until(lambda: 'does not exist' in (link.stats.last_error or ''), 5, message="missing port")
+        assert not link.connected
     finally:
         link.stop()
 
@@ -186,6 +188,11 @@ def test_refusal_and_ack_timeout(make_device):
         link.stop()
 
 
+def _rear_off(bridge) -> bool:
+    tel = bridge.telemetry
+    return tel is not None and tel.feet[1].dist_um[0] == p.DIST_INVALID
+
+
 def test_bridge_host_interlock_and_failures(make_device):
     dev = make_device()
     link = ArduinoLink(LinkConfig(str(dev.link)))
@@ -194,14 +201,13 @@ def test_bridge_host_interlock_and_failures(make_device):
     link.start()
     try:
         assert link.wait_connected(3.0)
-        time.sleep(0.1)
         dev.on_surface = (True, False)
-        time.sleep(0.1)
+        wait_until(lambda: _rear_off(bridge), 5, message="telemetry with the rear foot off the surface")
         r = bridge.set_magnet(p.FOOT_FRONT, p.MODE_UNTOUCHED)
         assert not r.success and 'interlock (host)' in r.message
         assert not any(f.type == p.MSG_SET_MAGNET for f in dev.received)  # never sent
         dev.on_surface = (True, True)
-        time.sleep(0.1)
+        wait_until(lambda: bridge.telemetry is not None and not _rear_off(bridge), 5, message="both feet on")
         # accepted, but this scripted device never reaches the mode: timeout with the reason
         r = bridge.set_magnet(p.FOOT_FRONT, p.MODE_UNTOUCHED, timeout_s=0.3)
         assert not r.success and r.message.startswith('timeout')
@@ -213,8 +219,7 @@ def test_bridge_host_interlock_and_failures(make_device):
     finally:
         link.stop()
     # stale telemetry: the host interlock refuses any release
-    time.sleep(0.4)
-    assert 'no fresh telemetry' in bridge.host_interlock(0, 1000)
+    wait_until(lambda: 'no fresh telemetry' in bridge.host_interlock(0, 1000), 5, message="stale telemetry")
     assert bridge.host_interlock(0, 0) == ''  # touching is always allowed
 
 
@@ -280,14 +285,17 @@ def test_hang_up_then_a_new_device_on_the_same_link(make_device):
         assert link.wait_connected(5.0) and rec.wait_source(1, 5.0)
         a.hang_up()
         wait_for(lambda: not link.connected, 2.0)
+        t_down = time.monotonic()
         assert 'hung up' in rec.states[-1][1], rec.states
-        time.sleep(0.3)  # the bridge retries the stale link meanwhile
-        assert not link.connected and 'does not exist' in link.stats.last_error
+        # the bridge retries the stale link meanwhile
+        wait_for(lambda: 'does not exist' in (link.stats.last_error or ''), 3.0)
+        assert not link.connected
+        t_new = time.monotonic()
         b = make_device(enc=2)
         assert rec.wait_source(2, 5.0), rec.states
         assert [up for up, _ in rec.states] == [True, False, True]
         assert link.stats.last_loss.startswith(f'port {a.link} hung up')
-        assert link.stats.last_outage_s >= 0.3 and link.stats.device == b.slave_name
+        assert link.stats.last_outage_s >= t_new - t_down and link.stats.device == b.slave_name
         assert b.hellos == 1
     finally:
         link.stop()
@@ -307,7 +315,7 @@ def test_link_replaced_while_the_old_device_still_answers(make_device):
         assert len(down) == 1 and 'now names another device' in down[0]
         assert a.slave_name in down[0] and b.slave_name in down[0]
         n = len(rec.sources)
-        time.sleep(0.3)
+        wait_for(lambda: len(rec.sources) >= n + 10, 3.0)
         assert set(rec.sources[n:]) == {2}  # nothing from the old device any more
         assert link.connected
     finally:
@@ -368,8 +376,8 @@ def test_a_second_opener_is_refused_and_the_owner_keeps_its_bytes(make_device):
         wait_for(lambda: other.stats.last_error, 3.0)
         assert not other.connected and 'held by another process' in other.stats.last_error
         n = owner.stats.telemetry
-        time.sleep(0.3)
-        assert owner.stats.telemetry - n >= 8 and owner.decoder.stats.crc_errors == 0
+        wait_for(lambda: owner.stats.telemetry - n >= 8, 3.0)
+        assert owner.decoder.stats.crc_errors == 0
     finally:
         if other is not None:
             other.stop()

@@ -82,7 +82,7 @@ class InspectorParams:
     camera_to_base__rotation: tuple = (0.6830127, -0.6830127, 0.1830127, -0.1830127)
     registration__tolerance: float = 0.012
     registration__max_depth: float = 1.2
-    map__threshold: float = 0.95
+    map__threshold: float = 0.7
     map__merge_distance: float = 0.01
     map__cell_size: float = 0.002
     map__min_vote: float = 0.5

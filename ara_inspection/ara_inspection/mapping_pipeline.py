@@ -34,7 +34,7 @@ def inspect_and_map(
     T_map_cam: np.ndarray,
     stamp: float,
     registration: RegistrationParams,
-    map_threshold: float = 0.95,
+    map_threshold: float = 0.7,
     markers: MarkerMasker | None = None,
 ) -> MappedFrame:
     """Register ``xyz`` (the depth of ``rgb``), inspect only the steel pixels, merge the regions.

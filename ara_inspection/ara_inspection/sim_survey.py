@@ -76,7 +76,7 @@ def survey(
     seed: int = 0,
     pose_noise: float = 0.0,
     noise: bool = True,
-    map_threshold: float = 0.95,
+    map_threshold: float = 0.7,
     markers: str = "DICT_4X4_50",
 ) -> SurveyResult:
     """Render a frame at each base pose, map them all, score against the world's rust.

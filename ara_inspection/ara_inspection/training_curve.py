@@ -49,7 +49,8 @@ def plot_history(history, path, title: str = "") -> Path:
                 label=f"{blk['block']} called rust [%]",
             )
         else:
-            ax_v.plot(ep, [h["blocks"][k]["iou"] or 0.0 for h in hist], lw=1, label=f"{blk['block']} {blk['kind']}")
+            ax_v.plot(ep, [h["blocks"][k]["iou"] or 0.0 for h in hist], lw=1, label=blk["block"])
+    ax_f.axhline(0.1, color="r", ls=":", lw=0.8, label="0.1 % (goal)")
     ax_v.axvline(best, color="g", ls=":", lw=1, label=f"kept epoch {best}")
     ax_v.set_ylim(0, 1)
     ax_v.set_xlabel("epoch")

@@ -19,7 +19,7 @@ inspector:
     max_regions: 32            # most regions listed per defect_summary (0 = all)
     # --- defect map (defect_map, defect_markers, save_defect_map)
     map:
-      threshold: 0.95          # rust probability for the map (the model over-segments patch rims at 0.5)
+      threshold: 0.7           # rust probability for the map (see the README, "Defect map") [0.01, 0.999]
       merge_distance: 0.01     # [m] rust this close to a defect joins it (read-only)
       cell_size: 0.002         # [m] vote grid cell on the surfaces (read-only)
       min_vote: 0.5            # fraction of a cell's views that must call it rust (read-only)

@@ -31,7 +31,7 @@ import random
 import sys
 import time
 import zlib
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -53,9 +53,14 @@ DEFAULT_GRID = {
     ),
     # c = -wall distance from the rear foot: 0.21-0.54 m ahead of base_link (down to the front toe at
     # the wall after an approach); t every 0.02 m (on a wall the yaw turns ~0.15 rad per 0.02 m sideways)
-    (REAR, WALL): ((-0.65, -0.32, 0.03), (-0.02, 0.54, 0.04), (-0.04, 0.04, 0.02)),
+    (REAR, WALL): ((-0.65, -0.32, 0.03), (-0.02, 0.54, 0.04), [-0.04, -0.02, -0.01, 0.0, 0.01, 0.02, 0.04]),
     (FRONT, LEVEL): ([-0.03, 0.0, 0.03], (0.16, 0.56, 0.02), (-0.04, 0.04, 0.02)),
 }
+
+
+#: [rad] per family: yaw offsets from a cell's guessed yaw also tried with the planner's yaw_tolerance
+#: (walls: near the planar configurations the reachable yaw band is a few hundredths of a radian wide)
+YAW_WINDOWS = {WALL: (-0.3, -0.2, -0.1, 0.1, 0.2, 0.3)}
 
 
 def axis(*spec) -> np.ndarray:
@@ -75,6 +80,8 @@ class CellChecker:
     budget: float = 0.06  # [s] of the counting clock (about one IK restart per 0.5 ms)
     seed: int = 0
     yaw_band: float = 0.35  # [rad] how far from the guessed yaw a cell's solution may turn
+    # [rad] per family: yaw offsets from the guess also tried with the planner's yaw_tolerance (walls)
+    yaw_windows: dict = field(default_factory=lambda: dict(YAW_WINDOWS))
 
     def __post_init__(self):
         from .ik import IKSolver
@@ -104,46 +111,69 @@ class CellChecker:
         """(reachable, yaw [rad] of the foot found, or NaN). As the planner: the yaw ``yaw_guess``
         exactly first, then within ``yaw_band`` of it; the IK starts at ``seed_q`` (default
         ``P_CONV``), then random restarts. The solution is kept in ``self.last_q``."""
-        tip = self.target(family, c, s, t, yaw_guess)
-        if np.linalg.norm(tip[:3, 3] - self.j1) > self.reach + 1e-3:
+        tip0 = self.target(family, c, s, t, yaw_guess)
+        if np.linalg.norm(tip0[:3, 3] - self.j1) > self.reach + 1e-3:
             return False, float("nan")
-        scene = plates_scene(tip)
-        plan_c, contact_c, _ = self.planner.checkers(scene)
         off = self.config.precontact_offset
         found = []
-        back = [0.0]
-
-        def accept(q):
-            if plan_c.first_collision(q) is not None:
-                return False
-            if self.planner.approach_from(q, tip, contact_c, off, back[0]) is None:
-                return False
-            found.append(np.asarray(q, float))
-            return True
-
         rng = random.Random(zlib.crc32(f"{family} {c:.4f} {s:.4f} {t:.4f} {self.seed}".encode()))
         seed = np.array(P_CONV) if seed_q is None else np.asarray(seed_q, float)
         budget = budget or self.budget
+        scenes = {}
+
+        def attempt(yaw, tol, q0, back):
+            """One goal search at ``yaw`` +- ``tol`` (the foot and its plate turned to that yaw)."""
+            if yaw not in scenes:
+                tip = tip0 if yaw == yaw_guess else self.target(family, c, s, t, yaw)
+                scenes[yaw] = (tip, *self.planner.checkers(plates_scene(tip))[:2])
+            tip, plan_c, contact_c = scenes[yaw]
+
+            def accept(q):
+                if plan_c.first_collision(q) is not None:
+                    return False
+                if self.planner.approach_from(q, tip, contact_c, off, back) is None:
+                    return False
+                found.append(np.asarray(q, float))
+                return True
+
+            self.ik.solve_many(
+                precontact_pose(tip, off, back),
+                1,
+                seed=q0,
+                yaw_tolerance=tol,
+                timeout=budget / 2,
+                rng=rng,
+                accept=accept,
+                patience=12,
+            )
+
         # the guessed yaw exactly, as the planner's first goal search (exact-yaw IK finds the several
         # branches near the far end that a free-yaw solve misses), then a yaw within ``yaw_band`` of the
         # guess, from the continuation seed and from P_CONV. The band keeps the solution on the branch
         # the guess continues: a free-yaw solve over the whole half turn lands on isolated far-off yaws
         # (on a wall: +-1.0..1.5 rad beside cells at 0.0), which the table then interpolates across.
-        tries = [(0.0, seed), (self.yaw_band, seed)]
+        tol = self.config.yaw_tolerance
+        tries = [(yaw_guess, 0.0, seed)]
+        if self.yaw_windows.get(family):
+            tries.append((yaw_guess, tol, seed))
+        tries.append((yaw_guess, self.yaw_band, seed))
         if seed_q is not None:
-            tries.append((self.yaw_band, np.array(P_CONV)))
+            tries.append((yaw_guess, self.yaw_band, np.array(P_CONV)))
+        # Where the reachable yaw band is narrow (on a wall near the planar configurations, t ~ 0, low
+        # down: a few hundredths of a radian, turning fast with t) the wide free-yaw solve misses it; the
+        # planner, told the yaw, frees only its yaw_tolerance: so also windows of that width about the
+        # guess, nearest first.
+        for dy in sorted(self.yaw_windows.get(family, ()), key=abs):
+            if dy != 0.0:
+                tries.append((float(wrap_half_turn(yaw_guess + dy)), tol, seed))
         # as JumpPlanner.plan: the pre-contact pose along the normal, then (all of those blocked or out of
         # reach) set back ``precontact_back`` towards the standing foot, an approach from above-behind
         # (the far end of the reach on level and higher surfaces)
         for b in (0.0, self.config.precontact_back) if self.config.precontact_back > 0 else (0.0,):
-            back[0] = b
-            pre = precontact_pose(tip, off, b)
-            for tol, q0 in tries:
+            for yaw, tol_k, q0 in tries:
                 if found:
                     break
-                self.ik.solve_many(
-                    pre, 1, seed=q0, yaw_tolerance=tol, timeout=budget / 2, rng=rng, accept=accept, patience=12
-                )
+                attempt(yaw, tol_k, q0, b)
         if not found:
             return False, float("nan")
         self.last_q = found[0]
@@ -303,6 +333,7 @@ def generate(
         "precontact_offset": config.precontact_offset,
         "precontact_back": config.precontact_back,
         "yaw_band": CellChecker.yaw_band,
+        "yaw_windows": {k: list(v) for k, v in YAW_WINDOWS.items()},
         "padding": config.padding,
         "approach_step": config.approach_step,
         "budget": budget,
@@ -425,7 +456,7 @@ def main(argv=None) -> int:
         except ReachError as exc:
             print(f"ara-reach-table: --update: {exc}", file=sys.stderr)
             return 2
-        meta = {**old.meta, "cpu_s": round(old.meta.get("cpu_s", 0.0) + table.meta["cpu_s"], 1)}
+        meta = {**old.meta, **table.meta, "cpu_s": round(old.meta.get("cpu_s", 0.0) + table.meta["cpu_s"], 1)}
         meta["grid"] = {**old.meta.get("grid", {}), **table.meta["grid"]}
         table = ReachTable({**old.families, **table.families}, meta)
     try:

@@ -255,8 +255,7 @@ def apply(out, target, evals, cam, p, tm=None) -> None:
     ``out.approach_distance``; in ``inchworm`` mode replaces the placement of most clearance by the
     reach-aware one, or turns the mode to ``hold`` with the reach model's reason. ``mobile``: 0 (the
     robot drives on, nothing to approach); ``hold``: NaN. ``reach.method: none``: the placement of most
-    clearance, approach 0 in ``inchworm`` mode (no reach check); ``level``: as ``table`` on level
-    targets, as ``none`` on walls.
+    clearance, approach 0 in ``inchworm`` mode (no reach check).
     """
     from .area import rectangle_corners
     from .assessment import HOLD, INCHWORM, MOBILE
@@ -293,11 +292,6 @@ def apply(out, target, evals, cam, p, tm=None) -> None:
         out.reason = f"{out.reason}; but the arm's reach is unknown ({exc}): hold"
         return
     frame = PlaneFrame.from_plane(target.plane, cam)
-    if p.reach_method == "level" and model.family_axes_in(frame.normal / np.linalg.norm(frame.normal))[0] == "wall":
-        # The shipped table's wall family is more conservative than the planner (it refuses wall
-        # footholds 0.41-0.48 m ahead, 0.19-0.25 m up, that JumpPlanner.plan plans): the planner decides.
-        out.approach_distance = 0.0
-        return
     edge = out.standing_edge_distance
     max_app = edge - settings.wheel_contact_x - settings.edge_margin if math.isfinite(edge) else 0.0
     fp = target.placement

@@ -44,7 +44,7 @@ surface_assessor:
       max_tilt_deg: 10.0            # [deg] plane normal vs base z (a wall is not drivable)
     # --- stage 5: reach (the arm's reach table of ara_inchworm; inch-worm mode only)
     reach:
-      method: level                 # level: the table on level targets, walls left to the planner | table: every target | none: most clearance
+      method: table                 # table: a foothold the arm reaches (ara_inchworm's reach table) | none: most clearance
       table: ''                     # reach table .npz ('' = the one installed with ara_inchworm)
       margin: 0.005                 # [m] kept from the border of the reachable region
       yaw_tolerance: 0.05           # [rad] the jump planner's free yaw (inchworm_planner yaw_tolerance)

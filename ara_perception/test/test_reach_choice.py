@@ -15,7 +15,7 @@ from ara_perception.foothold import rasterize
 from ara_perception.geometry import RigidTransform, quat_to_matrix
 from ara_perception.params import AssessorParams, ParameterError, from_dict
 from ara_perception.reach_choice import PlaneFrame, standing_edge_distance
-from ara_perception.synthetic import Shape, base_surface, sample_surface
+from ara_perception.synthetic import Shape, Surface, base_surface, sample_surface
 
 # a camera that sees the whole scene (the lab's 0.5-0.72 m depth band sees the floor only from
 # ~0.3 m ahead): the choice is tested on what is measured, not on the view
@@ -104,6 +104,45 @@ def test_no_approach_beyond_the_standing_edge_holds_with_the_reach_reason():
     assert math.isnan(a.approach_distance)
     assert a.standing_edge_distance == pytest.approx(0.30, abs=0.012)
     assert "beyond reach" in a.reason and "dz -0.07" in a.reason and "even after an approach of 0.1" in a.reason
+
+
+def wall_ahead(x, plate_end=None, top=0.6):
+    """The standing plate (0.23 m long, not enough for a foot) ending at ``plate_end`` (default: at the
+    wall), a wall rising at ``x``, facing the robot (two_slabs' inner corner)."""
+    end = x if plate_end is None else plate_end
+    wall = Surface(Shape([(-0.4, 0.0, 0.4, top)]), np.array([x, 0, 0.0]), np.array([0, 1.0, 0]), np.array([0, 0, 1.0]))
+    return cloud(base_surface(Shape([(end - 0.23, -0.8, end, 0.8)])), wall)
+
+
+def test_wall_foothold_is_one_the_arm_reaches():
+    # a wall 0.44 m ahead (where two_slabs' robot meets it): a foot on it the table reaches now, at
+    # the yaw the arm sets there
+    a = assess(wall_ahead(0.44), P)
+    assert a.mode == "inchworm", a.reason
+    n = a.plane.normal
+    np.testing.assert_allclose(n, [-1, 0, 0], atol=0.03)
+    assert a.approach_distance == 0.0 and "reachable now" in a.reason
+    x_axis = quat_to_matrix(a.foot_orientation)[:, 0]
+    r = MODEL.query(a.foot_position, MODEL.yaw_of(x_axis, n), n)
+    assert r.reachable and r.family == "wall", r.reason
+    assert a.foot_corners[:, 2].min() > 0.0  # wholly on the wall, above the floor
+
+
+def test_far_wall_after_an_approach_or_hold_with_the_reason():
+    # 0.75 m ahead, the floor up to it: reachable after an approach, the front wheels on the floor
+    a = assess(wall_ahead(0.75), P)
+    assert a.mode == "inchworm", a.reason
+    d = a.approach_distance
+    assert 0.0 < d <= a.standing_edge_distance - P.reach_wheel_contact_x - P.reach_edge_margin
+    n = a.plane.normal
+    x_axis = quat_to_matrix(a.foot_orientation)[:, 0]
+    assert MODEL.query(a.foot_position - [d, 0, 0], MODEL.yaw_of(x_axis, n), n).reachable
+    assert not MODEL.query(a.foot_position, None, n).reachable
+    # 0.80 m ahead beyond a trench from 0.30 m: the wheels stop before the trench, the wall stays out
+    # of reach: hold, with the reach model's reason
+    h = assess(wall_ahead(0.80, plate_end=0.30), P)
+    assert h.mode == "hold" and math.isnan(h.approach_distance), h.reason
+    assert "wall" in h.reason and "even after an approach of 0.1" in h.reason
 
 
 def test_unmeasured_standing_edge_allows_no_approach():

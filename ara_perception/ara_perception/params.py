@@ -18,7 +18,7 @@ import yaml
 
 NODE_NAME = 'surface_assessor'
 AREA_METHODS = ('footprint', 'paper')
-REACH_METHODS = ('level', 'table', 'none')
+REACH_METHODS = ('table', 'none')
 
 
 class ParameterError(ValueError):
@@ -63,7 +63,7 @@ class AssessorParams:
     height_base_height: float = 0.0
     height_tolerance: float = 0.02
     height_max_tilt_deg: float = 10.0
-    reach_method: str = 'level'
+    reach_method: str = 'table'
     reach_table: str = ''
     reach_margin: float = 0.005
     reach_yaw_tolerance: float = 0.05
@@ -235,8 +235,7 @@ DESCRIPTIONS: dict[str, str] = {
     'height.base_height': '[m] standing surface height in base_link',
     'height.tolerance': '[m] allowed plane height difference for S_hc',
     'height.max_tilt_deg': '[deg] allowed plane normal tilt from base z for S_hc',
-    'reach.method': 'level (reach table on level targets, walls left to the planner), table (every target) '
-    'or none (most clearance)',
+    'reach.method': 'table (a foothold the arm reaches, ara_inchworm\'s reach table) or none (most clearance)',
     'reach.table': 'reach table .npz (empty: the one installed with ara_inchworm)',
     'reach.margin': '[m] kept from the border of the arm\'s reachable region',
     'reach.yaw_tolerance': '[rad] free yaw of the jump planner (its yaw_tolerance)',

@@ -205,33 +205,40 @@ def choose(
     bu, bv = float(et @ frame.u), float(et @ frame.v)
     ds = np.arange(0.0, dmax + 1e-9, settings.approach_step)
     tried = 0
-    for d in ds if len(pts) else ():
-        shifted = pts - np.array([d, 0.0, 0.0])
-        ok, yaw, _ = model.evaluate(shifted, n, reasons=False)
-        idx = np.flatnonzero(ok)
-        if idx.size == 0:
-            continue
-        # the foot's x axis at the reached yaw, in plane coordinates (e_s, e_t lie in the plane)
-        cy, sy = np.cos(yaw[idx]), np.sin(yaw[idx])
-        theta = np.arctan2(cy * av + sy * bv, cy * au + sy * bu)
-        clr = _coarse_clearance(raster, uv[idx], theta, length, width)
-        order = np.argsort(-clr)
-        for j in order[:verify]:
-            if clr[j] < min_clearance:
-                break
-            tried += 1
-            exact = rect_clearance(raster, uv[idx[j]], float(theta[j]), length, width)
-            if exact >= min_clearance:
-                return ReachChoice(
-                    True,
-                    float(d),
-                    "reachable now" if d == 0 else f"reachable after a {d:.3f} m approach",
-                    uv[idx[j]].copy(),
-                    float(theta[j]),
-                    float(exact),
-                    float(yaw[idx[j]]),
-                    tried,
-                )
+    # The planner is handed a free yaw of clearance / (half the foot's diagonal) (the switching controller
+    # keeps the turned foot on the checked surface); the reach table's yaw is good to the planner's
+    # yaw_tolerance less the model's yaw_margin. First a placement whose clearance allows that much
+    # turning, then (none, now or after any approach) one that just fits.
+    r_foot = 0.5 * math.hypot(length, width)
+    yaw_clear = max(0.0, settings.yaw_tolerance - getattr(model, "yaw_margin", 0.0)) * r_foot
+    for need in dict.fromkeys((max(min_clearance, yaw_clear), min_clearance)):
+        for d in ds if len(pts) else ():
+            shifted = pts - np.array([d, 0.0, 0.0])
+            ok, yaw, _ = model.evaluate(shifted, n, reasons=False)
+            idx = np.flatnonzero(ok)
+            if idx.size == 0:
+                continue
+            # the foot's x axis at the reached yaw, in plane coordinates (e_s, e_t lie in the plane)
+            cy, sy = np.cos(yaw[idx]), np.sin(yaw[idx])
+            theta = np.arctan2(cy * av + sy * bv, cy * au + sy * bu)
+            clr = _coarse_clearance(raster, uv[idx], theta, length, width)
+            order = np.argsort(-clr)
+            for j in order[:verify]:
+                if clr[j] < need:
+                    break
+                tried += 1
+                exact = rect_clearance(raster, uv[idx[j]], float(theta[j]), length, width)
+                if exact >= need:
+                    return ReachChoice(
+                        True,
+                        float(d),
+                        "reachable now" if d == 0 else f"reachable after a {d:.3f} m approach",
+                        uv[idx[j]].copy(),
+                        float(theta[j]),
+                        float(exact),
+                        float(yaw[idx[j]]),
+                        tried,
+                    )
     # nothing: the reason at the foot centre nearest ahead (laterally within the table's range if any),
     # after the whole allowed approach; else that of the placement of most clearance
     all_uv = raster.origin + np.stack([cols, rows], axis=1) * raster.cell

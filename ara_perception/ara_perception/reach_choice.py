@@ -6,7 +6,8 @@ the sideways offset and the yaw of a flat foot are coupled). Among the placement
 clearance this module picks, on the target plane's occupancy raster:
 
 1. one the arm reaches now (rear foot standing, mobile configuration), at the yaw the arm reaches
-   there; of those, the one of most clearance;
+   there; of those, the one of most clearance (first among those whose clearance lets the foot turn
+   by the reach model's yaw tolerance: the jump's free yaw is bounded by the clearance);
 2. otherwise the one that becomes reachable after the shortest straight approach along base +x,
    at most ``standing_edge_distance - wheel_contact_x - edge_margin`` (the front wheels stay on the
    measured standing surface with a margin); ``approach_distance`` is that distance;

@@ -26,6 +26,7 @@ import time
 from pathlib import Path
 
 from ara_bringup.plan import NODES, PlanError, build_plan
+from ara_common.share import use_suite_dds_profile
 from ara_bringup.supervisor import Supervisor, SupervisorError
 
 
@@ -92,6 +93,7 @@ def choose_ros_domain(args):
 
 def main(argv=None) -> int:
     args = parse_args(argv)
+    use_suite_dds_profile()  # before rclpy; every node inherits it (clouds in one shared-memory piece)
     if args.list:
         for s in NODES:
             print(f"{s.key:40s} node {s.name:22s} config {s.config or '-':28s} {s.mode}")

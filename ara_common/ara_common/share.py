@@ -17,6 +17,9 @@ from pathlib import Path
 
 INDEX = Path("share", "ament_index", "resource_index", "packages")
 
+#: Fast DDS variable naming the XML profile every participant of this machine reads at start.
+DDS_PROFILE_VARIABLE = "FASTRTPS_DEFAULT_PROFILES_FILE"
+
 
 class PackageShareError(LookupError):
     """No installed share directory for the package (not installed, or installed without data)."""
@@ -69,3 +72,22 @@ def package_share(package: str, *parts: str) -> Path:
             f"(AMENT_PREFIX_PATH, {sys.prefix}) and not a development install with a package.xml"
         )
     return root.joinpath(*parts)
+
+
+def use_suite_dds_profile(environ=None) -> str | None:
+    """Make the suite's Fast DDS profile (ara_common's ``config/fastdds_profile.xml``: a 16 MB
+    shared-memory segment, so that a 640 x 480 PointCloud2 goes in one piece instead of as UDP
+    fragments that best-effort readers lose) the default of this process and its children, unless
+    the caller named a profile in ``FASTRTPS_DEFAULT_PROFILES_FILE``. Call it before rclpy starts.
+    Returns the profile in effect (None when neither is there)."""
+    environ = os.environ if environ is None else environ
+    if environ.get(DDS_PROFILE_VARIABLE):
+        return environ[DDS_PROFILE_VARIABLE]
+    try:
+        profile = package_share("ara_common", "config", "fastdds_profile.xml")
+    except PackageShareError:
+        return None
+    if not profile.is_file():
+        return None
+    environ[DDS_PROFILE_VARIABLE] = str(profile)
+    return str(profile)

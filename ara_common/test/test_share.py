@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from ara_common.share import PackageShareError, package_share
+from ara_common.share import PackageShareError, package_share, use_suite_dds_profile
 
 
 def _install(prefix: Path, package: str) -> Path:
@@ -72,3 +72,17 @@ def test_the_workspace_packages_resolve_in_this_install():
     assert (package_share("ara_bringup", "config") / "sim").is_dir()
     assert package_share("ara_sim", "worlds").is_dir()
     assert package_share("ara_inchworm", "urdf", "ara.urdf").is_file()
+
+
+def test_the_suite_dds_profile_becomes_the_default_unless_the_caller_named_one(tmp_path):
+    env = {}
+    got = use_suite_dds_profile(env)
+    assert (
+        got
+        == env["FASTRTPS_DEFAULT_PROFILES_FILE"]
+        == str(package_share("ara_common", "config", "fastdds_profile.xml"))
+    )
+    assert "<segment_size>16777216</segment_size>" in Path(got).read_text()
+    mine = str(tmp_path / "mine.xml")
+    env = {"FASTRTPS_DEFAULT_PROFILES_FILE": mine}
+    assert use_suite_dds_profile(env) == mine and env["FASTRTPS_DEFAULT_PROFILES_FILE"] == mine

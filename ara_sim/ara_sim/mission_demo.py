@@ -35,6 +35,7 @@ import threading
 import time
 from pathlib import Path
 
+from ara_common.share import use_suite_dds_profile
 from ara_sim.demo_control import hold_and_record_feet, start_when_ready, wait_feet_held, wait_for_suite
 from ara_sim.demo_figures import figures
 from ara_sim.demo_graph import GraphGuard, GraphWatch, SuiteNames
@@ -204,6 +205,7 @@ def run(argv=None) -> int:
         print(f"ara-demo: {out}/ is in use by another ara-demo run: pass another --out", file=sys.stderr)
         return 2
     os.environ.update(domain.env())  # this process (before rclpy) and every process it starts
+    use_suite_dds_profile()  # likewise: clouds in one shared-memory piece (else most are lost)
     for old in (
         "report.json",
         "trajectory.png",

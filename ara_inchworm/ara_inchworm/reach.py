@@ -212,6 +212,17 @@ class ReachModel:
             raise ReachError(f"frame must be 'base_link' or 'foot', got {frame!r}")
         return p @ r  # r is its own transpose: foot -> urdf is r^T
 
+    def family_coords(self, positions, family: str, standing: str = REAR, frame: str = "base_link"):
+        """(c, s, t, in_table): the points' coordinates along ``family``'s axes (normal, reach
+        direction, lateral) and whether each lies inside the family's grid. A point outside the grid
+        is never reachable (``evaluate`` says so too, at more cost)."""
+        f = self.table.families[(standing, family)]
+        n, es, et = family_frame(family)
+        pu = self.to_urdf(np.atleast_2d(np.asarray(positions, float)), standing, frame)
+        c, s, t = pu @ n, pu @ es, pu @ et
+        inside = (c >= f.c[0]) & (c <= f.c[-1]) & (t >= f.t[0]) & (t <= f.t[-1]) & (s >= f.s[0]) & (s <= f.s[-1])
+        return c, s, t, inside
+
     def _vec_to_urdf(self, v, standing: str) -> np.ndarray:
         return np.asarray(v, float) @ urdf_in_foot(standing)
 

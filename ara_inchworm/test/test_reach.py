@@ -223,6 +223,21 @@ def test_vectorised_query_agrees_with_single_queries(model):
     assert ok.any() and not ok.all()
 
 
+@pytest.mark.parametrize("family, normal", [(LEVEL, [0, 0, 1]), (WALL, [-1, 0, 0])])
+def test_only_points_inside_the_family_grid_are_reachable(model, family, normal):
+    # family_coords' grid test is the cheap pre-filter of reach_choice: it must never drop a point
+    # evaluate calls reachable, and the coordinates must be evaluate's
+    rng = np.random.default_rng(2)
+    pts = np.column_stack([rng.uniform(-0.1, 0.8, 3000), rng.uniform(-0.2, 0.2, 3000), rng.uniform(-0.15, 0.6, 3000)])
+    if family == LEVEL:
+        pts[:, 2] = rng.uniform(-0.12, 0.08, 3000)
+    ok, _, (fam, c, s, t, _, _) = model.evaluate(pts, normal, reasons=False)
+    assert fam == family and ok.any()
+    c2, s2, t2, inside = model.family_coords(pts, family)
+    assert np.allclose(c, c2) and np.allclose(s, s2) and np.allclose(t, t2)
+    assert not (ok & ~inside).any() and (inside & ~ok).any()
+
+
 def test_tilted_and_out_of_table_planes_say_why(model):
     r = model.query([0.25, 0.0, 0.0], 0.0, [math.sin(0.7), 0, math.cos(0.7)])
     assert not r.reachable and "tilted 40 deg" in r.reason

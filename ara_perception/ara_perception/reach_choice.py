@@ -152,12 +152,13 @@ def _coarse_clearance(
     c, s = np.cos(thetas)[:, None], np.sin(thetas)[:, None]
     u = centers[:, :1] + a * c - b * s
     v = centers[:, 1:2] + a * s + b * c
-    col = np.rint((u - raster.origin[0]) / raster.cell).astype(np.int64)
-    row = np.rint((v - raster.origin[1]) / raster.cell).astype(np.int64)
+    col = np.rint((u - raster.origin[0]) / raster.cell).astype(np.intp)
+    row = np.rint((v - raster.origin[1]) / raster.cell).astype(np.intp)
     h, w = raster.edt.shape
     inside = (col >= 0) & (col < w) & (row >= 0) & (row < h)
-    e = np.where(inside, raster.edt[np.clip(row, 0, h - 1), np.clip(col, 0, w - 1)], 0.0)
-    e = np.where(inside & raster.occupied[np.clip(row, 0, h - 1), np.clip(col, 0, w - 1)], e, -1.0)
+    # one gather from the EDT where measured, -1 where not (and outside the raster)
+    value = np.where(raster.occupied, raster.edt, -1.0).ravel()
+    e = np.where(inside, value[np.where(inside, row * w + col, 0)], -1.0)
     return e.min(axis=1) - raster.cell * (math.sqrt(0.5) + 0.5)
 
 
@@ -197,11 +198,18 @@ def choose(
         r = model.query(pts[0], None, n)
         return ReachChoice(False, float("nan"), r.reason)
     dmax = max_approach if (math.isfinite(max_approach) and max_approach > 0) else 0.0
+    here = None  # the evaluation at d = 0, when already made
     if fam == "level":
         # only centres the arm can reach after an approach of at most dmax (cheap: the table's s range)
-        _, _, (_, _, s_all, _, _, _) = model.evaluate(pts, n, reasons=False)
+        _, s_all, _, in_table = model.family_coords(pts, fam)
         near = s_all - dmax <= float(model.table.families[("rear", fam)].s[-1])
-        uv, pts = uv[near], pts[near]
+        uv, pts, in_table = uv[near], pts[near], in_table[near]
+        # reachable now: only centres inside the table's grid can be (evaluate is per point)
+        ok0, yaw0 = np.zeros(len(pts), bool), np.full(len(pts), np.nan)
+        box = np.flatnonzero(in_table)
+        if box.size:
+            ok0[box], yaw0[box], _ = model.evaluate(pts[box], n, reasons=False)
+        here = (ok0, yaw0)
     au, av = float(es @ frame.u), float(es @ frame.v)
     bu, bv = float(et @ frame.u), float(et @ frame.v)
     ds = np.arange(0.0, dmax + 1e-9, settings.approach_step)
@@ -212,17 +220,27 @@ def choose(
     # turning, then (none, now or after any approach) one that just fits.
     r_foot = 0.5 * math.hypot(length, width)
     yaw_clear = max(0.0, settings.yaw_tolerance - getattr(model, "yaw_margin", 0.0)) * r_foot
-    for need in dict.fromkeys((max(min_clearance, yaw_clear), min_clearance)):
-        for d in ds if len(pts) else ():
-            shifted = pts - np.array([d, 0.0, 0.0])
-            ok, yaw, _ = model.evaluate(shifted, n, reasons=False)
+    seen: dict[float, tuple] = {}  # per approach distance: (idx, yaw, theta, clr), for both passes
+
+    def reached(d: float):
+        if d not in seen:
+            if d == 0.0 and here is not None:
+                ok, yaw = here
+            else:
+                ok, yaw, _ = model.evaluate(pts - np.array([d, 0.0, 0.0]), n, reasons=False)
             idx = np.flatnonzero(ok)
-            if idx.size == 0:
-                continue
             # the foot's x axis at the reached yaw, in plane coordinates (e_s, e_t lie in the plane)
             cy, sy = np.cos(yaw[idx]), np.sin(yaw[idx])
             theta = np.arctan2(cy * av + sy * bv, cy * au + sy * bu)
-            clr = _coarse_clearance(raster, uv[idx], theta, length, width)
+            seen[d] = (idx, yaw, theta, _coarse_clearance(raster, uv[idx], theta, length, width))
+        return seen[d]
+
+    for need in dict.fromkeys((max(min_clearance, yaw_clear), min_clearance)):
+        for d in ds if len(pts) else ():
+            d = float(d)
+            idx, yaw, theta, clr = reached(d)
+            if idx.size == 0:
+                continue
             order = np.argsort(-clr)
             for j in order[:verify]:
                 if clr[j] < need:

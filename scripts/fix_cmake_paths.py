@@ -15,9 +15,7 @@ import sysconfig
 from pathlib import Path
 
 _PY_INCLUDE = re.compile(r"/opt/python/cp\d+-cp\d+t?/include/python3\.\d+t?")
-_NP_INCLUDE = re.compile(
-    r"/opt/python/cp\d+-cp\d+t?/lib/python3\.\d+t?/site-packages/numpy/(?:_core|core)/include"
-)
+_NP_INCLUDE = re.compile(r"/opt/python/cp\d+-cp\d+t?/lib/python3\.\d+t?/site-packages/numpy/(?:_core|core)/include")
 
 
 def main(venv: str) -> int:

@@ -6,8 +6,9 @@ ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 cd "$ROOT"
 VENV="$ROOT/.venv"
 [ -x "$VENV/bin/python" ] || { echo "[test] no .venv: run 'make setup' first" >&2; exit 1; }
-echo "[test] ruff check"
+echo "[test] ruff check, ruff format --check"
 "$VENV/bin/ruff" check .
+"$VENV/bin/ruff" format --check .
 echo "[test] pytest"
 # ROS variables are set per session by the harness (conftest.py); drop any from the caller's shell.
 unset ROS_DOMAIN_ID ROS_LOCALHOST_ONLY

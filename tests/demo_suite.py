@@ -35,9 +35,22 @@ def demo_suite(d: Path, world: str, start_x: float):
     (params / "arm_driver.yaml").write_text("arm_driver:\n  ros__parameters:\n    sim_speed: 3.0\n")
     log = d / "bringup.log"
     out = open(log, "w")
-    proc = subprocess.Popen([str(BIN / "ara-bringup"), "--sim", "--params", str(params), "--log-dir",
-                             str(d / "logs"), "--start-timeout", "60"], stdout=out, stderr=subprocess.STDOUT,
-                            stdin=subprocess.DEVNULL, start_new_session=True)
+    proc = subprocess.Popen(
+        [
+            str(BIN / "ara-bringup"),
+            "--sim",
+            "--params",
+            str(params),
+            "--log-dir",
+            str(d / "logs"),
+            "--start-timeout",
+            "60",
+        ],
+        stdout=out,
+        stderr=subprocess.STDOUT,
+        stdin=subprocess.DEVNULL,
+        start_new_session=True,
+    )
     try:
         end = time.monotonic() + 150
         text = ""
@@ -57,8 +70,17 @@ def demo_suite(d: Path, world: str, start_x: float):
 def demo(suite, out: Path, *extra: str, timeout: float = 120) -> tuple[int, dict, str]:
     """One ``ara-demo --attach`` run on ``suite``: (exit code, report.json, printed text)."""
     world_path, pid, log = suite
-    cmd = [str(BIN / "ara-demo"), "--attach", "--world", str(world_path), "--out", str(out),
-           "--bringup-log", str(log), *extra]
+    cmd = [
+        str(BIN / "ara-demo"),
+        "--attach",
+        "--world",
+        str(world_path),
+        "--out",
+        str(out),
+        "--bringup-log",
+        str(log),
+        *extra,
+    ]
     p = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout)
     text = p.stdout + p.stderr
     return p.returncode, read_report(out, text), text
@@ -81,15 +103,30 @@ class DemoRun:
         self.out = out
         self.log_path = out / "demo.out"
         self._log = open(self.log_path, "w")
-        self.proc = subprocess.Popen([str(BIN / "ara-demo"), "--attach", "--world", str(world_path), "--out",
-                                      str(out), "--bringup-log", str(log), *extra], stdout=self._log,
-                                     stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL, text=True)
+        self.proc = subprocess.Popen(
+            [
+                str(BIN / "ara-demo"),
+                "--attach",
+                "--world",
+                str(world_path),
+                "--out",
+                str(out),
+                "--bringup-log",
+                str(log),
+                *extra,
+            ],
+            stdout=self._log,
+            stderr=subprocess.STDOUT,
+            stdin=subprocess.DEVNULL,
+            text=True,
+        )
 
     def text(self) -> str:
         return self.log_path.read_text()
 
     def wait_for(self, line: str, timeout: float = 90) -> None:
         """Until the run printed ``line`` (fails early, with its output, if it ended first)."""
+
         def seen() -> bool:
             text = self.text()
             assert line in text or self.proc.poll() is None, f"ended before '{line}':\n{text[-3000:]}"

@@ -39,8 +39,10 @@ def assert_held(doc: dict, text: str, event: str | None = None) -> None:
     if event is not None:
         assert doc["decisions"][-1]["event"] == event, doc["decisions"]
     assert doc["both_feet_held"], doc["feet_at_end"]
-    assert doc["feet_at_end"] == {"front": {"mode": "TOUCHED", "on_surface": True},
-                                  "rear": {"mode": "TOUCHED", "on_surface": True}}, doc["feet_at_end"]
+    assert doc["feet_at_end"] == {
+        "front": {"mode": "TOUCHED", "on_surface": True},
+        "rear": {"mode": "TOUCHED", "on_surface": True},
+    }, doc["feet_at_end"]
     # the printed summary agrees with the exit code and the report
     assert "result: SUCCESS (the fault ended in HOLD with both feet held)" in text, text[-3000:]
 
@@ -71,8 +73,9 @@ def test_shortened_mission_succeeds_with_report_figures_and_bag(suite, tmp_path)
 
 
 def test_stale_clouds_hold_with_both_feet_held(suite, tmp_path):
-    rc, doc, text = demo(suite, tmp_path / "stale", "--fault", "stale_clouds", "--fault-after", "1", "--no-bag",
-                         "--timeout", "40")
+    rc, doc, text = demo(
+        suite, tmp_path / "stale", "--fault", "stale_clouds", "--fault-after", "1", "--no-bag", "--timeout", "40"
+    )
     assert rc == 0, text[-4000:]
     assert_held(doc, text, "stale_input")
     assert "surface_assessment" in doc["decisions"][-1]["reason"]
@@ -80,8 +83,9 @@ def test_stale_clouds_hold_with_both_feet_held(suite, tmp_path):
 
 
 def test_refused_release_during_the_jump_holds_with_both_feet_held(suite, tmp_path):
-    rc, doc, text = demo(suite, tmp_path / "refuse", "--fault", "refuse_release", "--fault-after", "0", "--no-bag",
-                         "--timeout", "60")
+    rc, doc, text = demo(
+        suite, tmp_path / "refuse", "--fault", "refuse_release", "--fault-after", "0", "--no-bag", "--timeout", "60"
+    )
     assert rc == 0, text[-4000:]
     # Where in the jump the refusal bites depends on timing (the lead step or the follow step):
     # what must hold is HOLD with both feet TOUCHED, never a released foot.
@@ -94,8 +98,9 @@ def test_serial_link_dropped_during_the_jump_holds_with_both_feet_held(suite, tm
     """The link drops 1 s into the jump: HOLD. The TOUCHED that HOLD commands while the link is
     down fails; the switching controller commands it again once the firmware reports (its
     hold_retry_s), so both feet end up held."""
-    rc, doc, text = demo(suite, tmp_path / "drop", "--fault", "link_drop", "--fault-after", "1", "--no-bag",
-                         "--timeout", "60")
+    rc, doc, text = demo(
+        suite, tmp_path / "drop", "--fault", "link_drop", "--fault-after", "1", "--no-bag", "--timeout", "60"
+    )
     last = doc["decisions"][-1]
     assert last["event"] in ("magnet_fault", "stale_input", "jump_failed", "magnet_refused"), last
     assert doc["faults"] and "serial link dropped" in doc["faults"][0]
@@ -109,8 +114,11 @@ FOREIGN = str(repo_root() / "tests" / "nodes" / "foreign_node.py")
 def stop_foreign(ros, proc: NodeProcess, name: str, left: int) -> None:
     """Stop the foreign node and wait until the graph has forgotten it (the next run starts clean)."""
     proc.stop()
-    wait_until(lambda: ros.node.get_node_names_and_namespaces().count((name, "/")) == left, 20,
-               message=f"{name} still in the graph after its stop")
+    wait_until(
+        lambda: ros.node.get_node_names_and_namespaces().count((name, "/")) == left,
+        20,
+        message=f"{name} still in the graph after its stop",
+    )
 
 
 def assert_stopped_in_hold(doc: dict, text: str, ending: str) -> None:
@@ -144,8 +152,11 @@ def test_a_foreign_publisher_mid_mission_stops_it_in_hold_with_the_reason(suite,
 def test_a_second_node_of_a_suite_name_before_the_start_keeps_the_mission_from_starting(suite, tmp_path, ros):
     foreign = NodeProcess(FOREIGN, name="surface_assessor")
     try:
-        wait_until(lambda: ros.node.get_node_names_and_namespaces().count(("surface_assessor", "/")) == 2, 20,
-                   message=f"the second surface_assessor is not in the graph\n{foreign.describe()}")
+        wait_until(
+            lambda: ros.node.get_node_names_and_namespaces().count(("surface_assessor", "/")) == 2,
+            20,
+            message=f"the second surface_assessor is not in the graph\n{foreign.describe()}",
+        )
         rc, doc, text = demo(suite, tmp_path / "xtalk0", "--no-bag", "--timeout", "60", timeout=180)
     finally:
         stop_foreign(ros, foreign, "surface_assessor", 1)
@@ -168,8 +179,16 @@ def test_without_a_suite_the_run_never_starts_and_says_why(tmp_path):
     """--attach on a domain where nothing runs: a failed report within the start timeout."""
     free = claim_free_domain()  # held by this test: nobody else's suite can appear there
     try:
-        rc, doc, text = demo(("two_slabs", 0, Path("/dev/null")), tmp_path / "none", "--no-bag", "--domain",
-                             str(free.domain), "--start-timeout", "2", timeout=180)
+        rc, doc, text = demo(
+            ("two_slabs", 0, Path("/dev/null")),
+            tmp_path / "none",
+            "--no-bag",
+            "--domain",
+            str(free.domain),
+            "--start-timeout",
+            "2",
+            timeout=180,
+        )
     finally:
         free.release()
     assert rc == 1 and doc["success"] is False and doc["ending"] == "not_started", text[-3000:]

@@ -31,6 +31,8 @@ def test_step_down_ends_in_hold_on_the_upper_slab_with_both_feet_held(suite, tmp
     assert last["event"] in ("assessment", "jump_failed", "unreachable"), last
     assert doc["jumps_done"] == 0
     assert [s["surface"] for s in doc["surfaces"]] == ["upper"]  # ground truth: never left the slab
-    assert doc["feet_at_end"] == {"front": {"mode": "TOUCHED", "on_surface": True},
-                                  "rear": {"mode": "TOUCHED", "on_surface": True}}, doc["feet_at_end"]
+    assert doc["feet_at_end"] == {
+        "front": {"mode": "TOUCHED", "on_surface": True},
+        "rear": {"mode": "TOUCHED", "on_surface": True},
+    }, doc["feet_at_end"]
     assert "this world expects HOLD" in text and "result: SUCCESS" in text

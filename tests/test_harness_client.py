@@ -39,9 +39,14 @@ def test_action_servers_destroyed_while_spinning_leave_the_client_working(client
     # cycles killed the spin thread with that RCLError in 3 runs of 3, in about 4 s each)
     timer, ticks = _busy_executor(client)
     for i in range(1000):
-        server = ActionServer(client.node, InchwormJump, f"harness_jump_{i}", lambda goal: InchwormJump.Result(),
-                              goal_callback=lambda g: GoalResponse.ACCEPT,
-                              cancel_callback=lambda g: CancelResponse.ACCEPT)
+        server = ActionServer(
+            client.node,
+            InchwormJump,
+            f"harness_jump_{i}",
+            lambda goal: InchwormJump.Result(),
+            goal_callback=lambda g: GoalResponse.ACCEPT,
+            cancel_callback=lambda g: CancelResponse.ACCEPT,
+        )
         pub = client.publisher(String, f"harness_topic_{i}")
         client.destroy(server, pub)
     assert client._thread.is_alive(), client.spin_errors

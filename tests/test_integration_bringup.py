@@ -36,9 +36,14 @@ class Bringup:
 
     def __init__(self, tmp_path: Path, *args: str) -> None:
         exe = Path(sys.executable).parent / "ara-bringup"
-        self.proc = subprocess.Popen([str(exe), "--log-dir", str(tmp_path / f"logs{id(self)}"), *args],
-                                     stdout=subprocess.PIPE, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
-                                     text=True, start_new_session=True)
+        self.proc = subprocess.Popen(
+            [str(exe), "--log-dir", str(tmp_path / f"logs{id(self)}"), *args],
+            stdout=subprocess.PIPE,
+            stderr=subprocess.STDOUT,
+            stdin=subprocess.DEVNULL,
+            text=True,
+            start_new_session=True,
+        )
         self.lines: list[str] = []
         self._t = threading.Thread(target=self._read, daemon=True)
         self._t.start()
@@ -163,12 +168,26 @@ def test_two_robots_side_by_side_no_cross_talk(ros, bringups, launch_node):
         m2.wait_for(1, timeout=20)
         a1.wait_for_publishers(1)
         # only ara1's camera: the lab's topic name into ara1's namespace with one remap
-        launch_node("ara-replay", args=[str(SAMPLE), "--namespace", "/ara1", "--loop", "--quiet", "--remap",
-                                        "/camera/depth_registered/points:=points"], wait=False)
+        launch_node(
+            "ara-replay",
+            args=[
+                str(SAMPLE),
+                "--namespace",
+                "/ara1",
+                "--loop",
+                "--quiet",
+                "--remap",
+                "/camera/depth_registered/points:=points",
+            ],
+            wait=False,
+        )
         a1.wait_for(5, timeout=30)
         assert all(a.header.frame_id == "base_link" for a in a1.messages)
-        res = wait_until(lambda: (r := ros.call(ros.client(Trigger, "/ara1/start_mission"), Trigger.Request()))
-                         .success and r, 10, interval=0.2)
+        res = wait_until(
+            lambda: (r := ros.call(ros.client(Trigger, "/ara1/start_mission"), Trigger.Request())).success and r,
+            10,
+            interval=0.2,
+        )
         assert res.success
         m1.wait_for(1, lambda m: m.state_name == "MOBILE", timeout=10)
         wait_until(lambda: fake1.path_goals, 10)
@@ -180,8 +199,11 @@ def test_two_robots_side_by_side_no_cross_talk(ros, bringups, launch_node):
         # each robot's topics have exactly its own node on them
         node = ros.node
         assert node.count_publishers("/ara2/surface_assessment") == 1
-        assert [i.node_namespace for i in node.get_subscriptions_info_by_topic("/ara1/surface_assessment")
-                if i.node_name == "switching_controller"] == ["/ara1"]
+        assert [
+            i.node_namespace
+            for i in node.get_subscriptions_info_by_topic("/ara1/surface_assessment")
+            if i.node_name == "switching_controller"
+        ] == ["/ara1"]
         assert node.count_subscribers("/ara2/points") == 1  # ara2's assessor only, no replay there
     finally:
         fake1.close()

@@ -18,14 +18,28 @@ sys.path.insert(0, str(Path(__file__).parent))
 from test_integration_bringup import Bringup  # noqa: E402
 
 GLOBAL = {"/rosout", "/parameter_events"}
-EXPECTED = {"sim_world", "arduino_bridge", "surface_assessor", "odometry", "marker_localizer", "mobile_tracker",
-            "arm_driver", "inchworm_planner", "inspector", "switching_controller"}
+EXPECTED = {
+    "sim_world",
+    "arduino_bridge",
+    "surface_assessor",
+    "odometry",
+    "marker_localizer",
+    "mobile_tracker",
+    "arm_driver",
+    "inchworm_planner",
+    "inspector",
+    "switching_controller",
+}
 
 
 def _names_of(node, name: str, ns: str) -> set[str]:
     names = set()
-    for getter in (node.get_publisher_names_and_types_by_node, node.get_subscriber_names_and_types_by_node,
-                   node.get_service_names_and_types_by_node, node.get_client_names_and_types_by_node):
+    for getter in (
+        node.get_publisher_names_and_types_by_node,
+        node.get_subscriber_names_and_types_by_node,
+        node.get_service_names_and_types_by_node,
+        node.get_client_names_and_types_by_node,
+    ):
         names |= {topic for topic, _types in getter(name, ns)}
     return names
 
@@ -36,8 +50,11 @@ def test_whole_suite_under_a_namespace_keeps_every_name_inside(ros, tmp_path):
     try:
         bringup.wait_line(r"all \d+ up", 180)
         graph = ros.node
-        up = wait_until(lambda: EXPECTED <= {n for n, ns in graph.get_node_names_and_namespaces() if ns == "/ara1"}
-                        and True, 30, message=f"not every node is up under /ara1:\n{bringup.text}")
+        up = wait_until(
+            lambda: EXPECTED <= {n for n, ns in graph.get_node_names_and_namespaces() if ns == "/ara1"} and True,
+            30,
+            message=f"not every node is up under /ara1:\n{bringup.text}",
+        )
         assert up
         assert not [n for n, ns in graph.get_node_names_and_namespaces() if n in EXPECTED and ns != "/ara1"]
         leaks = {}
@@ -50,8 +67,17 @@ def test_whole_suite_under_a_namespace_keeps_every_name_inside(ros, tmp_path):
         assert not leaks, f"names outside /ara1: {leaks}"
         # The suite's main channels are really there, inside the namespace.
         topics = {t for t, _ in graph.get_topic_names_and_types()}
-        for t in ("points", "surface_assessment", "magnet_state", "odom", "cmd_vel", "robot_mode", "joint_states",
-                  "track_path/_action/status", "inchworm_jump/_action/status"):
+        for t in (
+            "points",
+            "surface_assessment",
+            "magnet_state",
+            "odom",
+            "cmd_vel",
+            "robot_mode",
+            "joint_states",
+            "track_path/_action/status",
+            "inchworm_jump/_action/status",
+        ):
             assert f"/ara1/{t}" in topics, f"/ara1/{t} missing"
     finally:
         assert bringup.stop() is not None

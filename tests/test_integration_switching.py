@@ -57,8 +57,13 @@ def fake_arduino(assessor, ros, launch_node, tmp_path):
         link = tmp_path / "arduino"
         exe = Path(sys.executable).parent / "ara-fake-arduino"
         with open(tmp_path / "fake_arduino.log", "wb") as log:  # the child keeps its own descriptor
-            p = subprocess.Popen([str(exe), "--link", str(link), *extra], stdout=log, stderr=subprocess.STDOUT,
-                                 stdin=subprocess.DEVNULL, start_new_session=True)
+            p = subprocess.Popen(
+                [str(exe), "--link", str(link), *extra],
+                stdout=log,
+                stderr=subprocess.STDOUT,
+                stdin=subprocess.DEVNULL,
+                start_new_session=True,
+            )
         procs.append(p)
         wait_until(lambda: link.exists() or p.poll() is not None, 15, message="fake Arduino never served")
         magnets = ros.collector(MagnetState, "/magnet_state", 50)
@@ -71,7 +76,8 @@ def fake_arduino(assessor, ros, launch_node, tmp_path):
                 f"no telemetry through the bridge from the fake Arduino ({len(magnets.messages)} magnet_state; "
                 f"fake Arduino {'running' if p.poll() is None else f'exited {p.returncode}'}; test client "
                 f"spinning: {ros.spinning()}, callback errors {ros.spin_errors!r})\n"
-                f"--- fake Arduino log ---\n{fake_log}\n{bridge.describe()}") from None
+                f"--- fake Arduino log ---\n{fake_log}\n{bridge.describe()}"
+            ) from None
         return p, magnets
 
     yield start
@@ -97,8 +103,9 @@ def bring_up(launch_node, **controller_params):
 def replay(launch_node, bag=SAMPLE, *extra, listeners=()):
     for collector in listeners:  # matched before the first cloud, so no assessment is missed
         collector.wait_for_publishers(1, timeout=15)
-    return launch_node("ara-replay", args=[str(bag), "--remap", f"{CLOUD_TOPIC}:=points", "--quiet", *extra],
-                       wait=False)
+    return launch_node(
+        "ara-replay", args=[str(bag), "--remap", f"{CLOUD_TOPIC}:=points", "--quiet", *extra], wait=False
+    )
 
 
 def trigger(ros, name):
@@ -133,12 +140,17 @@ def test_replayed_clouds_drive_the_mode_sequence(ros, launch_node, fake_arduino,
     wait_until(lambda: robot.path_goals, 10, message="no track_path goal")
     # (the 1 mm gap is a PID setpoint: the firmware reports MOVING while it corrects a drift, so
     # the check is the requested mode, and that each foot did reach UNTOUCHED)
-    assert {f: m.requested_mode for f, m in feet_modes(magnets).items()} == {0: MagnetState.UNTOUCHED,
-                                                                            1: MagnetState.UNTOUCHED}
+    assert {f: m.requested_mode for f, m in feet_modes(magnets).items()} == {
+        0: MagnetState.UNTOUCHED,
+        1: MagnetState.UNTOUCHED,
+    }
     # (the last foot's UNTOUCHED state can reach this process after the path goal does: two topics,
     # no order between them)
-    wait_until(lambda: {m.foot for m in magnets.messages if m.mode == MagnetState.UNTOUCHED} == {0, 1}, 10,
-               message="a foot never reported UNTOUCHED")
+    wait_until(
+        lambda: {m.foot for m in magnets.messages if m.mode == MagnetState.UNTOUCHED} == {0, 1},
+        10,
+        message="a foot never reported UNTOUCHED",
+    )
     # the bag's second part: the plate ahead is 7 cm lower -> stop, assess, worm onto it
     robot.wait_state("ASSESS", timeout=20)
     robot.wait_state("INCHWORM", timeout=10)
@@ -160,8 +172,11 @@ def test_replayed_clouds_drive_the_mode_sequence(ros, launch_node, fake_arduino,
     assert names[:5] == ["IDLE", "MOBILE", "ASSESS", "INCHWORM", "MOBILE"], names
     assert hold.event == "stale_input" and "surface_assessment" in hold.reason
     # HOLD holds: both arrays back to TOUCHED, confirmed by the firmware's telemetry
-    wait_until(lambda: {f: m.mode for f, m in feet_modes(magnets).items()} ==
-               {0: MagnetState.TOUCHED, 1: MagnetState.TOUCHED}, 10, message="magnets not held")
+    wait_until(
+        lambda: {f: m.mode for f, m in feet_modes(magnets).items()} == {0: MagnetState.TOUCHED, 1: MagnetState.TOUCHED},
+        10,
+        message="magnets not held",
+    )
 
 
 def test_stale_cloud_stream_holds(ros, launch_node, fake_arduino, robot, tmp_path):
@@ -199,8 +214,7 @@ def test_refused_magnet_release_holds_with_nothing_released(ros, launch_node, fa
     assessments.wait_for(2, timeout=20)
     magnets.wait_for(10, timeout=10)
     # (until the controller itself has fresh perception, start is refused with "cannot start: ...")
-    res = wait_until(lambda: "cannot start" not in (r := trigger(ros, "start_mission")).message and r, 10,
-                     interval=0.1)
+    res = wait_until(lambda: "cannot start" not in (r := trigger(ros, "start_mission")).message and r, 10, interval=0.1)
     assert not res.success and "not confirmed on a surface" in res.message
     hold = robot.wait_state("HOLD")
     assert hold.event == "magnet_refused"

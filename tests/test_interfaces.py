@@ -35,8 +35,20 @@ def test_field_names_used_across_the_suite():
     from ara_msgs.msg import SurfaceAssessment
 
     fields = set(SurfaceAssessment.get_fields_and_field_types())
-    required = {"header", "plane_available", "area_available", "height_available", "switch_value", "mode",
-                "foot_pose", "plane_normal", "plane_centroid", "height_difference", "inlier_count", "reason"}
+    required = {
+        "header",
+        "plane_available",
+        "area_available",
+        "height_available",
+        "switch_value",
+        "mode",
+        "foot_pose",
+        "plane_normal",
+        "plane_centroid",
+        "height_difference",
+        "inlier_count",
+        "reason",
+    }
     assert required <= fields
 
 
@@ -74,8 +86,9 @@ def test_action_round_trip_between_processes(ros, echo_server):
         pose = PoseStamped()
         pose.pose.position.x = 0.1 * i
         path.poses.append(pose)
-    accepted, result = ros.send_goal(client, TrackPath.Goal(path=path, speed=0.1),
-                                     feedback_cb=lambda fb: feedback.append(fb.feedback))
+    accepted, result = ros.send_goal(
+        client, TrackPath.Goal(path=path, speed=0.1), feedback_cb=lambda fb: feedback.append(fb.feedback)
+    )
     assert accepted
     assert result.status == GoalStatus.STATUS_SUCCEEDED
     assert result.result.success

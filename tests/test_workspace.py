@@ -30,8 +30,9 @@ def _console_scripts(setup_py: Path) -> list[str]:
 def test_colcon_builds_the_workspace(tmp_path):
     """colcon (from PyPI) builds every package; every executable lands in install/<pkg>/lib/<pkg>/."""
     out = tmp_path / "ws"
-    proc = subprocess.run([str(ROOT / "scripts" / "colcon_check.sh"), str(out)], capture_output=True, text=True,
-                          timeout=900)
+    proc = subprocess.run(
+        [str(ROOT / "scripts" / "colcon_check.sh"), str(out)], capture_output=True, text=True, timeout=900
+    )
     assert proc.returncode == 0, proc.stdout[-4000:] + proc.stderr[-4000:]
     assert "[colcon] OK" in proc.stdout
     # The interface package's Python is generated and importable from the install tree.
@@ -101,7 +102,11 @@ def test_setup_as_non_root_with_a_missing_package_says_what_to_run(tmp_path):
     env = dict(os.environ, ARA_APT_PACKAGES="cmake ara-no-such-package")
     proc = subprocess.run(
         ["setpriv", "--reuid=65534", "--regid=65534", "--clear-groups", "bash", str(ROOT / "scripts" / "setup.sh")],
-        capture_output=True, text=True, env=env, timeout=60, cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=60,
+        cwd=tmp_path,
     )
     assert proc.returncode != 0
     assert "apt-get install -y ara-no-such-package" in proc.stderr
@@ -113,7 +118,8 @@ def test_setup_rejects_an_unsupported_python(tmp_path):
     fake.write_text("#!/bin/sh\necho 9.0\n")
     fake.chmod(0o755)
     env = dict(os.environ, PYTHON=str(fake), ARA_APT_PACKAGES="cmake")
-    proc = subprocess.run(["bash", str(ROOT / "scripts" / "setup.sh")], capture_output=True, text=True, env=env,
-                          timeout=60)
+    proc = subprocess.run(
+        ["bash", str(ROOT / "scripts" / "setup.sh")], capture_output=True, text=True, env=env, timeout=60
+    )
     assert proc.returncode != 0
     assert "not supported" in proc.stderr and "PYTHON=python3.11" in proc.stderr

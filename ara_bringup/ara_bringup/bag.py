@@ -141,8 +141,10 @@ class BagInfo:
     storage: str
 
     def describe(self) -> str:
-        lines = [f"bag {self.path} ({self.storage}): {self.duration_s:.2f} s, "
-                 f"{sum(c for _, c in self.topics.values())} messages"]
+        lines = [
+            f"bag {self.path} ({self.storage}): {self.duration_s:.2f} s, "
+            f"{sum(c for _, c in self.topics.values())} messages"
+        ]
         for t, (ty, c) in sorted(self.topics.items()):
             lines.append(f"  {t:40s} {ty:40s} {c}")
         return "\n".join(lines)
@@ -171,8 +173,9 @@ def bag_info(path: str | Path) -> BagInfo:
         reader.close()
 
 
-def read_messages(path: str | Path, topics: Iterable[str] | None = None, start_offset_s: float = 0.0
-                  ) -> Iterator[BagMessage]:
+def read_messages(
+    path: str | Path, topics: Iterable[str] | None = None, start_offset_s: float = 0.0
+) -> Iterator[BagMessage]:
     """The bag's messages in time order, optionally only ``topics``, skipping the first ``start_offset_s``."""
     reader = _open(path)
     try:

@@ -41,8 +41,9 @@ class GraphProbe:
         self._rclpy = rclpy
         self.context = Context()
         rclpy.init(context=self.context, signal_handler_options=SignalHandlerOptions.NO)
-        self.node = rclpy.create_node(f"ara_bringup_probe_{id(self) & 0xFFFF:x}", context=self.context,
-                                      start_parameter_services=False)
+        self.node = rclpy.create_node(
+            f"ara_bringup_probe_{id(self) & 0xFFFF:x}", context=self.context, start_parameter_services=False
+        )
 
     def is_up(self, name: str, namespace: str) -> bool:
         return (name, namespace) in self.node.get_node_names_and_namespaces()
@@ -55,11 +56,17 @@ class GraphProbe:
 def parse_args(argv=None) -> argparse.Namespace:
     ap = argparse.ArgumentParser(prog="ara-bringup", description=__doc__.split("\n\n")[0])
     ap.add_argument("--sim", action="store_true", help="start ara_sim's sim_world and the fake Arduino too")
-    ap.add_argument("--foxglove", action="store_true",
-                    help="also start the live view: a Foxglove WebSocket server (ws://127.0.0.1:8765)")
-    ap.add_argument("--fake-dynamixel", action="store_true",
-                    help="run the arm on ara-fake-dynamixel (Protocol 2.0 servo bus on a pty) with the dynamixel "
-                         "backend instead of SimulatedArm")
+    ap.add_argument(
+        "--foxglove",
+        action="store_true",
+        help="also start the live view: a Foxglove WebSocket server (ws://127.0.0.1:8765)",
+    )
+    ap.add_argument(
+        "--fake-dynamixel",
+        action="store_true",
+        help="run the arm on ara-fake-dynamixel (Protocol 2.0 servo bus on a pty) with the dynamixel "
+        "backend instead of SimulatedArm",
+    )
     ap.add_argument("--params", metavar="DIR", help="folder of <node>.yaml files overriding the defaults")
     ap.add_argument("--namespace", metavar="NS", default="/", help="run the whole suite under NS (e.g. /ara1)")
     ap.add_argument("--respawn", action="store_true", help="restart a node that dies instead of stopping all")
@@ -67,8 +74,12 @@ def parse_args(argv=None) -> argparse.Namespace:
     ap.add_argument("--skip", nargs="+", metavar="NODE", help="do not start these nodes")
     ap.add_argument("--log-dir", metavar="DIR", help="node log files (default: a new temp folder)")
     ap.add_argument("--start-timeout", type=float, default=30.0, metavar="S", help="per node [s]")
-    ap.add_argument("--domain", type=int, metavar="N",
-                    help="ROS domain ID (default: ROS_DOMAIN_ID; with --sim, if unset: a free private domain)")
+    ap.add_argument(
+        "--domain",
+        type=int,
+        metavar="N",
+        help="ROS domain ID (default: ROS_DOMAIN_ID; with --sim, if unset: a free private domain)",
+    )
     ap.add_argument("--list", action="store_true", help="print the node table and exit")
     return ap.parse_args(argv)
 
@@ -100,9 +111,16 @@ def main(argv=None) -> int:
         return 0
     run_dir = Path(tempfile.mkdtemp(prefix="ara_bringup_"))
     try:
-        plan = build_plan(sim=args.sim, params_dir=args.params, namespace=args.namespace, only=args.only,
-                          skip=args.skip, run_dir=run_dir, fake_dynamixel=args.fake_dynamixel,
-                          foxglove=args.foxglove)
+        plan = build_plan(
+            sim=args.sim,
+            params_dir=args.params,
+            namespace=args.namespace,
+            only=args.only,
+            skip=args.skip,
+            run_dir=run_dir,
+            fake_dynamixel=args.fake_dynamixel,
+            foxglove=args.foxglove,
+        )
     except PlanError as exc:
         print(f"ara-bringup: {exc}", file=sys.stderr)
         return 2
@@ -129,8 +147,14 @@ def main(argv=None) -> int:
     log_dir = Path(args.log_dir) if args.log_dir else run_dir / "logs"
     print(f"[ara-bringup] logs in {log_dir}", flush=True)
     probe = GraphProbe()
-    sup = Supervisor(plan.launches, log_dir, probe.is_up, out=lambda s: print(s, flush=True),
-                     respawn=args.respawn, start_timeout=args.start_timeout)
+    sup = Supervisor(
+        plan.launches,
+        log_dir,
+        probe.is_up,
+        out=lambda s: print(s, flush=True),
+        respawn=args.respawn,
+        start_timeout=args.start_timeout,
+    )
     try:
         try:
             sup.start_all(stop.is_set)

@@ -24,7 +24,6 @@ from pathlib import Path
 from ara_common.share import PackageShareError, package_share
 
 
-
 class PlanError(ValueError):
     """Bad bringup options (namespace syntax, unknown node name, missing params folder)."""
 

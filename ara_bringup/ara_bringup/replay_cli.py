@@ -34,10 +34,20 @@ def parse_args(argv=None) -> argparse.Namespace:
     ap.add_argument("--topics", nargs="+", metavar="T", help="only these recorded topics")
     ap.add_argument("--remap", nargs="+", default=[], metavar="FROM:=TO", help="publish FROM as TO")
     ap.add_argument("--start-offset", type=float, default=0.0, metavar="S", help="skip the first S seconds")
-    ap.add_argument("--wait", type=float, default=10.0, metavar="S",
-                    help="wait at most S seconds for a subscriber on every topic (0 = do not wait)")
-    ap.add_argument("--settle", type=float, default=0.5, metavar="S",
-                    help="after every topic has a subscriber, wait S more seconds before the first message")
+    ap.add_argument(
+        "--wait",
+        type=float,
+        default=10.0,
+        metavar="S",
+        help="wait at most S seconds for a subscriber on every topic (0 = do not wait)",
+    )
+    ap.add_argument(
+        "--settle",
+        type=float,
+        default=0.5,
+        metavar="S",
+        help="after every topic has a subscriber, wait S more seconds before the first message",
+    )
     ap.add_argument("--keep-stamps", action="store_true", help="publish header stamps as recorded")
     ap.add_argument("--namespace", default="/", metavar="NS", help="relative target names resolve in NS")
     ap.add_argument("--quiet", action="store_true")
@@ -92,8 +102,7 @@ def main(argv=None) -> int:
             else:
                 lonely = [p.topic_name for p in pubs.values() if p.get_subscription_count() == 0]
                 if lonely:
-                    print(f"[ara-replay] no subscriber after {args.wait:.1f} s on {lonely}: playing anyway",
-                          flush=True)
+                    print(f"[ara-replay] no subscriber after {args.wait:.1f} s on {lonely}: playing anyway", flush=True)
             # DDS discovery is asymmetric: the publisher sees the subscriber a moment before the
             # subscriber has matched the publisher, and a volatile reader drops what it receives
             # before that. Without this pause the first frame is lost on a loaded machine.
@@ -105,21 +114,31 @@ def main(argv=None) -> int:
 
         def progress(stats, t):
             if not args.quiet:
-                print(f"[ara-replay] {args.start_offset + t:6.2f} / {info.duration_s:.2f} s  "
-                      f"{stats.published} messages", flush=True)
+                print(
+                    f"[ara-replay] {args.start_offset + t:6.2f} / {info.duration_s:.2f} s  {stats.published} messages",
+                    flush=True,
+                )
 
-        stats = play(lambda: read_messages(args.bag, played, args.start_offset), publish, rate=args.rate,
-                     loop=args.loop, restamp_headers=not args.keep_stamps, should_stop=lambda: not rclpy.ok(),
-                     progress=progress)
+        stats = play(
+            lambda: read_messages(args.bag, played, args.start_offset),
+            publish,
+            rate=args.rate,
+            loop=args.loop,
+            restamp_headers=not args.keep_stamps,
+            should_stop=lambda: not rclpy.ok(),
+            progress=progress,
+        )
         # Reliable readers must have the last messages before this process (the writer) goes away.
         from rclpy.duration import Duration
 
         for pub in pubs.values():
             if not pub.wait_for_all_acked(Duration(seconds=5.0)):
-                print(f"[ara-replay] {pub.topic_name}: not every subscriber acknowledged the last messages",
-                      flush=True)
-        print(f"[ara-replay] done: {stats.published} messages, {stats.loops} loop(s), "
-              f"max lateness {stats.max_lateness_s * 1e3:.1f} ms", flush=True)
+                print(f"[ara-replay] {pub.topic_name}: not every subscriber acknowledged the last messages", flush=True)
+        print(
+            f"[ara-replay] done: {stats.published} messages, {stats.loops} loop(s), "
+            f"max lateness {stats.max_lateness_s * 1e3:.1f} ms",
+            flush=True,
+        )
     except KeyboardInterrupt:
         pass
     except (BagError, ReplayError) as exc:

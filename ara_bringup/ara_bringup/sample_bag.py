@@ -29,8 +29,15 @@ CAM_Q = (0.6830127, -0.6830127, 0.1830127, -0.1830127)  # x, y, z, w (camera -> 
 STEP_DOWN = 0.07  # [m] the paper's d = 7 cm lower surface
 
 
-def render(height: float, rng: np.random.Generator, width: int = 220, rows: int = 165, fov_deg=(58.0, 45.0),
-           depth_range=(0.49, 0.73), noise: float = 0.001) -> np.ndarray:
+def render(
+    height: float,
+    rng: np.random.Generator,
+    width: int = 220,
+    rows: int = 165,
+    fov_deg=(58.0, 45.0),
+    depth_range=(0.49, 0.73),
+    noise: float = 0.001,
+) -> np.ndarray:
     """Ray-cast a ``rows`` x ``width`` depth camera onto the plane z = ``height`` (base frame).
 
     Returns an organized (rows, width, 3) float32 array in the camera frame, NaN where a ray
@@ -74,14 +81,28 @@ def pointcloud2(points: np.ndarray, stamp_ns: int, organized: bool, rgb: bool):
     fields = [PointField(name=n, offset=4 * i, datatype=7, count=1) for i, n in enumerate(names)]
     return PointCloud2(
         header=Header(stamp=Time(sec=stamp_ns // 10**9, nanosec=stamp_ns % 10**9), frame_id=FRAME),
-        height=h, width=w, fields=fields, is_bigendian=False, point_step=4 * len(names),
-        row_step=4 * len(names) * w, data=np.frombuffer(arr.tobytes(), dtype=np.uint8), is_dense=not organized,
+        height=h,
+        width=w,
+        fields=fields,
+        is_bigendian=False,
+        point_step=4 * len(names),
+        row_step=4 * len(names) * w,
+        data=np.frombuffer(arr.tobytes(), dtype=np.uint8),
+        is_dense=not organized,
     )
 
 
-def make_sample_bag(out: str | Path, *, mobile_s: float = 3.0, step_s: float = 4.0, rate: float = 5.0,
-                    organized: bool = False, rgb: bool = False, seed: int = 7,
-                    t0_ns: int = 1_700_000_000 * 10**9) -> Path:
+def make_sample_bag(
+    out: str | Path,
+    *,
+    mobile_s: float = 3.0,
+    step_s: float = 4.0,
+    rate: float = 5.0,
+    organized: bool = False,
+    rgb: bool = False,
+    seed: int = 7,
+    t0_ns: int = 1_700_000_000 * 10**9,
+) -> Path:
     """Write the bag; returns its path. Timestamps start at ``t0_ns`` (a fixed, past date)."""
     rng = np.random.default_rng(seed)
     n_mobile = int(round(mobile_s * rate))

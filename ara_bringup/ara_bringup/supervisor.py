@@ -73,8 +73,14 @@ class Supervisor:
         log_path = self.log_dir / f"{launch.spec.name}.log"
         log = open(log_path, "ab")
         try:
-            proc = subprocess.Popen(launch.command, stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
-                                    env=self.env, start_new_session=True)
+            proc = subprocess.Popen(
+                launch.command,
+                stdout=log,
+                stderr=subprocess.STDOUT,
+                stdin=subprocess.DEVNULL,
+                env=self.env,
+                start_new_session=True,
+            )
         except OSError as exc:
             raise SupervisorError(f"cannot start {launch.spec.key}: {exc}") from exc
         finally:
@@ -90,15 +96,19 @@ class Supervisor:
         deadline = time.monotonic() + self.start_timeout
         while True:
             if r.proc.poll() is not None:
-                raise SupervisorError(f"{r.launch.spec.key} exited with {r.proc.returncode} during start-up\n"
-                                      f"--- last lines of {r.log_path} ---\n{r.tail()}")
+                raise SupervisorError(
+                    f"{r.launch.spec.key} exited with {r.proc.returncode} during start-up\n"
+                    f"--- last lines of {r.log_path} ---\n{r.tail()}"
+                )
             if self._up(r):
                 return
             if should_stop():
                 raise SupervisorError("stopped during start-up")
             if time.monotonic() > deadline:
-                raise SupervisorError(f"{r.launch.spec.key} not up within {self.start_timeout:.0f} s\n"
-                                      f"--- last lines of {r.log_path} ---\n{r.tail()}")
+                raise SupervisorError(
+                    f"{r.launch.spec.key} not up within {self.start_timeout:.0f} s\n"
+                    f"--- last lines of {r.log_path} ---\n{r.tail()}"
+                )
             time.sleep(0.05)
 
     def _wait_name_free(self, launch: Launch, should_stop: Callable[[], bool]) -> None:
@@ -107,14 +117,18 @@ class Supervisor:
         Wait up to ``start_timeout`` for it to leave; then stop and raise."""
         if not self.is_up(launch.spec.name, launch.namespace):
             return
-        self.out(f"[ara-bringup] wait     {launch.full_name} is already in the ROS graph: waiting up to "
-                 f"{self.start_timeout:.0f} s for it to leave")
+        self.out(
+            f"[ara-bringup] wait     {launch.full_name} is already in the ROS graph: waiting up to "
+            f"{self.start_timeout:.0f} s for it to leave"
+        )
         deadline = time.monotonic() + self.start_timeout
         while self.is_up(launch.spec.name, launch.namespace):
             if should_stop() or time.monotonic() > deadline:
                 self.stop_all()
-                raise SupervisorError(f"{launch.full_name} is already in the ROS graph before it was started: "
-                                      f"another suite runs on this ROS domain (use another domain)")
+                raise SupervisorError(
+                    f"{launch.full_name} is already in the ROS graph before it was started: "
+                    f"another suite runs on this ROS domain (use another domain)"
+                )
             time.sleep(0.1)
 
     def start_all(self, should_stop: Callable[[], bool] = lambda: False) -> None:
@@ -130,8 +144,10 @@ class Supervisor:
                 self.failed = r
                 self.stop_all()
                 raise
-            self.out(f"[ara-bringup] up       {launch.spec.key:38s} {launch.full_name:34s} pid {r.proc.pid:<7d} "
-                     f"({time.monotonic() - r.started:.1f} s)")
+            self.out(
+                f"[ara-bringup] up       {launch.spec.key:38s} {launch.full_name:34s} pid {r.proc.pid:<7d} "
+                f"({time.monotonic() - r.started:.1f} s)"
+            )
 
     # -- watch ---------------------------------------------------------------------------------
     def check(self, should_stop: Callable[[], bool] = lambda: False) -> bool:
@@ -155,8 +171,10 @@ class Supervisor:
                 self.out(f"[ara-bringup] respawned {key:37s} {nr.launch.full_name:34s} pid {nr.proc.pid}")
                 continue
             self.failed = r
-            self.out(f"[ara-bringup] died     {key} (exit {rc}): stopping everything\n"
-                     f"--- last lines of {r.log_path} ---\n{r.tail()}")
+            self.out(
+                f"[ara-bringup] died     {key} (exit {rc}): stopping everything\n"
+                f"--- last lines of {r.log_path} ---\n{r.tail()}"
+            )
             self.stop_all()
             return False
         return True

@@ -38,8 +38,10 @@ def _params(package, filename, params_dir, sim):
     """Lowest priority first, each a partial override of the ones before (as ara-bringup does):
     the package's file, ara_bringup's per-robot file, ara_bringup's sim file, the robot's own."""
     bringup = os.path.join(get_package_share_directory("ara_bringup"), "config")
-    candidates = [os.path.join(get_package_share_directory(package), "config", filename),
-                  os.path.join(bringup, filename)]
+    candidates = [
+        os.path.join(get_package_share_directory(package), "config", filename),
+        os.path.join(bringup, filename),
+    ]
     if sim:
         candidates.append(os.path.join(bringup, "sim", filename))
     if params_dir:
@@ -53,26 +55,31 @@ def _nodes(context):
     sim = LaunchConfiguration("sim").perform(context).lower() in ("true", "1")
     actions = []
     for package, executable, filename, only_with in NODES:
-        actions.append(Node(
-            package=package,
-            executable=executable,
-            name=executable,
-            namespace=ns,
-            parameters=_params(package, filename, params_dir, sim),
-            output="screen",
-            respawn=LaunchConfiguration("respawn").perform(context) == "true",
-            condition=IfCondition(LaunchConfiguration(only_with)) if only_with else None,
-        ))
+        actions.append(
+            Node(
+                package=package,
+                executable=executable,
+                name=executable,
+                namespace=ns,
+                parameters=_params(package, filename, params_dir, sim),
+                output="screen",
+                respawn=LaunchConfiguration("respawn").perform(context) == "true",
+                condition=IfCondition(LaunchConfiguration(only_with)) if only_with else None,
+            )
+        )
     return actions
 
 
 def generate_launch_description():
-    return LaunchDescription([
-        DeclareLaunchArgument("namespace", default_value="", description="robot namespace, e.g. /ara1"),
-        DeclareLaunchArgument("sim", default_value="false", description="also start ara_sim's sim_world"),
-        DeclareLaunchArgument("foxglove", default_value="false",
-                              description="also start the live view (Foxglove WebSocket server)"),
-        DeclareLaunchArgument("params_dir", default_value="", description="folder of <node>.yaml overrides"),
-        DeclareLaunchArgument("respawn", default_value="false", description="restart nodes that die"),
-        OpaqueFunction(function=_nodes),
-    ])
+    return LaunchDescription(
+        [
+            DeclareLaunchArgument("namespace", default_value="", description="robot namespace, e.g. /ara1"),
+            DeclareLaunchArgument("sim", default_value="false", description="also start ara_sim's sim_world"),
+            DeclareLaunchArgument(
+                "foxglove", default_value="false", description="also start the live view (Foxglove WebSocket server)"
+            ),
+            DeclareLaunchArgument("params_dir", default_value="", description="folder of <node>.yaml overrides"),
+            DeclareLaunchArgument("respawn", default_value="false", description="restart nodes that die"),
+            OpaqueFunction(function=_nodes),
+        ]
+    )

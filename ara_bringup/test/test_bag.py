@@ -34,9 +34,11 @@ def _odom(ts, t_ns, x):
     Tw = ts.types["geometry_msgs/msg/Twist"]
     TwC = ts.types["geometry_msgs/msg/TwistWithCovariance"]
     return Odometry(
-        header=H(stamp=T(sec=t_ns // 10**9, nanosec=t_ns % 10**9), frame_id="odom"), child_frame_id="base_link",
-        pose=PwC(pose=Pose(position=P(x=x, y=0.0, z=0.0), orientation=Q(x=0.0, y=0.0, z=0.0, w=1.0)),
-                 covariance=np.zeros(36)),
+        header=H(stamp=T(sec=t_ns // 10**9, nanosec=t_ns % 10**9), frame_id="odom"),
+        child_frame_id="base_link",
+        pose=PwC(
+            pose=Pose(position=P(x=x, y=0.0, z=0.0), orientation=Q(x=0.0, y=0.0, z=0.0, w=1.0)), covariance=np.zeros(36)
+        ),
         twist=TwC(twist=Tw(linear=V(x=0.0, y=0.0, z=0.0), angular=V(x=0.0, y=0.0, z=0.0)), covariance=np.zeros(36)),
     )
 

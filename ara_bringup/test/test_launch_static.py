@@ -39,8 +39,9 @@ def test_every_package_executable_and_param_file_exists(entry):
     assert (pkg / "package.xml").is_file(), f"no package {package}"
     assert f"<name>{package}</name>" in (pkg / "package.xml").read_text()
     setup = (pkg / "setup.py").read_text()
-    assert re.search(rf"""['"]{re.escape(executable)}\s*=\s*{package}\.\w+:main['"]""", setup), \
+    assert re.search(rf"""['"]{re.escape(executable)}\s*=\s*{package}\.\w+:main['"]""", setup), (
         f"{package}/setup.py declares no console script {executable}"
+    )
     assert (pkg / "config" / params).is_file(), f"{package}/config/{params} missing"
     deps = (REPO / "ara_bringup" / "package.xml").read_text()
     assert f"<exec_depend>{package}</exec_depend>" in deps
@@ -48,8 +49,9 @@ def test_every_package_executable_and_param_file_exists(entry):
 
 def test_launch_file_and_ara_bringup_start_the_same_nodes():
     # in the same order, each under the same switch: sim:=true / --sim, foxglove:=true / --foxglove
-    ros_nodes = [(s.package, s.executable, s.config, s.mode if s.mode in ("sim", "foxglove") else None)
-                 for s in NODES if s.ros]
+    ros_nodes = [
+        (s.package, s.executable, s.config, s.mode if s.mode in ("sim", "foxglove") else None) for s in NODES if s.ros
+    ]
     assert launch_nodes() == ros_nodes
 
 

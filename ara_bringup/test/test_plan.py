@@ -43,11 +43,13 @@ def test_namespace_and_param_files(tmp_path, monkeypatch):
     assert sc.namespace == "/ara1" and sc.full_name == "/ara1/switching_controller"
     cmd = sc.command
     assert cmd[0] == str(d / "switching_controller") and cmd[1] == "--ros-args"
-    assert ["-r", "__ns:=/ara1"] == cmd[cmd.index("__ns:=/ara1") - 1:cmd.index("__ns:=/ara1") + 1]
+    assert ["-r", "__ns:=/ara1"] == cmd[cmd.index("__ns:=/ara1") - 1 : cmd.index("__ns:=/ara1") + 1]
     files = [cmd[i + 1] for i, a in enumerate(cmd) if a == "--params-file"]
     # the package's own file first, the robot's folder last (it wins)
-    assert files == [str(REPO / "ara_switching" / "config" / "switching_controller.yaml"),
-                     str(own / "switching_controller.yaml")]
+    assert files == [
+        str(REPO / "ara_switching" / "config" / "switching_controller.yaml"),
+        str(own / "switching_controller.yaml"),
+    ]
 
 
 def test_sim_adds_the_world_and_the_fake_arduino_and_points_the_bridge_at_it(tmp_path, monkeypatch):

@@ -24,8 +24,9 @@ def _stamp(m) -> float:
 
 def test_replay_waits_for_a_subscriber_and_keeps_timing(ros, launch_node):
     # The player starts first; the subscriber only later: no frame may be lost.
-    proc = launch_node("ara-replay", args=[str(SAMPLE), "--remap", f"{TOPIC}:=/rp1/points", "--rate", "2",
-                                           "--wait", "30"], wait=False)
+    proc = launch_node(
+        "ara-replay", args=[str(SAMPLE), "--remap", f"{TOPIC}:=/rp1/points", "--rate", "2", "--wait", "30"], wait=False
+    )
     wait_until(lambda: "-> /rp1/points" in proc.output(), 20, message=proc.output())
     time.sleep(0.5)  # the player is already waiting here: the collector arrives late on purpose
     col = ros.collector(PointCloud2, "/rp1/points", 10)
@@ -43,8 +44,22 @@ def test_replay_waits_for_a_subscriber_and_keeps_timing(ros, launch_node):
 
 def test_replay_topics_offset_keep_stamps(ros, launch_node):
     col = ros.collector(PointCloud2, "/rp2/points", 10)
-    proc = launch_node("ara-replay", args=[str(SAMPLE), "--topics", TOPIC, "--remap", f"{TOPIC}:=/rp2/points",
-                                           "--start-offset", "3.0", "--rate", "5", "--keep-stamps"], wait=False)
+    proc = launch_node(
+        "ara-replay",
+        args=[
+            str(SAMPLE),
+            "--topics",
+            TOPIC,
+            "--remap",
+            f"{TOPIC}:=/rp2/points",
+            "--start-offset",
+            "3.0",
+            "--rate",
+            "5",
+            "--keep-stamps",
+        ],
+        wait=False,
+    )
     msgs = col.wait_for(20, timeout=30)
     wait_until(lambda: not proc.alive(), 10)
     assert len(col.messages) == 20  # frames at 3.0 .. 6.8 s
@@ -61,8 +76,12 @@ def test_lab_bag_organized_xyzrgb_replays_into_a_namespace_with_one_remap(ros, l
 
 
 def test_replay_refuses_bad_options(launch_node, tmp_path):
-    for args in ([str(tmp_path)], [str(SAMPLE), "--topics", "/nope"], [str(SAMPLE), "--remap", "/nope:=x"],
-                 [str(SAMPLE), "--start-offset", "99"]):
+    for args in (
+        [str(tmp_path)],
+        [str(SAMPLE), "--topics", "/nope"],
+        [str(SAMPLE), "--remap", "/nope:=x"],
+        [str(SAMPLE), "--start-offset", "99"],
+    ):
         p = launch_node("ara-replay", args=args, wait=False)
         wait_until(lambda p=p: not p.alive(), 20)
         assert p.proc.returncode == 2 and "ara-replay:" in p.output(), p.output()
@@ -75,8 +94,11 @@ def test_record_writes_a_readable_mcap_bag_including_latched_topics(ros, launch_
     mode_pub.publish(mode)  # published once, before the recorder exists
     odom_pub = ros.publisher(Odometry, "/rec/odom", 10)
     out = tmp_path / "rec_bag"
-    proc = launch_node("ara-record", args=[str(out), "--namespace", "/rec", "--topics", "odom", "robot_mode",
-                                           "--duration", "4"], wait=False)
+    proc = launch_node(
+        "ara-record",
+        args=[str(out), "--namespace", "/rec", "--topics", "odom", "robot_mode", "--duration", "4"],
+        wait=False,
+    )
     wait_until(lambda: "recording /rec/odom" in proc.output(), 20, message=proc.output())
     odom = Odometry()
     odom.header.frame_id = "odom"

@@ -32,12 +32,24 @@ def _msgs():
     out = []
     for i in range(4):
         t = 5 * 10**9 + i * 500_000_000  # every 0.5 s
-        m = RM(header=Header(stamp=Time(sec=1, nanosec=0), frame_id=""), state=1, previous_state=0,
-               state_name="MOBILE", event="e", reason="r")
+        m = RM(
+            header=Header(stamp=Time(sec=1, nanosec=0), frame_id=""),
+            state=1,
+            previous_state=0,
+            state_name="MOBILE",
+            event="e",
+            reason="r",
+        )
         out.append(BagMessage("/robot_mode", "ara_msgs/msg/RobotMode", t, bytes(ts.serialize_cdr(m, m.__msgtype__))))
     v = V(x=1.0, y=2.0, z=3.0)
-    out.append(BagMessage("/v", "geometry_msgs/msg/Vector3", 5 * 10**9 + 2 * 10**9,
-                          bytes(ts.serialize_cdr(v, "geometry_msgs/msg/Vector3"))))
+    out.append(
+        BagMessage(
+            "/v",
+            "geometry_msgs/msg/Vector3",
+            5 * 10**9 + 2 * 10**9,
+            bytes(ts.serialize_cdr(v, "geometry_msgs/msg/Vector3")),
+        )
+    )
     return out
 
 
@@ -46,8 +58,14 @@ def test_messages_go_out_on_the_recorded_schedule_scaled_by_rate(rate):
     clock = FakeClock()
     sent = []
     msgs = _msgs()
-    stats = play(lambda: iter(msgs), lambda t, m, d: sent.append((clock.t, t, d)), rate=rate,
-                 now_ns=clock.now_ns, monotonic=clock.monotonic, sleep=clock.sleep)
+    stats = play(
+        lambda: iter(msgs),
+        lambda t, m, d: sent.append((clock.t, t, d)),
+        rate=rate,
+        now_ns=clock.now_ns,
+        monotonic=clock.monotonic,
+        sleep=clock.sleep,
+    )
     assert stats.published == 5 and stats.per_topic == {"/robot_mode": 4, "/v": 1}
     times = [s[0] - 100.0 for s in sent]
     assert times == pytest.approx([0.0, 0.5 / rate, 1.0 / rate, 1.5 / rate, 2.0 / rate], abs=1e-6)
@@ -57,14 +75,25 @@ def test_restamp_sets_header_stamps_to_publish_time_and_leaves_headerless_types(
     clock = FakeClock()
     sent = []
     msgs = _msgs()
-    play(lambda: iter(msgs), lambda t, m, d: sent.append((clock.t, m, d)), now_ns=clock.now_ns,
-         monotonic=clock.monotonic, sleep=clock.sleep)
+    play(
+        lambda: iter(msgs),
+        lambda t, m, d: sent.append((clock.t, m, d)),
+        now_ns=clock.now_ns,
+        monotonic=clock.monotonic,
+        sleep=clock.sleep,
+    )
     for t, _m, d in sent[:4]:
         assert header_stamp_ns(d) == pytest.approx(t * 1e9, abs=1e3)
     assert sent[4][2] == msgs[4].data  # Vector3 has no header: untouched
     sent.clear()
-    play(lambda: iter(msgs), lambda t, m, d: sent.append(d), restamp_headers=False, now_ns=clock.now_ns,
-         monotonic=clock.monotonic, sleep=clock.sleep)
+    play(
+        lambda: iter(msgs),
+        lambda t, m, d: sent.append(d),
+        restamp_headers=False,
+        now_ns=clock.now_ns,
+        monotonic=clock.monotonic,
+        sleep=clock.sleep,
+    )
     assert sent == [m.data for m in msgs]
 
 
@@ -72,8 +101,15 @@ def test_loop_replays_until_stopped():
     clock = FakeClock()
     count = []
     msgs = _msgs()
-    stats = play(lambda: iter(msgs), lambda t, m, d: count.append(1), loop=True, now_ns=clock.now_ns,
-                 monotonic=clock.monotonic, sleep=clock.sleep, should_stop=lambda: len(count) >= 12)
+    stats = play(
+        lambda: iter(msgs),
+        lambda t, m, d: count.append(1),
+        loop=True,
+        now_ns=clock.now_ns,
+        monotonic=clock.monotonic,
+        sleep=clock.sleep,
+        should_stop=lambda: len(count) >= 12,
+    )
     assert stats.loops == 2 and stats.published == 12
 
 
@@ -81,8 +117,15 @@ def test_progress_is_reported():
     clock = FakeClock()
     lines = []
     msgs = _msgs()
-    play(lambda: iter(msgs), lambda t, m, d: None, now_ns=clock.now_ns, monotonic=clock.monotonic,
-         sleep=clock.sleep, progress=lambda s, t: lines.append((s.published, t)), progress_period_s=0.9)
+    play(
+        lambda: iter(msgs),
+        lambda t, m, d: None,
+        now_ns=clock.now_ns,
+        monotonic=clock.monotonic,
+        sleep=clock.sleep,
+        progress=lambda s, t: lines.append((s.published, t)),
+        progress_period_s=0.9,
+    )
     assert lines and lines[-1][1] == pytest.approx(2.0)
 
 

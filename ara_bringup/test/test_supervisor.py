@@ -115,8 +115,9 @@ def test_a_node_name_already_in_the_graph_is_not_started_twice(tmp_path):
     spec = NodeSpec("pkg", "taken", "surface_assessor", None)  # a ROS node; the graph already has one
     taken = Launch(spec, [sys.executable, "-c", "raise SystemExit(9)"], "/", [])
     in_graph = {("surface_assessor", "/")}
-    sup = Supervisor([first, taken], tmp_path / "logs", lambda n, ns: (n, ns) in in_graph, out=lines.append,
-                     start_timeout=0.5)
+    sup = Supervisor(
+        [first, taken], tmp_path / "logs", lambda n, ns: (n, ns) in in_graph, out=lines.append, start_timeout=0.5
+    )
     with pytest.raises(SupervisorError, match="already in the ROS graph.*another suite"):
         sup.start_all()
     assert sup.running == [] and not (tmp_path / "logs" / "surface_assessor.log").exists()

@@ -81,8 +81,9 @@ class Limits:
     velocity: np.ndarray
 
 
-def accept_trajectory(names, positions, times, limits: Limits, current=None, start_tolerance: float = 0.05,
-                      velocity_margin: float = 1.05) -> Trajectory:
+def accept_trajectory(
+    names, positions, times, limits: Limits, current=None, start_tolerance: float = 0.05, velocity_margin: float = 1.05
+) -> Trajectory:
     """Validate a trajectory message's content and reorder it to ``limits.names``.
 
     Raises TrajectoryRejected with the reason: unknown or missing joints, non-finite values, times not

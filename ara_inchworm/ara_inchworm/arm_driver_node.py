@@ -63,10 +63,16 @@ class ArmDriverParams:
     max_acceleration: float = 1.0
 
     def validate(self) -> ArmDriverParams:
-        for name, lo, hi in (("rate_hz", 1.0, 1000.0), ("sim_speed", 0.1, 50.0), ("goal_tolerance", 1e-4, 0.5),
-                             ("start_tolerance", 1e-4, 1.0), ("comm_timeout_s", 0.05, 10.0),
-                             ("reconnect_interval_s", 0.05, 10.0), ("limit_margin", 0.0, 0.2),
-                             ("max_acceleration", 0.05, 20.0)):
+        for name, lo, hi in (
+            ("rate_hz", 1.0, 1000.0),
+            ("sim_speed", 0.1, 50.0),
+            ("goal_tolerance", 1e-4, 0.5),
+            ("start_tolerance", 1e-4, 1.0),
+            ("comm_timeout_s", 0.05, 10.0),
+            ("reconnect_interval_s", 0.05, 10.0),
+            ("limit_margin", 0.0, 0.2),
+            ("max_acceleration", 0.05, 20.0),
+        ):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and lo <= v <= hi):
                 raise ParamError(f"{name} must be in [{lo}, {hi}], got {v!r}")
@@ -81,8 +87,9 @@ class ArmDriverParams:
             raise ParamError(f"servo_ids must be 6 distinct ids in 0..252, got {ids}")
         if len(self.servo_directions) != 6 or any(d not in (1, -1) for d in self.servo_directions):
             raise ParamError(f"servo_directions must be 6 values of 1 or -1, got {list(self.servo_directions)}")
-        if len(self.zero_offsets) != 6 or not all(math.isfinite(v) and abs(v) <= 2 * math.pi
-                                                  for v in self.zero_offsets):
+        if len(self.zero_offsets) != 6 or not all(
+            math.isfinite(v) and abs(v) <= 2 * math.pi for v in self.zero_offsets
+        ):
             raise ParamError(f"zero_offsets must be 6 finite angles within +-2 pi rad, got {list(self.zero_offsets)}")
         if not self.port:
             raise ParamError("port must name a serial device")
@@ -107,10 +114,21 @@ _DESCRIPTIONS = {
     "limit_margin": ("dynamixel: [rad] beyond the URDF limits = fault", (0.0, 0.2)),
     "max_acceleration": ("dynamixel: [rad/s^2] servo profile acceleration", (0.05, 20.0)),
 }
-_READ_ONLY = {"rate_hz", "backend", "initial_positions", "port", "baud", "servo_model", "servo_ids",
-              "servo_directions", "zero_offsets"}
-SPECS = {name: Spec(text, *(rng or (None, None)), read_only=name in _READ_ONLY)
-         for name, (text, rng) in _DESCRIPTIONS.items()}
+_READ_ONLY = {
+    "rate_hz",
+    "backend",
+    "initial_positions",
+    "port",
+    "baud",
+    "servo_model",
+    "servo_ids",
+    "servo_directions",
+    "zero_offsets",
+}
+SPECS = {
+    name: Spec(text, *(rng or (None, None)), read_only=name in _READ_ONLY)
+    for name, (text, rng) in _DESCRIPTIONS.items()
+}
 
 
 class ArmDriverNode(Node):
@@ -127,8 +145,9 @@ class ArmDriverNode(Node):
         if self.params.backend == "dynamixel":
             self.backend = self._make_dynamixel()
         else:
-            self.backend = SimulatedArm(self.model.joint_names, self.model.lower, self.model.upper,
-                                        self.model.velocity, init)
+            self.backend = SimulatedArm(
+                self.model.joint_names, self.model.lower, self.model.upper, self.model.velocity, init
+            )
         self.follower = TrajectoryFollower(self.backend, self.params.goal_tolerance)
         self._stamp = ""
         self.add_on_set_parameters_callback(on_set(self, ArmDriverParams, SPECS, self._apply))
@@ -139,8 +158,9 @@ class ArmDriverNode(Node):
         self._last = self.get_clock().now()
         self.create_timer(1.0 / self.params.rate_hz, self._tick)
         self.create_timer(1.0, self._publish_diagnostics)
-        self.get_logger().info(f"arm_driver ({self.params.backend}) at {self.params.rate_hz:.0f} Hz, "
-                               f"sim_speed {self.params.sim_speed}")
+        self.get_logger().info(
+            f"arm_driver ({self.params.backend}) at {self.params.rate_hz:.0f} Hz, sim_speed {self.params.sim_speed}"
+        )
 
     def _make_dynamixel(self):
         from ara_inchworm.dynamixel_arm import DynamixelArm, ServoFault, ServoJoint
@@ -150,15 +170,29 @@ class ArmDriverNode(Node):
             servo = load_model(p.servo_model)
         except ProtocolError as exc:
             raise ParamError(f"servo_model: {exc}") from exc
-        joints = [ServoJoint(n, int(i), int(d), float(o)) for n, i, d, o in
-                  zip(self.model.joint_names, p.servo_ids, p.servo_directions, p.zero_offsets)]
-        arm = DynamixelArm(joints, servo, p.port, p.baud, self.model.lower, self.model.upper, self.model.velocity,
-                           max_acceleration=p.max_acceleration, comm_timeout=p.comm_timeout_s,
-                           limit_margin=p.limit_margin, reconnect_interval=p.reconnect_interval_s)
+        joints = [
+            ServoJoint(n, int(i), int(d), float(o))
+            for n, i, d, o in zip(self.model.joint_names, p.servo_ids, p.servo_directions, p.zero_offsets)
+        ]
+        arm = DynamixelArm(
+            joints,
+            servo,
+            p.port,
+            p.baud,
+            self.model.lower,
+            self.model.upper,
+            self.model.velocity,
+            max_acceleration=p.max_acceleration,
+            comm_timeout=p.comm_timeout_s,
+            limit_margin=p.limit_margin,
+            reconnect_interval=p.reconnect_interval_s,
+        )
         try:
             arm.connect()
-            self.get_logger().info(f"servos {list(p.servo_ids)} ({servo.name}) on {p.port}: torque on at "
-                                   f"{[round(float(v), 4) for v in arm.read()]}")
+            self.get_logger().info(
+                f"servos {list(p.servo_ids)} ({servo.name}) on {p.port}: torque on at "
+                f"{[round(float(v), 4) for v in arm.read()]}"
+            )
         except ServoFault as exc:
             arm.fault = str(exc)  # retried every reconnect_interval_s; a goal re-arms once it is back
             self.get_logger().error(f"servo bus not ready: {exc}")
@@ -202,12 +236,17 @@ class ArmDriverNode(Node):
             self._fault_reported = None
         try:
             traj = accept_trajectory(
-                msg.joint_names, [list(p.positions) for p in msg.points],
-                [p.time_from_start.sec + p.time_from_start.nanosec * 1e-9 for p in msg.points], self.limits,
-                current=self.backend.read(), start_tolerance=self.params.start_tolerance)
+                msg.joint_names,
+                [list(p.positions) for p in msg.points],
+                [p.time_from_start.sec + p.time_from_start.nanosec * 1e-9 for p in msg.points],
+                self.limits,
+                current=self.backend.read(),
+                start_tolerance=self.params.start_tolerance,
+            )
         except (TrajectoryRejected, ValueError) as exc:
-            self.get_logger().error(f"rejected trajectory ({len(msg.points)} points, joints {list(msg.joint_names)}):"
-                                    f" {exc}")
+            self.get_logger().error(
+                f"rejected trajectory ({len(msg.points)} points, joints {list(msg.joint_names)}): {exc}"
+            )
             self._status(DiagnosticStatus.ERROR, f"rejected: {exc}")
             return
         self.follower.start(traj)
@@ -241,17 +280,22 @@ class ArmDriverNode(Node):
     def _publish_diagnostics(self) -> None:
         b = self.backend
         fault = getattr(b, "fault", None)
-        st = DiagnosticStatus(name="arm_driver: servos" if hasattr(b, "joints") else "arm_driver: sim",
-                              hardware_id=self.params.backend,
-                              level=DiagnosticStatus.ERROR if fault else DiagnosticStatus.OK,
-                              message=f"fault: {fault}" if fault else "ok")
+        st = DiagnosticStatus(
+            name="arm_driver: servos" if hasattr(b, "joints") else "arm_driver: sim",
+            hardware_id=self.params.backend,
+            level=DiagnosticStatus.ERROR if fault else DiagnosticStatus.OK,
+            message=f"fault: {fault}" if fault else "ok",
+        )
         values = [KeyValue(key="fault", value=fault or "")]
         if hasattr(b, "joints"):
             for key in ("connected", "port_name", "reads", "failed_reads", "reconnects"):
                 values.append(KeyValue(key=key, value=str(getattr(b, key))))
             for j, e, c in zip(b.joints, b.hardware_error, b.current):
-                values.append(KeyValue(key=f"id {j.dxl_id} {j.name}",
-                                       value=f"hardware_error 0x{int(e):02x}, current {float(c):.3f} A"))
+                values.append(
+                    KeyValue(
+                        key=f"id {j.dxl_id} {j.name}", value=f"hardware_error 0x{int(e):02x}, current {float(c):.3f} A"
+                    )
+                )
         st.values = values
         arr = DiagnosticArray()
         arr.header.stamp = self.get_clock().now().to_msg()

@@ -69,8 +69,10 @@ def _emit(res: PlanResult, as_json: bool) -> None:
         return
     print(f"{'OK' if res.success else 'FAILED'} ({res.reason}): {res.message}  [{res.planning_time_s:.3f} s]")
     if res.trajectory is not None:
-        print(f"{len(res.trajectory.times)} points, {res.trajectory.duration:.2f} s, "
-              f"{res.trajectory.path_length():.2f} rad")
+        print(
+            f"{len(res.trajectory.times)} points, {res.trajectory.duration:.2f} s, "
+            f"{res.trajectory.path_length():.2f} rad"
+        )
 
 
 # ---- benchmark ------------------------------------------------------------------------------------------
@@ -120,6 +122,7 @@ def run_benchmark(n: int, seed: int, progress=None, near_contact: float = 0.3) -
     draw = draw_ik(model)
     start_rng = random.Random(seed + 0x57A27)  # the near-contact starts: a fourth stream
     judge = JumpPlanner(model, ik=draw_ik(model))  # the "hard" classification, deterministic too
+
     # The planners budget on the CPU clock, as the planner node does (ik_clock: cpu): on this shared
     # machine the wall clock measured the neighbours' load, not the planner (planning_time_s is wall).
     def cpu_ik():
@@ -146,10 +149,15 @@ def run_benchmark(n: int, seed: int, progress=None, near_contact: float = 0.3) -
         scene, target, start = sc.scene, sc.scene.target_foot_pose, sc.scene.start_joints
         row = {"kind": sc.kind, "start": start_kind}
         for key, planner, kwargs in (
-                ("full", full, {}), ("full_without_start_fix", before, {}),
-                ("rrtconnect_once", full, dict(goal_count=1, attempts=1, try_direct=False, check_approach=False,
-                                               attempt_time=1.0)),
-                ("full_without_approach_fix", fixed_approach, {})):
+            ("full", full, {}),
+            ("full_without_start_fix", before, {}),
+            (
+                "rrtconnect_once",
+                full,
+                dict(goal_count=1, attempts=1, try_direct=False, check_approach=False, attempt_time=1.0),
+            ),
+            ("full_without_approach_fix", fixed_approach, {}),
+        ):
             c0 = time.process_time()
             res = planner.plan(scene, start, target, seed=rng.randrange(1 << 30), **kwargs)
             cpu = time.process_time() - c0
@@ -159,8 +167,14 @@ def run_benchmark(n: int, seed: int, progress=None, near_contact: float = 0.3) -
                 errs = validate_jump(model, scene, res.trajectory, target, start)
                 invalid = bool(errs)
                 length = res.trajectory.path_length()
-            row[key] = {"success": res.success and not invalid, "time": res.planning_time_s, "cpu": cpu,
-                        "length": length, "invalid": invalid, "reason": res.reason}
+            row[key] = {
+                "success": res.success and not invalid,
+                "time": res.planning_time_s,
+                "cpu": cpu,
+                "length": length,
+                "invalid": invalid,
+                "reason": res.reason,
+            }
         solvable = any(row[k]["success"] for k in METHODS)
         if not solvable:  # a path found by any is proof; otherwise the long reference runs decide
             refs = [full] + ([unpadded] if start_kind != "p_conv" else [])
@@ -200,16 +214,21 @@ def _reasons(rows, key) -> dict:
 
 def _ref_kwargs(planner: JumpPlanner) -> dict:
     """The reference: every IK goal it finds in 3 s, then six 2.8 s searches (about 20 s in all)."""
-    return dict(goal_count=REFERENCE["goal_count"], goal_timeout=REFERENCE["goal_ik_timeout"],
-                attempts=REFERENCE["attempts"], attempt_time=REFERENCE["attempt_time"],
-                max_planning_time=REFERENCE["max_planning_time"])
+    return dict(
+        goal_count=REFERENCE["goal_count"],
+        goal_timeout=REFERENCE["goal_ik_timeout"],
+        attempts=REFERENCE["attempts"],
+        attempt_time=REFERENCE["attempt_time"],
+        max_planning_time=REFERENCE["max_planning_time"],
+    )
 
 
 def _is_hard(planner: JumpPlanner, scene, start, target, rng) -> bool:
     """Hard: the straight joint-space line from the start to every pre-contact IK goal collides."""
     plan_c, contact_c, _ = planner.checkers(scene)
-    goals, _ = planner.find_goals(scene, target, start, plan_c, contact_c, rng, count=8, timeout=0.3,
-                                  check_approach=False)
+    goals, _ = planner.find_goals(
+        scene, target, start, plan_c, contact_c, rng, count=8, timeout=0.3, check_approach=False
+    )
     return bool(goals) and not any(plan_c.motion_valid(start, g[0], planner.config.check_resolution) for g in goals)
 
 
@@ -217,8 +236,12 @@ def worm_bench_main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="ara-worm-bench", description="RRTConnect once vs the full jump planner.")
     ap.add_argument("--scenarios", type=int, default=50)
     ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--near-contact", type=float, default=0.3,
-                    help="fraction of scenarios starting near contact (folded foot, foot against a box)")
+    ap.add_argument(
+        "--near-contact",
+        type=float,
+        default=0.3,
+        help="fraction of scenarios starting near contact (folded foot, foot against a box)",
+    )
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args(argv)
     if args.scenarios < 1:
@@ -228,11 +251,14 @@ def worm_bench_main(argv=None) -> int:
 
     def progress(i, row):
         if not args.json:
-            print(f"{i:4d} {row['kind']:10s} {row['start']:7s} full={row['full']['success']!s:5s} "
-                  f"{row['full']['time']:.3f}s before={row['full_without_start_fix']['success']!s:5s} "
-                  f"once={row['rrtconnect_once']['success']!s:5s} {row['rrtconnect_once']['time']:.3f}s "
-                  f"fixed_approach={row['full_without_approach_fix']['success']!s:5s} "
-                  f"solvable={row['solvable']} hard={row['hard']}", file=sys.stderr)
+            print(
+                f"{i:4d} {row['kind']:10s} {row['start']:7s} full={row['full']['success']!s:5s} "
+                f"{row['full']['time']:.3f}s before={row['full_without_start_fix']['success']!s:5s} "
+                f"once={row['rrtconnect_once']['success']!s:5s} {row['rrtconnect_once']['time']:.3f}s "
+                f"fixed_approach={row['full_without_approach_fix']['success']!s:5s} "
+                f"solvable={row['solvable']} hard={row['hard']}",
+                file=sys.stderr,
+            )
 
     res = run_benchmark(args.scenarios, args.seed, progress, near_contact=args.near_contact)
     if args.json:
@@ -242,12 +268,14 @@ def worm_bench_main(argv=None) -> int:
             s = res[key]
             h = s["hard"]
             nc = s["near_contact"]
-            print(f"{key:25s} success {_pct(s['success_rate'])} of {s['solvable']} solvable, median "
-                  f"{_f(s['median_time_s'])} s, p95 {_f(s['p95_time_s'])} s (CPU {_f(s['median_cpu_time_s'])} / "
-                  f"{_f(s['p95_cpu_time_s'])} s), path {_f(s['mean_path_length_rad'])} rad"
-                  f" | hard: {_pct(h['success_rate'])} of {h['solvable']}"
-                  f" | near contact: {_pct(nc['success_rate'])} of {nc['solvable']} | invalid "
-                  f"{s['invalid_trajectories']}")
+            print(
+                f"{key:25s} success {_pct(s['success_rate'])} of {s['solvable']} solvable, median "
+                f"{_f(s['median_time_s'])} s, p95 {_f(s['p95_time_s'])} s (CPU {_f(s['median_cpu_time_s'])} / "
+                f"{_f(s['p95_cpu_time_s'])} s), path {_f(s['mean_path_length_rad'])} rad"
+                f" | hard: {_pct(h['success_rate'])} of {h['solvable']}"
+                f" | near contact: {_pct(nc['success_rate'])} of {nc['solvable']} | invalid "
+                f"{s['invalid_trajectories']}"
+            )
     return 0
 
 

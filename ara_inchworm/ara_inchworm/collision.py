@@ -62,8 +62,9 @@ class CollisionChecker:
         contact_depth: [m] how far into an allowed surface the foot may reach (numerical slack of a touch).
     """
 
-    def __init__(self, model: ArmModel, scene: Scene, padding: float = 0.0, allow_contact=(),
-                 contact_depth: float = 0.002):
+    def __init__(
+        self, model: ArmModel, scene: Scene, padding: float = 0.0, allow_contact=(), contact_depth: float = 0.002
+    ):
         self.model = model
         self.scene = scene
         self.padding = padding
@@ -75,8 +76,9 @@ class CollisionChecker:
         for li, name in enumerate(self.link_names):
             for g in model.geometry.get(name, []):
                 obj = fcl.CollisionObject(_fcl_shape(g.kind, g.dims, padding), fcl.Transform())
-                shape = _Shape(li, obj, g.origin[:3, :3].copy(), g.origin[:3, 3].copy(),
-                               g.bounding_radius + padding * math.sqrt(3))
+                shape = _Shape(
+                    li, obj, g.origin[:3, :3].copy(), g.origin[:3, 3].copy(), g.bounding_radius + padding * math.sqrt(3)
+                )
                 shape.origin_p_t = tuple(float(v) for v in g.origin[:3, 3])
                 self._shapes.append(shape)
         self._req = fcl.CollisionRequest()
@@ -117,8 +119,13 @@ class CollisionChecker:
         for s in self._shapes:
             R, p = frames[s.link_index]
             ox, oy, oz = s.origin_p_t
-            centers.append((R[0] * ox + R[1] * oy + R[2] * oz + p[0], R[3] * ox + R[4] * oy + R[5] * oz + p[1],
-                            R[6] * ox + R[7] * oy + R[8] * oz + p[2]))
+            centers.append(
+                (
+                    R[0] * ox + R[1] * oy + R[2] * oz + p[0],
+                    R[3] * ox + R[4] * oy + R[5] * oz + p[1],
+                    R[6] * ox + R[7] * oy + R[8] * oz + p[2],
+                )
+            )
         return centers
 
     def _ensure(self, i: int, centers) -> fcl.CollisionObject:

@@ -74,10 +74,22 @@ def hardware_error_names(bits: int) -> list[str]:
 class DynamixelArm(ArmBackend):
     """The arm on a Dynamixel bus (see the module docstring)."""
 
-    def __init__(self, joints: list[ServoJoint], model: ServoModel, port: str, baud: int, lower, upper,
-                 max_velocity, max_acceleration: float = 1.0, comm_timeout: float = 0.5,
-                 limit_margin: float = 0.02, reconnect_interval: float = 0.5, clock=time.monotonic,
-                 port_factory=QuietPortHandler):
+    def __init__(
+        self,
+        joints: list[ServoJoint],
+        model: ServoModel,
+        port: str,
+        baud: int,
+        lower,
+        upper,
+        max_velocity,
+        max_acceleration: float = 1.0,
+        comm_timeout: float = 0.5,
+        limit_margin: float = 0.02,
+        reconnect_interval: float = 0.5,
+        clock=time.monotonic,
+        port_factory=QuietPortHandler,
+    ):
         if len({j.dxl_id for j in joints}) != len(joints):
             raise ValueError(f"servo ids must be distinct, got {[j.dxl_id for j in joints]}")
         self.joints = list(joints)
@@ -158,8 +170,10 @@ class DynamixelArm(ArmBackend):
             if missing and len(missing) < len(self.joints):
                 self._trip("servo " + ", ".join(f"id {j.dxl_id} ({j.name})" for j in missing) + " not answering")
             else:
-                self._trip(f"communication lost: no valid status from the servos for "
-                           f"{now - self._last_good:.2f} s (> comm_timeout {self.comm_timeout:.2f} s)")
+                self._trip(
+                    f"communication lost: no valid status from the servos for "
+                    f"{now - self._last_good:.2f} s (> comm_timeout {self.comm_timeout:.2f} s)"
+                )
 
     # ---- connection ----------------------------------------------------------------------------------------
     def connect(self) -> None:
@@ -183,12 +197,17 @@ class DynamixelArm(ArmBackend):
                     missing.append(j)
                 elif number != self.model.model_number:
                     self.close()
-                    raise ServoFault(f"servo id {j.dxl_id} ({j.name}) is model {number}, configured "
-                                     f"{self.model.name} ({self.model.model_number})")
+                    raise ServoFault(
+                        f"servo id {j.dxl_id} ({j.name}) is model {number}, configured "
+                        f"{self.model.name} ({self.model.model_number})"
+                    )
             if missing:
                 self.close()
-                raise ServoFault("servo " + ", ".join(f"id {j.dxl_id} ({j.name})" for j in missing)
-                                 + f" not answering on {self.port_name}")
+                raise ServoFault(
+                    "servo "
+                    + ", ".join(f"id {j.dxl_id} ({j.name})" for j in missing)
+                    + f" not answering on {self.port_name}"
+                )
             if not self._sync_read():
                 self.close()
                 raise ServoFault(f"no valid sync read from the servos on {self.port_name}")
@@ -237,12 +256,20 @@ class DynamixelArm(ArmBackend):
         try:
             if not self._sync_read():
                 missing = self._missing()
-                raise ServoFault("servo " + ", ".join(f"id {j.dxl_id} ({j.name})" for j in missing or [])
-                                 + " not answering" if missing else f"no valid status on {self.port_name}")
+                raise ServoFault(
+                    "servo " + ", ".join(f"id {j.dxl_id} ({j.name})" for j in missing or []) + " not answering"
+                    if missing
+                    else f"no valid status on {self.port_name}"
+                )
             bad = [(j, int(e)) for j, e in zip(self.joints, self.hardware_error) if e]
             if bad:
-                raise ServoFault("; ".join(f"servo id {j.dxl_id} ({j.name}) hardware error "
-                                           f"{'+'.join(hardware_error_names(e))} (reboot the servo)" for j, e in bad))
+                raise ServoFault(
+                    "; ".join(
+                        f"servo id {j.dxl_id} ({j.name}) hardware error "
+                        f"{'+'.join(hardware_error_names(e))} (reboot the servo)"
+                        for j, e in bad
+                    )
+                )
             out = self._outside_limits()
             if out:
                 raise ServoFault(out)
@@ -277,8 +304,11 @@ class DynamixelArm(ArmBackend):
     def _check(self) -> None:
         bad = [(j, int(e)) for j, e in zip(self.joints, self.hardware_error) if e]
         if bad:
-            self._trip("; ".join(f"servo id {j.dxl_id} ({j.name}) hardware error "
-                                 f"{'+'.join(hardware_error_names(e))}" for j, e in bad))
+            self._trip(
+                "; ".join(
+                    f"servo id {j.dxl_id} ({j.name}) hardware error {'+'.join(hardware_error_names(e))}" for j, e in bad
+                )
+            )
             return
         out = self._outside_limits()
         if out:
@@ -288,8 +318,10 @@ class DynamixelArm(ArmBackend):
         lo, hi = self.lower - self.limit_margin, self.upper + self.limit_margin
         for k, j in enumerate(self.joints):
             if not (lo[k] <= self.q[k] <= hi[k]):
-                return (f"joint {j.name} (servo id {j.dxl_id}) at {self.q[k]:.4f} rad, outside its limits "
-                        f"[{self.lower[k]:.4f}, {self.upper[k]:.4f}]")
+                return (
+                    f"joint {j.name} (servo id {j.dxl_id}) at {self.q[k]:.4f} rad, outside its limits "
+                    f"[{self.lower[k]:.4f}, {self.upper[k]:.4f}]"
+                )
         return None
 
     def _missing(self):
@@ -314,8 +346,10 @@ class DynamixelArm(ArmBackend):
                 # a servo in shutdown refuses: its hardware error is read and reported by the next check
                 self._sync_read()
                 if not any(self.hardware_error):
-                    raise ServoFault(f"servo id {j.dxl_id} ({j.name}) refused torque on "
-                                     f"({self.ph.getTxRxResult(res)}, error 0x{err:02x})")
+                    raise ServoFault(
+                        f"servo id {j.dxl_id} ({j.name}) refused torque on "
+                        f"({self.ph.getTxRxResult(res)}, error 0x{err:02x})"
+                    )
                 return
 
     def _sync_write(self, name: str, values) -> None:
@@ -338,9 +372,11 @@ class DynamixelArm(ArmBackend):
             return False
         ticks, vel, cur, err = [], [], [], []
         for j in self.joints:
+
             def get(name, jid=j.dxl_id):
                 size = m.size(name)
                 return to_signed(gr.getData(jid, m.addr(name), size), size)
+
             ticks.append(get("present_position"))
             vel.append(get("present_velocity"))
             cur.append(get("present_current"))

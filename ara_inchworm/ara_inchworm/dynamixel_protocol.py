@@ -47,8 +47,14 @@ HW_OVERHEATING = 0x04
 HW_MOTOR_ENCODER = 0x08
 HW_ELECTRICAL_SHOCK = 0x10
 HW_OVERLOAD = 0x20
-HW_BITS = {"input_voltage": HW_INPUT_VOLTAGE, "motor_hall": HW_MOTOR_HALL, "overheating": HW_OVERHEATING,
-           "motor_encoder": HW_MOTOR_ENCODER, "electrical_shock": HW_ELECTRICAL_SHOCK, "overload": HW_OVERLOAD}
+HW_BITS = {
+    "input_voltage": HW_INPUT_VOLTAGE,
+    "motor_hall": HW_MOTOR_HALL,
+    "overheating": HW_OVERHEATING,
+    "motor_encoder": HW_MOTOR_ENCODER,
+    "electrical_shock": HW_ELECTRICAL_SHOCK,
+    "overload": HW_OVERLOAD,
+}
 
 
 class ProtocolError(ValueError):
@@ -93,8 +99,14 @@ def unstuff(body: bytes) -> bytes:
     while i < len(body):
         b = body[i]
         out.append(b)
-        if b == 0xFD and len(out) >= 3 and out[-3] == 0xFF and out[-2] == 0xFF and i + 1 < len(body) \
-                and body[i + 1] == 0xFD:
+        if (
+            b == 0xFD
+            and len(out) >= 3
+            and out[-3] == 0xFF
+            and out[-2] == 0xFF
+            and i + 1 < len(body)
+            and body[i + 1] == 0xFD
+        ):
             i += 1  # the stuffed FD
         i += 1
     return bytes(out)
@@ -145,7 +157,7 @@ class PacketReader:
             if i < 0:
                 keep = 3  # a header may be split over two reads
                 self.dropped += max(0, len(self.buf) - keep)
-                del self.buf[:-keep or None]
+                del self.buf[: -keep or None]
                 return out
             if i > 0:
                 self.dropped += i
@@ -199,8 +211,17 @@ class ServoModel:
         return start, end - start
 
 
-REQUIRED_FIELDS = ("model_number", "torque_enable", "hardware_error_status", "profile_acceleration",
-                   "profile_velocity", "goal_position", "present_current", "present_velocity", "present_position")
+REQUIRED_FIELDS = (
+    "model_number",
+    "torque_enable",
+    "hardware_error_status",
+    "profile_acceleration",
+    "profile_velocity",
+    "goal_position",
+    "present_current",
+    "present_velocity",
+    "present_position",
+)
 
 
 def model_path(name: str) -> Path:
@@ -217,13 +238,17 @@ def load_model(name: str) -> ServoModel:
         raise ProtocolError(f"unknown servo model {name!r} (known: {', '.join(known)})")
     try:
         d = yaml.safe_load(p.read_text())
-        m = ServoModel(name=str(d["model"]), model_number=int(d["model_number"]),
-                       position_ticks_per_rad=float(d["position_ticks_per_rad"]),
-                       velocity_unit=float(d["velocity_unit"]), acceleration_unit=float(d["acceleration_unit"]),
-                       current_unit=float(d["current_unit"]),
-                       position_range=(int(d["position_range"][0]), int(d["position_range"][1])),
-                       max_velocity=int(d["max_velocity"]),
-                       addresses={k: (int(v[0]), int(v[1])) for k, v in d["addresses"].items()})
+        m = ServoModel(
+            name=str(d["model"]),
+            model_number=int(d["model_number"]),
+            position_ticks_per_rad=float(d["position_ticks_per_rad"]),
+            velocity_unit=float(d["velocity_unit"]),
+            acceleration_unit=float(d["acceleration_unit"]),
+            current_unit=float(d["current_unit"]),
+            position_range=(int(d["position_range"][0]), int(d["position_range"][1])),
+            max_velocity=int(d["max_velocity"]),
+            addresses={k: (int(v[0]), int(v[1])) for k, v in d["addresses"].items()},
+        )
     except (KeyError, TypeError, ValueError, IndexError, yaml.YAMLError) as exc:
         raise ProtocolError(f"{p}: malformed servo model ({exc})") from exc
     missing = [f for f in REQUIRED_FIELDS if f not in m.addresses]

@@ -36,10 +36,28 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from .configurations import MOBILE
-from .dynamixel_protocol import (BROADCAST_ID, ERR_ACCESS, ERR_ALERT, ERR_DATA_LENGTH, ERR_DATA_RANGE,
-                                 ERR_INSTRUCTION, HW_BITS, INST_PING, INST_READ, INST_REBOOT, INST_SYNC_READ,
-                                 INST_SYNC_WRITE, INST_WRITE, PacketReader, ProtocolError, ServoModel, le_bytes,
-                                 load_model, status_packet, to_signed)
+from .dynamixel_protocol import (
+    BROADCAST_ID,
+    ERR_ACCESS,
+    ERR_ALERT,
+    ERR_DATA_LENGTH,
+    ERR_DATA_RANGE,
+    ERR_INSTRUCTION,
+    HW_BITS,
+    INST_PING,
+    INST_READ,
+    INST_REBOOT,
+    INST_SYNC_READ,
+    INST_SYNC_WRITE,
+    INST_WRITE,
+    PacketReader,
+    ProtocolError,
+    ServoModel,
+    le_bytes,
+    load_model,
+    status_packet,
+    to_signed,
+)
 
 TABLE_SIZE = 1024  # [bytes] covers the PRO+ addresses (up to ~600)
 
@@ -71,12 +89,12 @@ class FakeServo:
 
     def get(self, name: str, signed: bool = True) -> int:
         a, n = self.model.addresses[name]
-        v = int.from_bytes(self.table[a:a + n], "little")
+        v = int.from_bytes(self.table[a : a + n], "little")
         return to_signed(v, n) if signed else v
 
     def set(self, name: str, value: int) -> None:
         a, n = self.model.addresses[name]
-        self.table[a:a + n] = le_bytes(int(value), n)
+        self.table[a : a + n] = le_bytes(int(value), n)
 
     def torque(self) -> bool:
         return self.get("torque_enable") == 1
@@ -120,9 +138,9 @@ class FakeServo:
         if addr < eeprom_end and self.torque():
             return ERR_ACCESS  # EEPROM is locked while the torque is on
         new = bytearray(self.table)
-        new[addr:addr + len(data)] = data
+        new[addr : addr + len(data)] = data
         if addr <= ga < addr + len(data):
-            goal = to_signed(int.from_bytes(new[ga:ga + gn], "little"), gn)
+            goal = to_signed(int.from_bytes(new[ga : ga + gn], "little"), gn)
             if not (self.get("min_position_limit") <= goal <= self.get("max_position_limit")):
                 return ERR_DATA_RANGE
         if addr <= ta < addr + len(data) and new[ta] == 1 and self.get("hardware_error_status", signed=False):
@@ -133,7 +151,7 @@ class FakeServo:
     def read(self, addr: int, length: int) -> bytes | None:
         if addr < 0 or length < 0 or addr + length > TABLE_SIZE:
             return None
-        return bytes(self.table[addr:addr + length])
+        return bytes(self.table[addr : addr + length])
 
     def error_byte(self, err: int = 0) -> int:
         return err | (ERR_ALERT if self.get("hardware_error_status", signed=False) else 0)
@@ -196,7 +214,7 @@ class FakeBus:
             for k in range(0, len(blob) - n + 1, n + 1):
                 s = self._alive(blob[k])
                 if s is not None:
-                    s.write(addr, blob[k + 1:k + 1 + n])
+                    s.write(addr, blob[k + 1 : k + 1 + n])
             return b""  # no status for a broadcast
         if p.inst == INST_SYNC_READ and p.dxl_id == BROADCAST_ID:
             if len(p.params) < 4:
@@ -314,14 +332,36 @@ class FakeDynamixelProcess:
     ``link`` is the port to open; ``send(line)`` writes a fault command to its control FIFO.
     """
 
-    def __init__(self, link, control=None, ids=(1, 2, 3, 4, 5, 6), model: str = "pro_plus", speed: float = 1.0,
-                 initial_ticks=None, log_path=None, timeout: float = 20.0):
+    def __init__(
+        self,
+        link,
+        control=None,
+        ids=(1, 2, 3, 4, 5, 6),
+        model: str = "pro_plus",
+        speed: float = 1.0,
+        initial_ticks=None,
+        log_path=None,
+        timeout: float = 20.0,
+    ):
         self.link = str(link)
         self.control = str(control) if control else self.link + ".control"
         self.log_path = Path(log_path) if log_path else Path(self.link + ".log")
         self._log = open(self.log_path, "w")  # noqa: SIM115 - closed in stop()
-        cmd = [sys.executable, "-m", "ara_inchworm.fake_dynamixel", "--link", self.link, "--ids",
-               ",".join(str(int(i)) for i in ids), "--model", model, "--control", self.control, "--speed", str(speed)]
+        cmd = [
+            sys.executable,
+            "-m",
+            "ara_inchworm.fake_dynamixel",
+            "--link",
+            self.link,
+            "--ids",
+            ",".join(str(int(i)) for i in ids),
+            "--model",
+            model,
+            "--control",
+            self.control,
+            "--speed",
+            str(speed),
+        ]
         if initial_ticks is not None:
             cmd.append("--initial-ticks=" + ",".join(str(int(t)) for t in initial_ticks))
         self.proc = subprocess.Popen(cmd, stdout=self._log, stderr=subprocess.STDOUT)
@@ -365,8 +405,11 @@ def run(args) -> int:
         ids = [int(v) for v in args.ids.split(",") if v.strip()]
         ticks = [int(v) for v in args.initial_ticks.split(",")] if args.initial_ticks else None
     except ValueError:
-        print(f"ara-fake-dynamixel: --ids / --initial-ticks must be comma-separated integers, got {args.ids!r} "
-              f"/ {args.initial_ticks!r}", file=sys.stderr)
+        print(
+            f"ara-fake-dynamixel: --ids / --initial-ticks must be comma-separated integers, got {args.ids!r} "
+            f"/ {args.initial_ticks!r}",
+            file=sys.stderr,
+        )
         return 2
     if not ids or len(set(ids)) != len(ids) or any(not 0 <= i < BROADCAST_ID for i in ids):
         print(f"ara-fake-dynamixel: --ids must be distinct ids in 0..253, got {args.ids!r}", file=sys.stderr)
@@ -398,8 +441,10 @@ def run(args) -> int:
 
     for sig in (signal.SIGTERM, signal.SIGINT, signal.SIGUSR1, signal.SIGUSR2):
         signal.signal(sig, on_signal)
-    print(f"ara-fake-dynamixel: {len(ids)} x {model.name} (ids {ids}) on {args.link} -> {os.ttyname(link.slave)}",
-          flush=True)
+    print(
+        f"ara-fake-dynamixel: {len(ids)} x {model.name} (ids {ids}) on {args.link} -> {os.ttyname(link.slave)}",
+        flush=True,
+    )
     ctl_buf = b""
     closed_until = 0.0
     try:
@@ -468,8 +513,11 @@ def main(argv=None) -> int:
     ap.add_argument("--model", default="pro_plus", help="control table: config/dynamixel_<model>.yaml")
     ap.add_argument("--control", help="FIFO for fault commands (created when missing)")
     ap.add_argument("--speed", type=float, default=1.0, help="servo time per wall-clock time")
-    ap.add_argument("--initial-ticks", help="present positions [tick], one per id (default for 6 ids: the "
-                    "mobile configuration at direction +1, zero offset 0)")
+    ap.add_argument(
+        "--initial-ticks",
+        help="present positions [tick], one per id (default for 6 ids: the "
+        "mobile configuration at direction +1, zero offset 0)",
+    )
     args = ap.parse_args(argv)
     return run(args)
 

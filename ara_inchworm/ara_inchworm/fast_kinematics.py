@@ -21,9 +21,15 @@ def _mul(a, b):
     a0, a1, a2, a3, a4, a5, a6, a7, a8 = a
     b0, b1, b2, b3, b4, b5, b6, b7, b8 = b
     return (
-        a0 * b0 + a1 * b3 + a2 * b6, a0 * b1 + a1 * b4 + a2 * b7, a0 * b2 + a1 * b5 + a2 * b8,
-        a3 * b0 + a4 * b3 + a5 * b6, a3 * b1 + a4 * b4 + a5 * b7, a3 * b2 + a4 * b5 + a5 * b8,
-        a6 * b0 + a7 * b3 + a8 * b6, a6 * b1 + a7 * b4 + a8 * b7, a6 * b2 + a7 * b5 + a8 * b8,
+        a0 * b0 + a1 * b3 + a2 * b6,
+        a0 * b1 + a1 * b4 + a2 * b7,
+        a0 * b2 + a1 * b5 + a2 * b8,
+        a3 * b0 + a4 * b3 + a5 * b6,
+        a3 * b1 + a4 * b4 + a5 * b7,
+        a3 * b2 + a4 * b5 + a5 * b8,
+        a6 * b0 + a7 * b3 + a8 * b6,
+        a6 * b1 + a7 * b4 + a8 * b7,
+        a6 * b2 + a7 * b5 + a8 * b8,
     )
 
 
@@ -31,18 +37,57 @@ def _rot_about(R, axis_kind, axis, c, s):
     """R * Rot(axis, angle) with cos c, sin s."""
     r0, r1, r2, r3, r4, r5, r6, r7, r8 = R
     if axis_kind == 0:  # x
-        return (r0, c * r1 + s * r2, -s * r1 + c * r2, r3, c * r4 + s * r5, -s * r4 + c * r5,
-                r6, c * r7 + s * r8, -s * r7 + c * r8)
+        return (
+            r0,
+            c * r1 + s * r2,
+            -s * r1 + c * r2,
+            r3,
+            c * r4 + s * r5,
+            -s * r4 + c * r5,
+            r6,
+            c * r7 + s * r8,
+            -s * r7 + c * r8,
+        )
     if axis_kind == 1:  # y
-        return (c * r0 - s * r2, r1, s * r0 + c * r2, c * r3 - s * r5, r4, s * r3 + c * r5,
-                c * r6 - s * r8, r7, s * r6 + c * r8)
+        return (
+            c * r0 - s * r2,
+            r1,
+            s * r0 + c * r2,
+            c * r3 - s * r5,
+            r4,
+            s * r3 + c * r5,
+            c * r6 - s * r8,
+            r7,
+            s * r6 + c * r8,
+        )
     if axis_kind == 2:  # z
-        return (c * r0 + s * r1, -s * r0 + c * r1, r2, c * r3 + s * r4, -s * r3 + c * r4, r5,
-                c * r6 + s * r7, -s * r6 + c * r7, r8)
+        return (
+            c * r0 + s * r1,
+            -s * r0 + c * r1,
+            r2,
+            c * r3 + s * r4,
+            -s * r3 + c * r4,
+            r5,
+            c * r6 + s * r7,
+            -s * r6 + c * r7,
+            r8,
+        )
     x, y, z = axis
     t = 1.0 - c
-    return _mul(R, (t * x * x + c, t * x * y - s * z, t * x * z + s * y, t * x * y + s * z, t * y * y + c,
-                    t * y * z - s * x, t * x * z - s * y, t * y * z + s * x, t * z * z + c))
+    return _mul(
+        R,
+        (
+            t * x * x + c,
+            t * x * y - s * z,
+            t * x * z + s * y,
+            t * x * y + s * z,
+            t * y * y + c,
+            t * y * z - s * x,
+            t * x * z - s * y,
+            t * y * z + s * x,
+            t * z * z + c,
+        ),
+    )
 
 
 class FastChain:

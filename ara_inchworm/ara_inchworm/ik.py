@@ -97,8 +97,15 @@ class IKSolver:
             benchmarks on a shared machine).
     """
 
-    def __init__(self, model: ArmModel, position_tolerance: float = 1e-4, rotation_tolerance: float = 1e-3,
-                 max_iterations: int = 12, timeout: float = 0.05, clock=time.perf_counter):
+    def __init__(
+        self,
+        model: ArmModel,
+        position_tolerance: float = 1e-4,
+        rotation_tolerance: float = 1e-3,
+        max_iterations: int = 12,
+        timeout: float = 0.05,
+        clock=time.perf_counter,
+    ):
         if position_tolerance <= 0 or rotation_tolerance <= 0 or max_iterations < 1 or timeout <= 0:
             raise ValueError("IK tolerances, iterations and timeout must be positive")
         self.model = model
@@ -153,8 +160,16 @@ class IKSolver:
         return q, perr, rerr, yaw, max_iter, False
 
     # ---- public API ---------------------------------------------------------------------------------
-    def solve(self, target: np.ndarray, seed=None, *, yaw_tolerance: float = 0.0, accept_flip: bool = True,
-              timeout: float | None = None, rng: random.Random | None = None) -> IKResult:
+    def solve(
+        self,
+        target: np.ndarray,
+        seed=None,
+        *,
+        yaw_tolerance: float = 0.0,
+        accept_flip: bool = True,
+        timeout: float | None = None,
+        rng: random.Random | None = None,
+    ) -> IKResult:
         """One solution for the 4x4 ``target`` (tip pose in the base frame), within the joint limits.
 
         The first attempt starts at ``seed`` (e.g. the current joints; default: mid-range), later ones at
@@ -181,8 +196,16 @@ class IKSolver:
             q, perr, rerr, yaw, n, ok = self._iterate(targets[k], q0, yaw_tolerance, self.max_iterations)
             iters += n
             if ok:
-                return IKResult(np.array(q), perr, rerr, yaw if yaw_tolerance > 0 else 0.0, iters, restarts,
-                                self.clock() - t0, k == 1)
+                return IKResult(
+                    np.array(q),
+                    perr,
+                    rerr,
+                    yaw if yaw_tolerance > 0 else 0.0,
+                    iters,
+                    restarts,
+                    self.clock() - t0,
+                    k == 1,
+                )
             if self.clock() - t0 > budget:
                 raise IKError(
                     f"no IK solution in {budget * 1e3:.0f} ms ({restarts + 1} seeds; best position error "
@@ -191,9 +214,20 @@ class IKSolver:
             restarts += 1
             q0 = [rng.uniform(a, b) for a, b in zip(self._lo, self._hi)]
 
-    def solve_many(self, target: np.ndarray, count: int, seed=None, *, yaw_tolerance: float = 0.0,
-                   accept_flip: bool = True, timeout: float = 0.2, min_distance: float = 0.1,
-                   rng: random.Random | None = None, accept=None, patience: int = 8) -> list[IKResult]:
+    def solve_many(
+        self,
+        target: np.ndarray,
+        count: int,
+        seed=None,
+        *,
+        yaw_tolerance: float = 0.0,
+        accept_flip: bool = True,
+        timeout: float = 0.2,
+        min_distance: float = 0.1,
+        rng: random.Random | None = None,
+        accept=None,
+        patience: int = 8,
+    ) -> list[IKResult]:
         """Up to ``count`` distinct solutions (pairwise joint distance >= ``min_distance`` [rad]).
 
         ``accept(q) -> bool`` filters solutions (e.g. collision-free, approach feasible) before they
@@ -213,9 +247,14 @@ class IKSolver:
                 break
             idle += 1
             try:
-                res = self.solve(target, seed if first else [rng.uniform(a, b) for a, b in zip(self._lo, self._hi)],
-                                 yaw_tolerance=yaw_tolerance, accept_flip=accept_flip, timeout=min(left, self.timeout),
-                                 rng=rng)
+                res = self.solve(
+                    target,
+                    seed if first else [rng.uniform(a, b) for a, b in zip(self._lo, self._hi)],
+                    yaw_tolerance=yaw_tolerance,
+                    accept_flip=accept_flip,
+                    timeout=min(left, self.timeout),
+                    rng=rng,
+                )
             except IKError:
                 first = False
                 continue
@@ -262,8 +301,13 @@ class NewtonIK:
     (the mid-range of the limits, like TRAC-IK's benchmark nominal), no restarts.
     """
 
-    def __init__(self, model: ArmModel, position_tolerance: float = 1e-4, rotation_tolerance: float = 1e-3,
-                 max_iterations: int = 100):
+    def __init__(
+        self,
+        model: ArmModel,
+        position_tolerance: float = 1e-4,
+        rotation_tolerance: float = 1e-3,
+        max_iterations: int = 100,
+    ):
         self.model = model
         self.chain = FastChain(model)
         self.position_tolerance = position_tolerance

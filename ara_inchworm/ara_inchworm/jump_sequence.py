@@ -57,11 +57,26 @@ class Phase(Enum):
 
 
 SEQUENCES = {
-    "full": [Phase.TOUCH_STANDING, Phase.TO_CONV, Phase.TO_TARGET, Phase.TOUCH_MOVING, Phase.RELEASE_STANDING,
-             Phase.SWING, Phase.CONFIRM_SWUNG, Phase.RELEASE_FOR_MOBILE, Phase.DONE],
+    "full": [
+        Phase.TOUCH_STANDING,
+        Phase.TO_CONV,
+        Phase.TO_TARGET,
+        Phase.TOUCH_MOVING,
+        Phase.RELEASE_STANDING,
+        Phase.SWING,
+        Phase.CONFIRM_SWUNG,
+        Phase.RELEASE_FOR_MOBILE,
+        Phase.DONE,
+    ],
     "lead": [Phase.TOUCH_STANDING, Phase.TO_CONV, Phase.TO_TARGET, Phase.TOUCH_MOVING, Phase.DONE],
-    "follow": [Phase.TOUCH_STANDING, Phase.RELEASE_MOVING, Phase.TO_TARGET, Phase.CONFIRM_MOVING,
-               Phase.RELEASE_FOR_MOBILE, Phase.DONE],
+    "follow": [
+        Phase.TOUCH_STANDING,
+        Phase.RELEASE_MOVING,
+        Phase.TO_TARGET,
+        Phase.CONFIRM_MOVING,
+        Phase.RELEASE_FOR_MOBILE,
+        Phase.DONE,
+    ],
 }
 ORDER = SEQUENCES["full"]
 

@@ -104,8 +104,13 @@ class PlanResult:
     def to_dict(self) -> dict:
         """The ``ara-plan-jump`` JSON form."""
         traj = self.trajectory.to_dict() if self.trajectory is not None else {"joint_names": [], "points": []}
-        return {"success": self.success, "reason": self.reason if not self.success else "ok",
-                "message": self.message, "planning_time_s": self.planning_time_s, "trajectory": traj}
+        return {
+            "success": self.success,
+            "reason": self.reason if not self.success else "ok",
+            "message": self.message,
+            "planning_time_s": self.planning_time_s,
+            "trajectory": traj,
+        }
 
 
 def offset_along_normal(target: np.ndarray, distance: float) -> np.ndarray:
@@ -142,13 +147,19 @@ class JumpPlanner:
         """(planning checker: padded, no contact; contact checker: unpadded, foot may touch either surface)."""
         c = self.config
         plan = CollisionChecker(self.model, scene, padding=c.padding)
-        contact = CollisionChecker(self.model, scene, padding=0.0, allow_contact=("target_surface", "standing_surface"),
-                                   contact_depth=c.contact_depth)
+        contact = CollisionChecker(
+            self.model,
+            scene,
+            padding=0.0,
+            allow_contact=("target_surface", "standing_surface"),
+            contact_depth=c.contact_depth,
+        )
         exact = CollisionChecker(self.model, scene, padding=0.0)
         return plan, contact, exact
 
-    def straight_line(self, q_start, pose_start: np.ndarray, pose_end: np.ndarray, validity,
-                      yaw_tolerance: float = 0.0) -> list[np.ndarray] | None:
+    def straight_line(
+        self, q_start, pose_start: np.ndarray, pose_end: np.ndarray, validity, yaw_tolerance: float = 0.0
+    ) -> list[np.ndarray] | None:
         """IK-tracked straight Cartesian line from ``q_start``; None when it breaks.
 
         The orientation is ``pose_end``'s, exactly, or with ``yaw_tolerance`` [rad] free about its z axis
@@ -200,8 +211,15 @@ class JumpPlanner:
             qs.extend(seg)
         return qs
 
-    def approach_from(self, q_pre, target: np.ndarray, contact_checker: CollisionChecker,
-                      offset: float | None = None, back: float = 0.0, yaw_tolerance: float = 0.0):
+    def approach_from(
+        self,
+        q_pre,
+        target: np.ndarray,
+        contact_checker: CollisionChecker,
+        offset: float | None = None,
+        back: float = 0.0,
+        yaw_tolerance: float = 0.0,
+    ):
         """The approach from a pre-contact configuration (``offset`` [m] above the target, ``back`` [m]
         towards the base, see :func:`precontact_pose`) to contact, or None. ``yaw_tolerance`` [rad]: the
         foot's yaw about the normal may move within it of the target's on the way (0: the pre-contact
@@ -218,11 +236,22 @@ class JumpPlanner:
         end[:3, 3] = target[:3, 3] + (pre[:3, 3] - precontact_pose(target, offset, back)[:3, 3])
         return self.straight_line(q_pre, pre, end, contact_checker.is_valid, yaw_tolerance=yaw_tolerance)
 
-    def find_goals(self, scene: Scene, target: np.ndarray, q_start, plan_checker: CollisionChecker,
-                   contact_checker: CollisionChecker, rng: random.Random, count: int | None = None,
-                   timeout: float | None = None, check_approach: bool = True, patience: int = 8,
-                   yaw_tolerance: float | None = None,
-                   offset: float | None = None, back: float = 0.0):
+    def find_goals(
+        self,
+        scene: Scene,
+        target: np.ndarray,
+        q_start,
+        plan_checker: CollisionChecker,
+        contact_checker: CollisionChecker,
+        rng: random.Random,
+        count: int | None = None,
+        timeout: float | None = None,
+        check_approach: bool = True,
+        patience: int = 8,
+        yaw_tolerance: float | None = None,
+        offset: float | None = None,
+        back: float = 0.0,
+    ):
         """Pre-contact configurations (with their approaches) that pass the checks; ``back`` [m]: the
         pre-contact pose set back towards the base (:func:`precontact_pose`, needs ``check_approach``).
 
@@ -233,8 +262,7 @@ class JumpPlanner:
         timeout = c.goal_ik_timeout if timeout is None else timeout
         offset = c.precontact_offset if offset is None else offset
         pre = precontact_pose(target, offset, back if check_approach else 0.0)
-        diag = {"ik_solutions": 0, "in_collision": 0, "approach_blocked": 0, "collision_pair": None,
-                "free_yaw": False}
+        diag = {"ik_solutions": 0, "in_collision": 0, "approach_blocked": 0, "collision_pair": None, "free_yaw": False}
         goals = []
         yaw_now = [0.0]  # the free yaw of the current search: the approach may use the same (approach_free_yaw)
 
@@ -258,19 +286,29 @@ class JumpPlanner:
         # the goal budget runs on the IK solver's clock (wall, CPU or a deterministic counter)
         clock = self.ik.clock
         t0 = clock()
-        self.ik.solve_many(pre, count, seed=q_start, yaw_tolerance=0.0, timeout=timeout * 0.5, rng=rng, accept=accept,
-                           patience=patience)
+        self.ik.solve_many(
+            pre,
+            count,
+            seed=q_start,
+            yaw_tolerance=0.0,
+            timeout=timeout * 0.5,
+            rng=rng,
+            accept=accept,
+            patience=patience,
+        )
         yaw_tol = c.yaw_tolerance if yaw_tolerance is None else yaw_tolerance
         if not goals and yaw_tol > 0:
             diag["free_yaw"] = True
             yaw_now[0] = yaw_tol if c.approach_free_yaw else 0.0
             left = max(timeout - (clock() - t0), 0.02)
-            self.ik.solve_many(pre, count, seed=q_start, yaw_tolerance=yaw_tol, timeout=left, rng=rng,
-                               accept=accept, patience=patience)
+            self.ik.solve_many(
+                pre, count, seed=q_start, yaw_tolerance=yaw_tol, timeout=left, rng=rng, accept=accept, patience=patience
+            )
         return goals, diag
 
-    def escape_padding(self, q0, plan_checker: CollisionChecker, path_checker: CollisionChecker,
-                       rng: random.Random) -> list[np.ndarray] | None:
+    def escape_padding(
+        self, q0, plan_checker: CollisionChecker, path_checker: CollisionChecker, rng: random.Random
+    ) -> list[np.ndarray] | None:
         """A short straight joint-space segment from ``q0`` (free, but inside the padding) out of the padding.
 
         MoveIt's start-state fixing, checked: configurations are sampled around ``q0`` at growing
@@ -292,8 +330,14 @@ class JumpPlanner:
                     return [q0, q]
         return None
 
-    def leave_start(self, q0, plan_checker: CollisionChecker, contact_checker: CollisionChecker,
-                    exact_checker: CollisionChecker, rng: random.Random):
+    def leave_start(
+        self,
+        q0,
+        plan_checker: CollisionChecker,
+        contact_checker: CollisionChecker,
+        exact_checker: CollisionChecker,
+        rng: random.Random,
+    ):
         """The path's prefix from the start out of the padded collision region: (points, labels), or the
         reason (a string) the start is refused.
 
@@ -311,8 +355,9 @@ class JumpPlanner:
             return f"start configuration in collision: {hit[0]} with {hit[1]}"
         if c.departure:
             tip = self.model.fk(q0)
-            lifted = self.straight_line(q0, tip, offset_along_normal(tip, c.precontact_offset),
-                                        contact_checker.is_valid)
+            lifted = self.straight_line(
+                q0, tip, offset_along_normal(tip, c.precontact_offset), contact_checker.is_valid
+            )
             if lifted is not None and plan_checker.is_valid(lifted[-1]):
                 return lifted, ["start"] + ["departure"] * (len(lifted) - 1)
         if c.fix_start:
@@ -321,14 +366,28 @@ class JumpPlanner:
                 return seg, ["start", "departure" if touching else "escape"]
         pair = hit or plan_checker.first_collision(q0) or ("joint limits", "")
         what = "touching" if touching else f"within the {c.padding * 1e3:.1f} mm planning padding"
-        return (f"start configuration in collision: {pair[0]} with {pair[1]} ({what}; no straight "
-                f"lift-off{' or short free segment' if c.fix_start else ''} leaves the padding)")
+        return (
+            f"start configuration in collision: {pair[0]} with {pair[1]} ({what}; no straight "
+            f"lift-off{' or short free segment' if c.fix_start else ''} leaves the padding)"
+        )
 
     # ---- the whole plan ---------------------------------------------------------------------------------
-    def plan(self, scene: Scene, start, target: np.ndarray, seed: int | None = None, *, goal_count: int | None = None,
-             attempts: int | None = None, attempt_time: float | None = None, try_direct: bool | None = None,
-             check_approach: bool = True, goal_timeout: float | None = None,
-             yaw_tolerance: float | None = None, max_planning_time: float | None = None) -> PlanResult:
+    def plan(
+        self,
+        scene: Scene,
+        start,
+        target: np.ndarray,
+        seed: int | None = None,
+        *,
+        goal_count: int | None = None,
+        attempts: int | None = None,
+        attempt_time: float | None = None,
+        try_direct: bool | None = None,
+        check_approach: bool = True,
+        goal_timeout: float | None = None,
+        yaw_tolerance: float | None = None,
+        max_planning_time: float | None = None,
+    ) -> PlanResult:
         """Plan from joints ``start`` to the tip pose ``target`` (4x4) in ``scene``; never raises for a
         failed plan (the result carries the reason), raises PlanningError only for malformed input.
 
@@ -359,6 +418,7 @@ class JumpPlanner:
 
         def left() -> float:  # [s] of the planning budget
             return deadline - clock()
+
         try:
             q0 = self.model.check_joints(start)
         except JointLimitError as exc:
@@ -379,16 +439,40 @@ class JumpPlanner:
         reach = _max_reach(self.model)
         base = self.model.link_frames(np.zeros(self.model.dof))[1][:3, 3]
         if np.linalg.norm(target[:3, 3] - base) > reach + 1e-3:
-            return fail(REASON_UNREACHABLE, f"target {np.round(target[:3, 3], 3).tolist()} is "
-                        f"{np.linalg.norm(target[:3, 3] - base):.3f} m from J1, beyond the reach {reach:.3f} m")
-        goals, diag = self.find_goals(scene, target, q_from, plan_checker, contact_checker, rng, count=goal_count,
-                                      timeout=goal_timeout, check_approach=check_approach, yaw_tolerance=yaw_tol)
+            return fail(
+                REASON_UNREACHABLE,
+                f"target {np.round(target[:3, 3], 3).tolist()} is "
+                f"{np.linalg.norm(target[:3, 3] - base):.3f} m from J1, beyond the reach {reach:.3f} m",
+            )
+        goals, diag = self.find_goals(
+            scene,
+            target,
+            q_from,
+            plan_checker,
+            contact_checker,
+            rng,
+            count=goal_count,
+            timeout=goal_timeout,
+            check_approach=check_approach,
+            yaw_tolerance=yaw_tol,
+        )
         if not goals and c.precontact_back > 0.0 and check_approach and left() > 0.0:
             # Every approach along the normal blocked or out of reach: come down from above-behind
             # (near the far end of the reach the pre-contact pose along the normal fails first).
-            more, d3 = self.find_goals(scene, target, q_from, plan_checker, contact_checker, rng, count=goal_count,
-                                       timeout=(goal_timeout or c.goal_ik_timeout) * 3, check_approach=True,
-                                       patience=40, yaw_tolerance=yaw_tol, back=c.precontact_back)
+            more, d3 = self.find_goals(
+                scene,
+                target,
+                q_from,
+                plan_checker,
+                contact_checker,
+                rng,
+                count=goal_count,
+                timeout=(goal_timeout or c.goal_ik_timeout) * 3,
+                check_approach=True,
+                patience=40,
+                yaw_tolerance=yaw_tol,
+                back=c.precontact_back,
+            )
             goals = more
             for key in ("ik_solutions", "in_collision", "approach_blocked"):
                 diag[key] += d3[key]
@@ -398,23 +482,42 @@ class JumpPlanner:
                 break
             # No goal yet (IK budget spent on a loaded machine, or every branch blocked): look harder for
             # other branches before giving up.
-            more, d2 = self.find_goals(scene, target, q_from, plan_checker, contact_checker, rng, count=goal_count,
-                                       timeout=(goal_timeout or c.goal_ik_timeout) * 3 * (k + 1),
-                                       check_approach=check_approach, patience=40, yaw_tolerance=yaw_tol)
+            more, d2 = self.find_goals(
+                scene,
+                target,
+                q_from,
+                plan_checker,
+                contact_checker,
+                rng,
+                count=goal_count,
+                timeout=(goal_timeout or c.goal_ik_timeout) * 3 * (k + 1),
+                check_approach=check_approach,
+                patience=40,
+                yaw_tolerance=yaw_tol,
+            )
             goals = more
             for key in ("ik_solutions", "in_collision", "approach_blocked"):
                 diag[key] += d2[key]
             diag["collision_pair"] = d2["collision_pair"] or diag["collision_pair"]
         if not goals:
             if diag["ik_solutions"] == 0:
-                return fail(REASON_NO_IK, "no IK solution for the pre-contact pose within the joint limits "
-                            f"(exact yaw and +-{math.degrees(yaw_tol):.1f} deg free yaw)")
+                return fail(
+                    REASON_NO_IK,
+                    "no IK solution for the pre-contact pose within the joint limits "
+                    f"(exact yaw and +-{math.degrees(yaw_tol):.1f} deg free yaw)",
+                )
             if diag["in_collision"] == diag["ik_solutions"]:
                 pair = diag["collision_pair"]
-                return fail(REASON_COLLISION, f"all {diag['ik_solutions']} IK solutions of the pre-contact pose "
-                            f"are in collision (e.g. {pair[0]} with {pair[1]})")
-            return fail(REASON_APPROACH, f"{diag['ik_solutions']} IK solutions, none with a collision-free "
-                        f"straight approach ({diag['approach_blocked']} blocked)")
+                return fail(
+                    REASON_COLLISION,
+                    f"all {diag['ik_solutions']} IK solutions of the pre-contact pose "
+                    f"are in collision (e.g. {pair[0]} with {pair[1]})",
+                )
+            return fail(
+                REASON_APPROACH,
+                f"{diag['ik_solutions']} IK solutions, none with a collision-free "
+                f"straight approach ({diag['approach_blocked']} blocked)",
+            )
 
         # Transit: direct line or RRTConnect to the set of goals.
         transit = None
@@ -424,8 +527,9 @@ class JumpPlanner:
         if try_direct:
             # Solution selection: closest to the current joints, rewarded for clearance (select_solution's cost).
             def cost(g):
-                return float(np.linalg.norm(g[0] - q_from)) - c.clearance_weight * min(exact_checker.clearance(g[0]),
-                                                                                      0.1)
+                return float(np.linalg.norm(g[0] - q_from)) - c.clearance_weight * min(
+                    exact_checker.clearance(g[0]), 0.1
+                )
 
             for q_goal, app in sorted(goals, key=cost):
                 if plan_checker.motion_valid(q_from, q_goal, c.check_resolution):
@@ -444,9 +548,18 @@ class JumpPlanner:
                     # (e.g. a wall) is often wide open to another.
                     # Every other retry lifts the pre-contact pose twice as far: more room next to a wall.
                     off = c.precontact_offset * (2.0 if k_att % 2 == 0 else 1.0)
-                    more, _ = self.find_goals(scene, target, q_from, plan_checker, contact_checker, rng,
-                                              count=c.goal_count, timeout=0.5 * c.goal_ik_timeout, offset=off,
-                                              yaw_tolerance=yaw_tol)
+                    more, _ = self.find_goals(
+                        scene,
+                        target,
+                        q_from,
+                        plan_checker,
+                        contact_checker,
+                        rng,
+                        count=c.goal_count,
+                        timeout=0.5 * c.goal_ik_timeout,
+                        offset=off,
+                        yaw_tolerance=yaw_tol,
+                    )
                     for g in more:
                         if all(np.linalg.norm(g[0] - h[0]) > 0.1 for h in goals):
                             goals.append(g)
@@ -464,18 +577,27 @@ class JumpPlanner:
         if transit is None:
             tried = ("the direct line to each goal, then " if try_direct else "") + (
                 f"{n_attempts} RRTConnect attempt(s) of {attempt_time:.2f} s growing by "
-                f"{100 * c.attempt_growth:.0f} % ({searched:.2f} s of search)")
+                f"{100 * c.attempt_growth:.0f} % ({searched:.2f} s of search)"
+            )
             why = f"; stopped at max_planning_time {budget:.1f} s" if out_of_time else ""
-            return fail(REASON_NO_PATH, f"no collision-free path to {len(goals)} pre-contact goal(s): tried {tried}"
-                        f"{why}", goals=[g[0] for g in goals], attempts=n_attempts)
+            return fail(
+                REASON_NO_PATH,
+                f"no collision-free path to {len(goals)} pre-contact goal(s): tried {tried}{why}",
+                goals=[g[0] for g in goals],
+                attempts=n_attempts,
+            )
 
         # Assemble: departure + transit + approach, densify, verify unpadded, time.
         approach = used_goal[1]
         if approach is None:
             approach = self.approach_from(used_goal[0], target, contact_checker)
             if approach is None:
-                return fail(REASON_APPROACH, "the straight approach from the reached pre-contact pose is blocked",
-                            goals=[g[0] for g in goals], attempts=n_attempts)
+                return fail(
+                    REASON_APPROACH,
+                    "the straight approach from the reached pre-contact pose is blocked",
+                    goals=[g[0] for g in goals],
+                    attempts=n_attempts,
+                )
         waypoints = list(prefix) + list(transit[1:]) + list(approach[1:])
         wl = labels + ["transit"] * (len(transit) - 1) + ["approach"] * (len(approach) - 1)
         dense, idx = densify(waypoints, c.output_step)
@@ -485,14 +607,28 @@ class JumpPlanner:
             dense_labels += [wl[i]] * (idx[i] - lo + 1)
         bad = self.verify(dense, dense_labels, plan_checker=exact_checker, contact_checker=contact_checker)
         if bad is not None:
-            return fail(REASON_NO_PATH, f"trajectory failed the final unpadded check at point {bad}",
-                        goals=[g[0] for g in goals], attempts=n_attempts)
+            return fail(
+                REASON_NO_PATH,
+                f"trajectory failed the final unpadded check at point {bad}",
+                goals=[g[0] for g in goals],
+                attempts=n_attempts,
+            )
         vmax = self.model.velocity * c.velocity_scale
-        traj = time_parameterize(dense, vmax, c.max_acceleration, joint_names=self.model.joint_names,
-                                 labels=dense_labels)
-        return PlanResult(True, "ok", f"planned: {'direct line' if direct else f'RRTConnect ({n_attempts} attempt(s))'}"
-                          f", {len(goals)} goal(s), {len(traj.times)} points, {traj.duration:.1f} s",
-                          time.perf_counter() - t0, traj, [g[0] for g in goals], n_attempts, direct, transit)
+        traj = time_parameterize(
+            dense, vmax, c.max_acceleration, joint_names=self.model.joint_names, labels=dense_labels
+        )
+        return PlanResult(
+            True,
+            "ok",
+            f"planned: {'direct line' if direct else f'RRTConnect ({n_attempts} attempt(s))'}"
+            f", {len(goals)} goal(s), {len(traj.times)} points, {traj.duration:.1f} s",
+            time.perf_counter() - t0,
+            traj,
+            [g[0] for g in goals],
+            n_attempts,
+            direct,
+            transit,
+        )
 
     def plan_to_joints(self, scene: Scene, start, goal, seed: int | None = None) -> PlanResult:
         """Plan from ``start`` to the joint configuration ``goal`` (e.g. P_conv): lift off a surface the
@@ -536,10 +672,24 @@ class JumpPlanner:
         bad = self.verify(dense, dense_labels, plan_checker=exact_checker, contact_checker=contact_checker)
         if bad is not None:
             return fail(REASON_NO_PATH, f"trajectory failed the final unpadded check at point {bad}")
-        traj = time_parameterize(dense, self.model.velocity * c.velocity_scale, c.max_acceleration,
-                                 joint_names=self.model.joint_names, labels=dense_labels)
-        return PlanResult(True, "ok", f"joint goal: {len(traj.times)} points, {traj.duration:.1f} s",
-                          time.perf_counter() - t0, traj, [qg], n, n == 0, transit)
+        traj = time_parameterize(
+            dense,
+            self.model.velocity * c.velocity_scale,
+            c.max_acceleration,
+            joint_names=self.model.joint_names,
+            labels=dense_labels,
+        )
+        return PlanResult(
+            True,
+            "ok",
+            f"joint goal: {len(traj.times)} points, {traj.duration:.1f} s",
+            time.perf_counter() - t0,
+            traj,
+            [qg],
+            n,
+            n == 0,
+            transit,
+        )
 
     def verify(self, points, labels, plan_checker: CollisionChecker, contact_checker: CollisionChecker):
         """Index of the first segment that is not collision-free (unpadded, fine resolution), or None.
@@ -611,5 +761,12 @@ def _max_reach(model: ArmModel) -> float:
     return float(sum(np.linalg.norm(j.origin[:3, 3]) for j in model.joints[1:]))
 
 
-__all__ = ["JumpPlanner", "PlannerConfig", "PlanResult", "PlanningError", "make_transform", "offset_along_normal",
-           "precontact_pose"]
+__all__ = [
+    "JumpPlanner",
+    "PlannerConfig",
+    "PlanResult",
+    "PlanningError",
+    "make_transform",
+    "offset_along_normal",
+    "precontact_pose",
+]

@@ -14,6 +14,7 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
+
 # Quaternions, poses and URDF rpy are ara_common's (one validation rule); re-exported for the package.
 from ara_common.transforms import matrix_to_quat, pose_to_matrix, quat_to_matrix, rpy_to_matrix  # noqa: F401
 

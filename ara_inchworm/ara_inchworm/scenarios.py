@@ -68,8 +68,14 @@ def _block(x0, x1, y0, y1, top, depth=0.3, name=""):
     return Box(make_transform(np.eye(3), c), np.array([abs(x1 - x0), abs(y1 - y0), depth]), name)
 
 
-def random_scenario(model: ArmModel, rng: random.Random, kind: str | None = None, ik: IKSolver | None = None,
-                    obstacle_probability: float = 0.4, tries: int = 40) -> Scenario:
+def random_scenario(
+    model: ArmModel,
+    rng: random.Random,
+    kind: str | None = None,
+    ik: IKSolver | None = None,
+    obstacle_probability: float = 0.4,
+    tries: int = 40,
+) -> Scenario:
     """One scenario with a reachable target (raises RuntimeError after ``tries`` unlucky draws).
 
     With the default ``ik`` (:func:`draw_ik`) the scenario depends only on ``rng``'s state.
@@ -125,8 +131,9 @@ def random_scenario(model: ArmModel, rng: random.Random, kind: str | None = None
         scene = Scene(standing, target_s, obstacles)
         nominal = foot_on_surface_pose(pos, normal)
         touch = CollisionChecker(model, scene, allow_contact=("target_surface",))
-        sols = ik.solve_many(nominal, 1, seed=P_CONV, yaw_tolerance=math.pi, timeout=0.15, rng=rng,
-                             accept=touch.is_valid)
+        sols = ik.solve_many(
+            nominal, 1, seed=P_CONV, yaw_tolerance=math.pi, timeout=0.15, rng=rng, accept=touch.is_valid
+        )
         if not sols:
             continue
         target = model.fk(sols[0].q)
@@ -158,8 +165,9 @@ def _start_pair_ok(kind: str, pair) -> bool:
     return pair[0] in ("end_effector", "link_06") and pair[1] not in ("", "base_link")
 
 
-def near_contact_start(model: ArmModel, scene: Scene, rng: random.Random, kind: str = "folded",
-                       padding: float = 0.005, tries: int = 60) -> np.ndarray | None:
+def near_contact_start(
+    model: ArmModel, scene: Scene, rng: random.Random, kind: str = "folded", padding: float = 0.005, tries: int = 60
+) -> np.ndarray | None:
     """A start that is collision-free exactly but inside the planning padding, or None.
 
     ``folded``: the moving foot 1.5-8 mm from the standing foot; ``against``: the moving foot (or its

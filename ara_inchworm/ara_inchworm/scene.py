@@ -49,8 +49,11 @@ class Box:
         return cls(pose, size, name)
 
     def to_dict(self) -> dict:
-        return {"center": self.pose[:3, 3].tolist(), "orientation": matrix_to_quat(self.pose[:3, :3]).tolist(),
-                "size": self.size.tolist()}
+        return {
+            "center": self.pose[:3, 3].tolist(),
+            "orientation": matrix_to_quat(self.pose[:3, :3]).tolist(),
+            "size": self.size.tolist(),
+        }
 
     @property
     def normal(self) -> np.ndarray:
@@ -74,8 +77,11 @@ class Box:
         """A plate whose +z face, centred at ``top_center``, has normal ``normal``."""
         n = np.asarray(normal, float)
         n = n / np.linalg.norm(n)
-        ref = np.asarray(yaw_axis, float) if yaw_axis is not None else (
-            np.array([1.0, 0, 0]) if abs(n[0]) < 0.9 else np.array([0, 1.0, 0]))
+        ref = (
+            np.asarray(yaw_axis, float)
+            if yaw_axis is not None
+            else (np.array([1.0, 0, 0]) if abs(n[0]) < 0.9 else np.array([0, 1.0, 0]))
+        )
         x = ref - n * (ref @ n)
         x /= np.linalg.norm(x)
         y = np.cross(n, x)
@@ -137,11 +143,16 @@ class Scene:
             raise SceneError(f"scene {path} is not JSON: {exc}") from exc
 
     def to_dict(self) -> dict:
-        d = {"standing_surface": self.standing_surface.to_dict(), "target_surface": self.target_surface.to_dict(),
-             "obstacles": [o.to_dict() for o in self.obstacles]}
+        d = {
+            "standing_surface": self.standing_surface.to_dict(),
+            "target_surface": self.target_surface.to_dict(),
+            "obstacles": [o.to_dict() for o in self.obstacles],
+        }
         if self.target_foot_pose is not None:
-            d["target_foot_pose"] = {"position": self.target_foot_pose[:3, 3].tolist(),
-                                     "orientation": matrix_to_quat(self.target_foot_pose[:3, :3]).tolist()}
+            d["target_foot_pose"] = {
+                "position": self.target_foot_pose[:3, 3].tolist(),
+                "orientation": matrix_to_quat(self.target_foot_pose[:3, :3]).tolist(),
+            }
         if self.start_joints is not None:
             d["start_joints"] = [float(v) for v in self.start_joints]
         return d
@@ -149,12 +160,16 @@ class Scene:
 
 def default_standing_surface(size_xy=(1.0, 1.0), thickness=0.02) -> Box:
     """A plate under the standing foot: its top face is the sole plane z = 0."""
-    return Box(make_transform(np.eye(3), [0.0, 0.0, -0.5 * thickness]), np.array([size_xy[0], size_xy[1], thickness]),
-               "standing_surface")
+    return Box(
+        make_transform(np.eye(3), [0.0, 0.0, -0.5 * thickness]),
+        np.array([size_xy[0], size_xy[1], thickness]),
+        "standing_surface",
+    )
 
 
-def plates_scene(target_tip: np.ndarray | None, standing_size=(0.3, 0.4, 0.02), target_size=(0.4, 0.4, 0.02),
-                 obstacles=()) -> Scene:
+def plates_scene(
+    target_tip: np.ndarray | None, standing_size=(0.3, 0.4, 0.02), target_size=(0.4, 0.4, 0.02), obstacles=()
+) -> Scene:
     """The ``inchworm_planner`` node's scene: a plate under the standing foot (its top the sole plane),
     a plate under the target tip pose (or, None, a second copy of the standing plate), ``obstacles``."""
     sx, sy, st = standing_size
@@ -163,8 +178,9 @@ def plates_scene(target_tip: np.ndarray | None, standing_size=(0.3, 0.4, 0.02), 
         target = Box(standing.pose.copy(), standing.size.copy(), "target_surface")
     else:
         tx, ty, tt = target_size
-        target = Box.surface(target_tip[:3, 3], -target_tip[:3, 2], (tx, ty), tt, yaw_axis=target_tip[:3, 0],
-                             name="target_surface")
+        target = Box.surface(
+            target_tip[:3, 3], -target_tip[:3, 2], (tx, ty), tt, yaw_axis=target_tip[:3, 0], name="target_surface"
+        )
     return Scene(standing, target, list(obstacles))
 
 
@@ -187,5 +203,12 @@ def foot_on_surface_pose(position, normal, yaw: float = 0.0) -> np.ndarray:
     return make_transform(r, np.asarray(position, float))
 
 
-__all__ = ["Box", "Scene", "SceneError", "default_standing_surface", "foot_on_surface_pose", "plates_scene",
-           "quat_to_matrix"]
+__all__ = [
+    "Box",
+    "Scene",
+    "SceneError",
+    "default_standing_surface",
+    "foot_on_surface_pose",
+    "plates_scene",
+    "quat_to_matrix",
+]

@@ -37,9 +37,13 @@ class Trajectory:
 
     def to_dict(self) -> dict:
         """The ``ara-plan-jump`` JSON form."""
-        return {"joint_names": list(self.joint_names),
-                "points": [{"positions": [float(v) for v in p], "time_from_start": float(t)}
-                           for p, t in zip(self.positions, self.times)]}
+        return {
+            "joint_names": list(self.joint_names),
+            "points": [
+                {"positions": [float(v) for v in p], "time_from_start": float(t)}
+                for p, t in zip(self.positions, self.times)
+            ],
+        }
 
     def sample(self, t: float) -> np.ndarray:
         """Linear interpolation of the positions at time ``t`` (clamped to the ends)."""
@@ -83,8 +87,9 @@ def remove_duplicates(points, eps: float = 1e-9) -> np.ndarray:
     return np.array(pts)
 
 
-def time_parameterize(points, max_velocity, max_acceleration, corner_velocity_jump: float = 0.02,
-                      joint_names=None, labels=None) -> Trajectory:
+def time_parameterize(
+    points, max_velocity, max_acceleration, corner_velocity_jump: float = 0.02, joint_names=None, labels=None
+) -> Trajectory:
     """Time the piecewise-linear path through ``points`` (starting and ending at rest).
 
     Args:

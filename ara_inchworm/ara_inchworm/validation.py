@@ -13,9 +13,17 @@ from .scene import Scene
 from .trajectory import Trajectory, TrajectoryError, check_trajectory
 
 
-def validate_jump(model: ArmModel, scene: Scene, traj: Trajectory, target: np.ndarray, start=None,
-                  resolution: float = 0.005, contact_tail: float = 0.06, position_tol: float = 0.01,
-                  angle_tol: float = math.radians(3.0)) -> list[str]:
+def validate_jump(
+    model: ArmModel,
+    scene: Scene,
+    traj: Trajectory,
+    target: np.ndarray,
+    start=None,
+    resolution: float = 0.005,
+    contact_tail: float = 0.06,
+    position_tol: float = 0.01,
+    angle_tol: float = math.radians(3.0),
+) -> list[str]:
     """Everything wrong with ``traj`` (an empty list when it is valid).
 
     - starts at ``start``; times strictly increasing from 0; joint speeds within the URDF limits;

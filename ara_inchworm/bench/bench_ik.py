@@ -78,9 +78,14 @@ def _measure(model, targets, solve) -> dict:
         wall.append(dw)
         cpu.append(dc)
     wall, cpu, n = np.array(wall), np.array(cpu), len(targets)
-    return {"solved_wall": ok_wall / n, "solved_cpu": ok_cpu / n,
-            "median_wall_ms": float(np.median(wall) * 1e3), "median_cpu_ms": float(np.median(cpu) * 1e3),
-            "p99_wall_ms": float(np.percentile(wall, 99) * 1e3), "p99_cpu_ms": float(np.percentile(cpu, 99) * 1e3)}
+    return {
+        "solved_wall": ok_wall / n,
+        "solved_cpu": ok_cpu / n,
+        "median_wall_ms": float(np.median(wall) * 1e3),
+        "median_cpu_ms": float(np.median(cpu) * 1e3),
+        "p99_wall_ms": float(np.percentile(wall, 99) * 1e3),
+        "p99_cpu_ms": float(np.percentile(cpu, 99) * 1e3),
+    }
 
 
 def _per_call_us(fn, qs, repeat: int = 3) -> float:
@@ -138,8 +143,11 @@ def kinematics(seed: int, n: int = 2000) -> dict:
         for q in qs[:500]:
             t, jac = model.fk_jacobian(np.array(q))
             r_p, p_p, j_p = pc.fk_jacobian(q)
-            dp = max(dp, float(np.max(np.abs(np.array(p_p) - t[:3, 3]))),
-                     float(np.max(np.abs(np.array(r_p) - t[:3, :3].ravel()))))
+            dp = max(
+                dp,
+                float(np.max(np.abs(np.array(p_p) - t[:3, 3]))),
+                float(np.max(np.abs(np.array(r_p) - t[:3, :3].ravel()))),
+            )
             dj = max(dj, float(np.max(np.abs(j_p.T - jac))))
         res["max |fk diff|"] = dp
         res["max |J diff|"] = dj
@@ -157,8 +165,9 @@ def collisions(seed: int, n: int = 2000) -> dict:
     from ara_inchworm.scenarios import draw_ik, random_scenario
 
     model = default_model()
-    scene = random_scenario(model, random.Random(seed), kind="step_down", ik=draw_ik(model),
-                            obstacle_probability=1.0).scene
+    scene = random_scenario(
+        model, random.Random(seed), kind="step_down", ik=draw_ik(model), obstacle_probability=1.0
+    ).scene
     ours = CollisionChecker(model, scene)
     pm = pinocchio.buildModelFromUrdf(str(DEFAULT_URDF))
     gm = pinocchio.buildGeomFromUrdf(pm, str(DEFAULT_URDF), pinocchio.GeometryType.COLLISION)
@@ -167,8 +176,9 @@ def collisions(seed: int, n: int = 2000) -> dict:
     if links != [model.link_names[s.link_index] for s in ours._shapes]:
         return {"error": f"shape order differs: {links}"}
     for box in scene.boxes():
-        gm.addGeometryObject(pinocchio.GeometryObject(box.name, 0, pinocchio.SE3(box.pose[:3, :3], box.pose[:3, 3]),
-                                                      coal.Box(*box.size)))
+        gm.addGeometryObject(
+            pinocchio.GeometryObject(box.name, 0, pinocchio.SE3(box.pose[:3, :3], box.pose[:3, 3]), coal.Box(*box.size))
+        )
     for i in range(n_robot):
         if ours._shapes[i].link_index != 0:  # the standing foot is not checked against the scene
             for k in range(n_robot, gm.ngeoms):
@@ -177,13 +187,18 @@ def collisions(seed: int, n: int = 2000) -> dict:
         gm.addCollisionPair(pinocchio.CollisionPair(a, b))
     gd, data = pinocchio.GeometryData(gm), pm.createData()
     qs = model.random_joints(np.random.default_rng(seed + 2), n)
-    agree = sum((ours.first_collision(q) is None) == (not pinocchio.computeCollisions(pm, data, gm, gd, q, True))
-                for q in qs)
+    agree = sum(
+        (ours.first_collision(q) is None) == (not pinocchio.computeCollisions(pm, data, gm, gd, q, True)) for q in qs
+    )
     free = sum(ours.first_collision(q) is None for q in qs)
     ql = [q.tolist() for q in qs]
-    return {"pairs": len(gm.collisionPairs), "agree": agree / n, "free": free / n,
-            "ours_us": _per_call_us(ours.is_valid, ql),
-            "pinocchio_us": _per_call_us(lambda q: pinocchio.computeCollisions(pm, data, gm, gd, q, True), qs)}
+    return {
+        "pairs": len(gm.collisionPairs),
+        "agree": agree / n,
+        "free": free / n,
+        "ours_us": _per_call_us(ours.is_valid, ql),
+        "pinocchio_us": _per_call_us(lambda q: pinocchio.computeCollisions(pm, data, gm, gd, q, True), qs),
+    }
 
 
 def plans(m: int, seed: int) -> dict:
@@ -218,8 +233,13 @@ def plans(m: int, seed: int) -> dict:
                 bad = validate_jump(model, sc, res.trajectory, sc.target_foot_pose, sc.start_joints)
                 invalid += bool(bad)
                 ok += not bad
-        out[name] = {"success": ok / m, "invalid": invalid, "median_cpu_s": float(np.median(cpu)),
-                     "p95_cpu_s": float(np.percentile(cpu, 95)), "total_cpu_s": float(np.sum(cpu))}
+        out[name] = {
+            "success": ok / m,
+            "invalid": invalid,
+            "median_cpu_s": float(np.median(cpu)),
+            "p95_cpu_s": float(np.percentile(cpu, 95)),
+            "total_cpu_s": float(np.sum(cpu)),
+        }
     return out
 
 
@@ -233,52 +253,72 @@ def main() -> None:
     load0 = os.getloadavg()[0]
     w0, c0 = time.perf_counter(), time.process_time()
     res = run(n, seed)
-    print(f"IK on {n} random reachable poses (FK of uniform joint samples), 50 ms, seed {seed}; "
-          f"load average {load0:.1f} -> {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
-    print(f"{'solver':20s} {'ok<=50ms wall':>13s} {'ok<=50ms CPU':>12s} {'med wall':>9s} {'med CPU':>8s} "
-          f"{'p99 wall':>9s} {'p99 CPU':>8s}")
+    print(
+        f"IK on {n} random reachable poses (FK of uniform joint samples), 50 ms, seed {seed}; "
+        f"load average {load0:.1f} -> {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores"
+    )
+    print(
+        f"{'solver':20s} {'ok<=50ms wall':>13s} {'ok<=50ms CPU':>12s} {'med wall':>9s} {'med CPU':>8s} "
+        f"{'p99 wall':>9s} {'p99 CPU':>8s}"
+    )
     for name, r in res.items():
-        print(f"{name:20s} {100 * r['solved_wall']:12.2f}% {100 * r['solved_cpu']:11.2f}% {r['median_wall_ms']:7.2f}ms "
-              f"{r['median_cpu_ms']:6.2f}ms {r['p99_wall_ms']:7.2f}ms {r['p99_cpu_ms']:6.2f}ms")
+        print(
+            f"{name:20s} {100 * r['solved_wall']:12.2f}% {100 * r['solved_cpu']:11.2f}% {r['median_wall_ms']:7.2f}ms "
+            f"{r['median_cpu_ms']:6.2f}ms {r['p99_wall_ms']:7.2f}ms {r['p99_cpu_ms']:6.2f}ms"
+        )
     a, b = res["ours, CPU budget"], res["newton single-seed"]
-    print(f"ratio solve rate (CPU, 50 ms) ours/newton: {a['solved_cpu'] / max(b['solved_cpu'], 1e-9):.2f}x; "
-          f"median CPU time ours/newton: {a['median_cpu_ms'] / b['median_cpu_ms']:.2f}x")
+    print(
+        f"ratio solve rate (CPU, 50 ms) ours/newton: {a['solved_cpu'] / max(b['solved_cpu'], 1e-9):.2f}x; "
+        f"median CPU time ours/newton: {a['median_cpu_ms'] / b['median_cpu_ms']:.2f}x"
+    )
     if pinocchio is None:
         print("pinocchio not installed (pip install pin==4.1.0): the field-library comparison is skipped")
     else:
         p = res["pinocchio FK, CPU"]
-        print(f"ratio pinocchio FK / ours in the IK (CPU budget): solve rate {p['solved_cpu'] / a['solved_cpu']:.4f}x, "
-              f"median CPU time {p['median_cpu_ms'] / a['median_cpu_ms']:.2f}x, "
-              f"p99 CPU time {p['p99_cpu_ms'] / a['p99_cpu_ms']:.2f}x")
+        print(
+            f"ratio pinocchio FK / ours in the IK (CPU budget): solve rate {p['solved_cpu'] / a['solved_cpu']:.4f}x, "
+            f"median CPU time {p['median_cpu_ms'] / a['median_cpu_ms']:.2f}x, "
+            f"p99 CPU time {p['p99_cpu_ms'] / a['p99_cpu_ms']:.2f}x"
+        )
     k = kinematics(seed)
     print("kinematics, CPU us per call (best of 3 over 2000 random joint vectors):")
     for key, v in k.items():
         print(f"  {key:16s} {v:.3g}" if isinstance(v, float) else f"  {key:16s} {v}")
     if pinocchio is not None:
-        print(f"ratio pinocchio / ours: FK {k['fk pinocchio'] / k['fk numpy']:.2f}x (NumPy FK), FK+J "
-              f"{k['fk+J pinocchio'] / k['fk+J scalar']:.2f}x (the IK's scalar FK+J), "
-              f"{k['fk+J pinocchio'] / k['fk+J numpy']:.2f}x (NumPy FK+J), URDF read "
-              f"{k['urdf pinocchio'] / k['urdf ours']:.2f}x")
+        print(
+            f"ratio pinocchio / ours: FK {k['fk pinocchio'] / k['fk numpy']:.2f}x (NumPy FK), FK+J "
+            f"{k['fk+J pinocchio'] / k['fk+J scalar']:.2f}x (the IK's scalar FK+J), "
+            f"{k['fk+J pinocchio'] / k['fk+J numpy']:.2f}x (NumPy FK+J), URDF read "
+            f"{k['urdf pinocchio'] / k['urdf ours']:.2f}x"
+        )
     if pinocchio is not None:
         c = collisions(seed)
         if "error" in c:
             print(f"collision comparison skipped: {c['error']}")
         else:
-            print(f"collision check, {c['pairs']} pairs, 2000 random configurations "
-                  f"({100 * c['free']:.1f} % free): verdicts agree {100 * c['agree']:.2f} %; CPU us per check: "
-                  f"ours {c['ours_us']:.1f}, pinocchio + coal {c['pinocchio_us']:.1f}; ratio pinocchio / ours "
-                  f"{c['pinocchio_us'] / c['ours_us']:.2f}x")
+            print(
+                f"collision check, {c['pairs']} pairs, 2000 random configurations "
+                f"({100 * c['free']:.1f} % free): verdicts agree {100 * c['agree']:.2f} %; CPU us per check: "
+                f"ours {c['ours_us']:.1f}, pinocchio + coal {c['pinocchio_us']:.1f}; ratio pinocchio / ours "
+                f"{c['pinocchio_us'] / c['ours_us']:.2f}x"
+            )
     if args.plan > 0:
         pr = plans(args.plan, seed)
-        print(f"JumpPlanner.plan on the first {args.plan} ara-worm-bench scenarios of seed {seed} (P_conv starts, "
-              "CPU clock):")
+        print(
+            f"JumpPlanner.plan on the first {args.plan} ara-worm-bench scenarios of seed {seed} (P_conv starts, "
+            "CPU clock):"
+        )
         for name, r in pr.items():
-            print(f"  {name:10s} success {100 * r['success']:.1f} %, invalid {r['invalid']}, median CPU "
-                  f"{r['median_cpu_s']:.3f} s, p95 CPU {r['p95_cpu_s']:.3f} s, total CPU {r['total_cpu_s']:.1f} s")
+            print(
+                f"  {name:10s} success {100 * r['success']:.1f} %, invalid {r['invalid']}, median CPU "
+                f"{r['median_cpu_s']:.3f} s, p95 CPU {r['p95_cpu_s']:.3f} s, total CPU {r['total_cpu_s']:.1f} s"
+            )
         if "pinocchio" in pr:
             o, p = pr["ours"], pr["pinocchio"]
-            print(f"ratio pinocchio / ours: success {p['success'] / max(o['success'], 1e-9):.3f}x, median CPU "
-                  f"{p['median_cpu_s'] / o['median_cpu_s']:.2f}x, total CPU {p['total_cpu_s'] / o['total_cpu_s']:.2f}x")
+            print(
+                f"ratio pinocchio / ours: success {p['success'] / max(o['success'], 1e-9):.3f}x, median CPU "
+                f"{p['median_cpu_s'] / o['median_cpu_s']:.2f}x, total CPU {p['total_cpu_s'] / o['total_cpu_s']:.2f}x"
+            )
     print(f"bench wall {time.perf_counter() - w0:.1f} s, CPU {time.process_time() - c0:.1f} s")
 
 

@@ -20,21 +20,27 @@ def main() -> None:
     print(f"{n} random jump scenarios, seed {seed}: {res['kinds']}")
     print(f"load average at the end: {res['load_average']:.1f} (2 cores, shared)")
     print(f"starts: {res['starts']}")
-    print(f"{'method':22s} {'success':>8s} {'hard':>8s} {'near':>8s} {'median':>8s} {'p95':>8s} {'medCPU':>8s} "
-          f"{'p95CPU':>8s} {'path':>7s} {'invalid':>7s}")
+    print(
+        f"{'method':22s} {'success':>8s} {'hard':>8s} {'near':>8s} {'median':>8s} {'p95':>8s} {'medCPU':>8s} "
+        f"{'p95CPU':>8s} {'path':>7s} {'invalid':>7s}"
+    )
     for key in ("full", "full_without_start_fix", "rrtconnect_once"):
         s = res[key]
         h = s["hard"]
         nc = s["near_contact"]
-        print(f"{key:22s} {100 * (s['success_rate'] or 0):7.1f}% {100 * (h['success_rate'] or 0):7.1f}% "
-              f"{100 * (nc['success_rate'] or 0):7.1f}% "
-              f"{s['median_time_s']:7.3f}s {s['p95_time_s']:7.3f}s {s['median_cpu_time_s']:7.3f}s "
-              f"{s['p95_cpu_time_s']:7.3f}s {s['mean_path_length_rad'] or 0:6.2f} {s['invalid_trajectories']:7d}")
+        print(
+            f"{key:22s} {100 * (s['success_rate'] or 0):7.1f}% {100 * (h['success_rate'] or 0):7.1f}% "
+            f"{100 * (nc['success_rate'] or 0):7.1f}% "
+            f"{s['median_time_s']:7.3f}s {s['p95_time_s']:7.3f}s {s['median_cpu_time_s']:7.3f}s "
+            f"{s['p95_cpu_time_s']:7.3f}s {s['mean_path_length_rad'] or 0:6.2f} {s['invalid_trajectories']:7d}"
+        )
     f, o, b = res["full"], res["rrtconnect_once"], res["full_without_start_fix"]
     print(f"solvable {f['solvable']} of {f['scenarios']}, hard {f['hard']['solvable']}")
-    print(f"ratio success full/once: {(f['success_rate'] or 0) / max(o['success_rate'] or 0, 1e-9):.3f}x; "
-          f"median time full/once: {f['median_time_s'] / o['median_time_s']:.2f}x; "
-          f"near-contact success with/without start fixing: {_pct(f['near_contact'])} / {_pct(b['near_contact'])}")
+    print(
+        f"ratio success full/once: {(f['success_rate'] or 0) / max(o['success_rate'] or 0, 1e-9):.3f}x; "
+        f"median time full/once: {f['median_time_s'] / o['median_time_s']:.2f}x; "
+        f"near-contact success with/without start fixing: {_pct(f['near_contact'])} / {_pct(b['near_contact'])}"
+    )
     print("failures:", {k: res[k]["reasons"] for k in ("full", "full_without_start_fix", "rrtconnect_once")})
 
 

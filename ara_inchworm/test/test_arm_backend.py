@@ -6,7 +6,14 @@ import numpy as np
 import pytest
 
 from ara_inchworm.arm_backend import (
-    Limits, SimulatedArm, TrajectoryFollower, TrajectoryRejected, accept_trajectory, rad_to_ticks, ticks_to_rad)
+    Limits,
+    SimulatedArm,
+    TrajectoryFollower,
+    TrajectoryRejected,
+    accept_trajectory,
+    rad_to_ticks,
+    ticks_to_rad,
+)
 from ara_inchworm.robot_model import default_model
 
 M = default_model()

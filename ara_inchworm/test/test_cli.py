@@ -63,8 +63,16 @@ def test_worm_bench_json_keys():
     assert sum(v for k, v in out["starts"].items() if k != "p_conv") >= 1
     for key in ("full", "full_without_start_fix", "rrtconnect_once", "full_without_approach_fix"):
         s = out[key]
-        for k in ("success_rate", "median_time_s", "p95_time_s", "mean_path_length_rad", "scenarios", "solvable",
-                  "median_cpu_time_s", "hard"):
+        for k in (
+            "success_rate",
+            "median_time_s",
+            "p95_time_s",
+            "mean_path_length_rad",
+            "scenarios",
+            "solvable",
+            "median_cpu_time_s",
+            "hard",
+        ):
             assert k in s
         assert s["scenarios"] == 2
         for k in ("success_rate", "median_time_s", "p95_time_s", "mean_path_length_rad", "scenarios", "solvable"):

@@ -13,8 +13,11 @@ M = default_model()
 
 
 def floor_scene(obstacles=()):
-    return Scene(default_standing_surface((2.0, 2.0)),
-                 Box.surface([-0.4, 0, 0], [0, 0, 1], name="target_surface"), list(obstacles))
+    return Scene(
+        default_standing_surface((2.0, 2.0)),
+        Box.surface([-0.4, 0, 0], [0, 0, 1], name="target_surface"),
+        list(obstacles),
+    )
 
 
 def test_named_configurations_match_the_model():
@@ -32,10 +35,13 @@ def test_a_foot_on_the_floor_touches_and_one_in_the_floor_collides():
     touch = CollisionChecker(M, floor_scene(), allow_contact=("standing_surface",))
     assert strict.clearance(MOBILE) < 1e-3  # lying on the floor
     assert CollisionChecker(M, floor_scene(), padding=0.005).first_collision(MOBILE) == (
-        "end_effector", "standing_surface")
+        "end_effector",
+        "standing_surface",
+    )
     assert touch.is_valid(MOBILE)
     # 1 cm into the floor is not a touch.
     from ara_inchworm.ik import IKSolver
+
     q_in = IKSolver(M).solve(foot_on_surface_pose([-0.25, 0, -0.01], [0, 0, 1]), seed=MOBILE).q
     assert not touch.is_valid(q_in)
 
@@ -81,8 +87,13 @@ def test_sphere_precheck_never_changes_the_answer():
 
 
 def test_self_collision_is_detected():
-    c = CollisionChecker(M, Scene(default_standing_surface((0.01, 0.01), thickness=0.001),
-                                  Box.surface([5, 5, 5], [0, 0, 1], (0.01, 0.01), name="target_surface")))
+    c = CollisionChecker(
+        M,
+        Scene(
+            default_standing_surface((0.01, 0.01), thickness=0.001),
+            Box.surface([5, 5, 5], [0, 0, 1], (0.01, 0.01), name="target_surface"),
+        ),
+    )
     rng = np.random.default_rng(9)
     hits = [c.first_collision(q) for q in M.random_joints(rng, 600)]
     self_hits = [h for h in hits if h is not None and h[1] in M.link_names]

@@ -18,8 +18,17 @@ from dynamixel_sdk import PacketHandler
 from ara_inchworm.arm_backend import TrajectoryFollower, accept_trajectory, Limits
 from ara_inchworm.dynamixel_arm import DynamixelArm, QuietPortHandler, ServoFault, ServoJoint
 from ara_inchworm.fake_dynamixel import FakeDynamixelProcess
-from ara_inchworm.dynamixel_protocol import (INST_PING, PacketReader, ProtocolError, build_packet, crc16,
-                                             load_model, status_packet, stuff, unstuff)
+from ara_inchworm.dynamixel_protocol import (
+    INST_PING,
+    PacketReader,
+    ProtocolError,
+    build_packet,
+    crc16,
+    load_model,
+    status_packet,
+    stuff,
+    unstuff,
+)
 from ara_inchworm.robot_model import default_model
 
 M = default_model()
@@ -50,7 +59,7 @@ def test_byte_stuffing_round_trip_and_the_sdk_reads_a_stuffed_status():
     assert reader.feed(bytes(bad)) == [] and reader.crc_errors == 1
     # the SDK's own unstuffing gives the same parameters
     rx = PacketHandler(2.0).removeStuffing(list(pkt))
-    assert bytes(rx[8:8 + 5]) == bytes([0, 0xFF, 0xFF, 0xFD, 0x07]) and rx[4] == 3
+    assert bytes(rx[8 : 8 + 5]) == bytes([0, 0xFF, 0xFF, 0xFD, 0x07]) and rx[4] == 3
 
 
 def test_models_load_and_a_bad_model_is_refused():
@@ -65,8 +74,12 @@ def test_models_load_and_a_bad_model_is_refused():
 
 # ---- the fake bus as a process ----------------------------------------------------------------------------
 def FakeBusProcess(tmp_path, **kw):  # noqa: N802 - reads like the class it returns
-    return FakeDynamixelProcess(tmp_path / "ttyDXL", control=tmp_path / "dxl_control",
-                                log_path=tmp_path / "fake_dynamixel.log", **{"speed": 4.0, **kw})
+    return FakeDynamixelProcess(
+        tmp_path / "ttyDXL",
+        control=tmp_path / "dxl_control",
+        log_path=tmp_path / "fake_dynamixel.log",
+        **{"speed": 4.0, **kw},
+    )
 
 
 def ticks_of(q):
@@ -90,6 +103,7 @@ def make_arm(link, joints=None, **kw):
 
 def cycle(arm, until, timeout=15.0, follower=None):
     """Run bus cycles at ~50 Hz until ``until()`` holds (the driver's timer does this on the robot)."""
+
     def once():
         if follower is not None:
             follower.update(0.02 * 4)
@@ -97,6 +111,7 @@ def cycle(arm, until, timeout=15.0, follower=None):
             arm.step(0.02)
         time.sleep(0.01)
         return until()
+
     return wait_until(once, timeout, interval=0.0)
 
 
@@ -128,8 +143,7 @@ def test_connect_reads_positions_first_then_torque_on_and_nothing_jumps(bus):
 
 def test_direction_and_zero_offset_map_joint_angles_to_ticks(tmp_path):
     joints = [ServoJoint(n, i + 1, -1 if i % 2 else 1, 0.1 * i) for i, n in enumerate(M.joint_names)]
-    ticks = [int(round((q - 0.1 * i) * (-1 if i % 2 else 1) * PRO.position_ticks_per_rad))
-             for i, q in enumerate(START)]
+    ticks = [int(round((q - 0.1 * i) * (-1 if i % 2 else 1) * PRO.position_ticks_per_rad)) for i, q in enumerate(START)]
     b = FakeBusProcess(tmp_path, initial_ticks=ticks)
     try:
         arm = make_arm(b.link, joints)
@@ -149,8 +163,9 @@ def test_follows_a_trajectory_and_reports_velocity_and_current(bus):
     arm.connect()
     limits = Limits(M.joint_names, M.lower, M.upper, M.velocity)
     end = START + np.array([0.2, 0.1, 0.15, -0.1, 0.1, 0.1])
-    traj = accept_trajectory(M.joint_names, [START, (START + end) / 2, end], [0.0, 0.5, 1.0], limits,
-                             current=arm.read())
+    traj = accept_trajectory(
+        M.joint_names, [START, (START + end) / 2, end], [0.0, 0.5, 1.0], limits, current=arm.read()
+    )
     f = TrajectoryFollower(arm, tolerance=0.005)
     f.start(traj)
     seen = {"v": 0.0}
@@ -231,7 +246,8 @@ def test_hardware_error_stops_the_arm_until_rebooted_and_a_new_goal(bus):
     assert raw_read(arm, 2, "torque_enable") == 0  # the servo's own shutdown
     for j in arm.joints:  # the others hold where they are
         assert raw_read(arm, j.dxl_id, "goal_position") == pytest.approx(
-            raw_read(arm, j.dxl_id, "present_position"), abs=2500)
+            raw_read(arm, j.dxl_id, "present_position"), abs=2500
+        )
     _holds(arm)
     with pytest.raises(ServoFault, match="overload"):
         arm.rearm()

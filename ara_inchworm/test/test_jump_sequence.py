@@ -5,8 +5,19 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from ara_inchworm.jump_sequence import (
-    FRONT, REAR, TOUCHED, UNTOUCHED, ArmMotion, JumpSequence, MagnetCommand, MagnetReport, Outcome, Phase,
-    SequenceError, run_sequence)
+    FRONT,
+    REAR,
+    TOUCHED,
+    UNTOUCHED,
+    ArmMotion,
+    JumpSequence,
+    MagnetCommand,
+    MagnetReport,
+    Outcome,
+    Phase,
+    SequenceError,
+    run_sequence,
+)
 
 
 class FakeRobot:
@@ -49,12 +60,21 @@ def test_happy_path_order():
 def test_lead_and_follow_split_the_jump_for_the_two_step_switching_controller():
     lead = run_sequence(JumpSequence(FRONT, "lead"), robot := FakeRobot())
     assert lead.phase == Phase.DONE
-    assert robot.log == [MagnetCommand(REAR, TOUCHED), ArmMotion("p_conv", REAR), ArmMotion("to_target", REAR),
-                         MagnetCommand(FRONT, TOUCHED)]
+    assert robot.log == [
+        MagnetCommand(REAR, TOUCHED),
+        ArmMotion("p_conv", REAR),
+        ArmMotion("to_target", REAR),
+        MagnetCommand(FRONT, TOUCHED),
+    ]
     follow = run_sequence(JumpSequence(REAR, "follow"), robot2 := FakeRobot())
     assert follow.phase == Phase.DONE
-    assert robot2.log == [MagnetCommand(FRONT, TOUCHED), MagnetCommand(REAR, UNTOUCHED), ArmMotion("to_target", FRONT),
-                          MagnetCommand(REAR, UNTOUCHED), MagnetCommand(FRONT, UNTOUCHED)]
+    assert robot2.log == [
+        MagnetCommand(FRONT, TOUCHED),
+        MagnetCommand(REAR, UNTOUCHED),
+        ArmMotion("to_target", FRONT),
+        MagnetCommand(REAR, UNTOUCHED),
+        MagnetCommand(FRONT, UNTOUCHED),
+    ]
     # The follow step never releases the old standing foot unless the new one is confirmed.
     f = run_sequence(JumpSequence(REAR, "follow"), robot3 := FakeRobot(off_surface=0))
     assert f.phase == Phase.FAILED and MagnetCommand(REAR, UNTOUCHED) not in robot3.log
@@ -101,9 +121,13 @@ def test_abort_releases_nothing():
 
 
 @settings(max_examples=200, deadline=None)
-@given(fail_at=st.one_of(st.none(), st.integers(0, 8)), off_surface=st.one_of(st.none(), st.integers(0, 8)),
-       wrong=st.one_of(st.none(), st.integers(0, 8)), moving=st.sampled_from([FRONT, REAR]),
-       kind=st.sampled_from(["full", "lead", "follow"]))
+@given(
+    fail_at=st.one_of(st.none(), st.integers(0, 8)),
+    off_surface=st.one_of(st.none(), st.integers(0, 8)),
+    wrong=st.one_of(st.none(), st.integers(0, 8)),
+    moving=st.sampled_from([FRONT, REAR]),
+    kind=st.sampled_from(["full", "lead", "follow"]),
+)
 def test_never_releases_the_only_attached_foot(fail_at, off_surface, wrong, moving, kind):
     robot = FakeRobot(fail_at, off_surface, wrong)
     seq = JumpSequence(moving, kind)

@@ -12,7 +12,13 @@ import pytest
 from ara_inchworm.configurations import MOBILE, P_CONV
 from ara_inchworm.ik import IKSolver
 from ara_inchworm.planner import (
-    REASON_APPROACH, REASON_BAD_INPUT, REASON_COLLISION, REASON_NO_IK, REASON_UNREACHABLE, JumpPlanner)
+    REASON_APPROACH,
+    REASON_BAD_INPUT,
+    REASON_COLLISION,
+    REASON_NO_IK,
+    REASON_UNREACHABLE,
+    JumpPlanner,
+)
 from ara_inchworm.robot_model import default_model, make_transform
 from ara_inchworm.scene import Box, Scene, default_standing_surface, foot_on_surface_pose
 from ara_inchworm.validation import validate_jump
@@ -58,8 +64,9 @@ def test_start_lying_on_the_floor_lifts_off_first(planner):
     assert res.success, res.message
     assert "departure" in res.trajectory.labels
     assert validate_jump(M, sc, res.trajectory, target, MOBILE) == []
-    first_tips = [M.fk(q)[:3, 3] for q, lab in zip(res.trajectory.positions, res.trajectory.labels)
-                  if lab == "departure"]
+    first_tips = [
+        M.fk(q)[:3, 3] for q, lab in zip(res.trajectory.positions, res.trajectory.labels) if lab == "departure"
+    ]
     assert first_tips[-1][2] > 0.03  # lifted along the normal before moving on
 
 
@@ -231,8 +238,9 @@ def test_planning_time_is_bounded_and_the_failure_says_what_was_tried():
 
     sc = Scene.from_dict(json.loads((DATA / "hard_step_up.json").read_text()))
     pl = JumpPlanner(M, PlannerConfig(attempt_growth=0.0), ik=cpu_ik())
-    res = pl.plan(sc, sc.start_joints, sc.target_foot_pose, seed=3, attempts=1000, attempt_time=1e-5,
-                  max_planning_time=0.5)
+    res = pl.plan(
+        sc, sc.start_joints, sc.target_foot_pose, seed=3, attempts=1000, attempt_time=1e-5, max_planning_time=0.5
+    )
     assert not res.success and res.reason == REASON_NO_PATH
     assert 1 <= res.attempts < 1000
     assert "max_planning_time 0.5 s" in res.message and "RRTConnect attempt" in res.message
@@ -258,8 +266,15 @@ def test_free_yaw_approach_to_a_wall_keeps_the_sole_parallel_and_the_yaw_within_
     old = JumpPlanner(M, PlannerConfig(approach_refine=0, approach_free_yaw=False), ik=ik)
     _, contact_c, _ = new.checkers(sc)
     tol = new.config.yaw_tolerance
-    pre = ik.solve_many(precontact_pose(target, 0.04), 10, seed=sc.start_joints, yaw_tolerance=tol, timeout=0.5,
-                        rng=random.Random(0), patience=40)
+    pre = ik.solve_many(
+        precontact_pose(target, 0.04),
+        10,
+        seed=sc.start_joints,
+        yaw_tolerance=tol,
+        timeout=0.5,
+        rng=random.Random(0),
+        patience=40,
+    )
     assert pre
     fixed = [old.approach_from(r.q, target, contact_c) for r in pre]
     free = [new.approach_from(r.q, target, contact_c, yaw_tolerance=tol) for r in pre]

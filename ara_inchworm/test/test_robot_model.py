@@ -10,8 +10,14 @@ from ara_inchworm.fast_kinematics import FastChain
 from ara_inchworm.scene import foot_on_surface_pose
 
 M = rm.default_model()
-NAMES = ["base_link__link_01", "link_01__link_02", "link_02__link_03", "link_03__link_04", "link_04__link_05",
-         "link_05__link_06"]
+NAMES = [
+    "base_link__link_01",
+    "link_01__link_02",
+    "link_02__link_03",
+    "link_03__link_04",
+    "link_04__link_05",
+    "link_05__link_06",
+]
 
 
 def test_joint_table_matches_the_lab_xacro():

@@ -197,8 +197,10 @@ class Split:
 
     def describe(self) -> str:
         v = ", ".join(b.label for b in self.val_blocks)
-        return (f"{len(self.train)} train / {len(self.val)} validation frames "
-                f"({len(self.dropped)} guard frames dropped); validation: {v}")
+        return (
+            f"{len(self.train)} train / {len(self.val)} validation frames "
+            f"({len(self.dropped)} guard frames dropped); validation: {v}"
+        )
 
 
 def load_dataset(root: str | Path, *, size: tuple[int, int] | None = None) -> list[Frame]:
@@ -290,8 +292,12 @@ def split_by_blocks(
                 continue
             # Evenly spaced over the kind's blocks (round half up): with the lab's recording
             # this takes one stretch of small patches from each of its two stretches.
-            picks = sorted({of_kind[min(len(of_kind) - 1, int(np.floor((j + 1) * len(of_kind) / (k + 1) + 0.5)))]
-                            for j in range(k)})
+            picks = sorted(
+                {
+                    of_kind[min(len(of_kind) - 1, int(np.floor((j + 1) * len(of_kind) / (k + 1) + 0.5)))]
+                    for j in range(k)
+                }
+            )
             chosen.extend(picks)
         val_blocks = sorted(set(chosen))
     bad = [b for b in val_blocks if not 0 <= b < len(blocks)]
@@ -307,5 +313,10 @@ def split_by_blocks(
     train = [i for i in range(len(frames)) if i not in val_set and i not in drop]
     if not train:
         raise DatasetError("the split leaves no training frames")
-    return Split(train=train, val=sorted(val_set), blocks=blocks, val_blocks=[blocks[b] for b in val_blocks],
-                 dropped=sorted(drop))
+    return Split(
+        train=train,
+        val=sorted(val_set),
+        blocks=blocks,
+        val_blocks=[blocks[b] for b in val_blocks],
+        dropped=sorted(drop),
+    )

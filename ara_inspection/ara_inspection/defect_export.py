@@ -14,8 +14,22 @@ import math
 import os
 from pathlib import Path
 
-CSV_COLUMNS = ("id", "surface", "area_cm2", "centroid_x_m", "centroid_y_m", "centroid_z_m", "normal_x", "normal_y",
-               "normal_z", "first_seen_s", "last_seen_s", "views", "mean_probability", "outline_points")
+CSV_COLUMNS = (
+    "id",
+    "surface",
+    "area_cm2",
+    "centroid_x_m",
+    "centroid_y_m",
+    "centroid_z_m",
+    "normal_x",
+    "normal_y",
+    "normal_z",
+    "first_seen_s",
+    "last_seen_s",
+    "views",
+    "mean_probability",
+    "outline_points",
+)
 
 
 class DefectExportError(OSError):
@@ -30,12 +44,20 @@ def defects_from_msg(msg) -> list[dict]:
     """The defects of an ``ara_msgs/DefectMap`` message as plain dicts (no rclpy needed)."""
     out = []
     for d in msg.defects:
-        out.append({"id": int(d.id), "surface": d.surface_id, "area_cm2": float(d.area_cm2),
-                    "centroid": [d.centroid.x, d.centroid.y, d.centroid.z],
-                    "normal": [d.surface_normal.x, d.surface_normal.y, d.surface_normal.z],
-                    "first_seen": _t(d.first_seen), "last_seen": _t(d.last_seen), "views": int(d.views),
-                    "mean_probability": float(d.mean_probability),
-                    "outline": [[p.x, p.y, p.z] for p in d.outline]})
+        out.append(
+            {
+                "id": int(d.id),
+                "surface": d.surface_id,
+                "area_cm2": float(d.area_cm2),
+                "centroid": [d.centroid.x, d.centroid.y, d.centroid.z],
+                "normal": [d.surface_normal.x, d.surface_normal.y, d.surface_normal.z],
+                "first_seen": _t(d.first_seen),
+                "last_seen": _t(d.last_seen),
+                "views": int(d.views),
+                "mean_probability": float(d.mean_probability),
+                "outline": [[p.x, p.y, p.z] for p in d.outline],
+            }
+        )
     return out
 
 
@@ -46,17 +68,37 @@ def to_geojson(defects: list[dict], frame_id: str = "map", **meta) -> dict:
         ring = [list(map(float, p)) for p in d["outline"]]
         if ring and ring[0] != ring[-1]:
             ring.append(ring[0])
-        props = {k: d[k] for k in ("id", "surface", "area_cm2", "centroid", "normal", "first_seen", "last_seen",
-                                   "views", "mean_probability") if k in d}
-        feats.append({"type": "Feature", "id": d["id"], "geometry": {"type": "Polygon", "coordinates": [ring]},
-                      "properties": props})
+        props = {
+            k: d[k]
+            for k in (
+                "id",
+                "surface",
+                "area_cm2",
+                "centroid",
+                "normal",
+                "first_seen",
+                "last_seen",
+                "views",
+                "mean_probability",
+            )
+            if k in d
+        }
+        feats.append(
+            {
+                "type": "Feature",
+                "id": d["id"],
+                "geometry": {"type": "Polygon", "coordinates": [ring]},
+                "properties": props,
+            }
+        )
     fc = {"type": "FeatureCollection", "frame_id": frame_id, "units": "m", "features": feats}
     fc.update({k: v for k, v in meta.items() if v is not None})
     return fc
 
 
-def write_defect_files(defects: list[dict], folder: str | os.PathLike, frame_id: str = "map",
-                       stem: str = "defects", **meta) -> tuple[Path, Path]:
+def write_defect_files(
+    defects: list[dict], folder: str | os.PathLike, frame_id: str = "map", stem: str = "defects", **meta
+) -> tuple[Path, Path]:
     """Write ``folder/<stem>.geojson`` and ``folder/<stem>.csv``; returns both paths.
 
     Raises:
@@ -76,9 +118,24 @@ def write_defect_files(defects: list[dict], folder: str | os.PathLike, frame_id:
             for d in defects:
                 c = d["centroid"]
                 n = d.get("normal", [math.nan] * 3)
-                w.writerow([d["id"], d["surface"], f"{d['area_cm2']:.2f}", f"{c[0]:.4f}", f"{c[1]:.4f}", f"{c[2]:.4f}",
-                            f"{n[0]:.4f}", f"{n[1]:.4f}", f"{n[2]:.4f}", f"{d['first_seen']:.3f}",
-                            f"{d['last_seen']:.3f}", d["views"], f"{d['mean_probability']:.3f}", len(d["outline"])])
+                w.writerow(
+                    [
+                        d["id"],
+                        d["surface"],
+                        f"{d['area_cm2']:.2f}",
+                        f"{c[0]:.4f}",
+                        f"{c[1]:.4f}",
+                        f"{c[2]:.4f}",
+                        f"{n[0]:.4f}",
+                        f"{n[1]:.4f}",
+                        f"{n[2]:.4f}",
+                        f"{d['first_seen']:.3f}",
+                        f"{d['last_seen']:.3f}",
+                        d["views"],
+                        f"{d['mean_probability']:.3f}",
+                        len(d["outline"]),
+                    ]
+                )
         os.replace(tmp, cs)
     except OSError as exc:
         raise DefectExportError(f"cannot write the defect map into {folder}: {exc.strerror or exc}") from exc

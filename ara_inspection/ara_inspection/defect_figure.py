@@ -38,8 +38,9 @@ def to_world(defects: list[dict], T_world_map: np.ndarray | None) -> list[dict]:
     return out
 
 
-def defect_figure(path: str | Path, world, defects: list[dict], trajectory: np.ndarray | None = None,
-                  title: str = "") -> Path:
+def defect_figure(
+    path: str | Path, world, defects: list[dict], trajectory: np.ndarray | None = None, title: str = ""
+) -> Path:
     """Write the figure (PNG) of ``defects`` (world frame) on ``world``; returns its path."""
     import matplotlib
 
@@ -48,16 +49,26 @@ def defect_figure(path: str | Path, world, defects: list[dict], trajectory: np.n
 
     walls = [s for s in world.surfaces if abs(float(s.normal[2])) < HORIZONTAL_COS]
     n = 1 + len(walls)
-    fig, axes = plt.subplots(1, n, figsize=(6.5 + 3.6 * len(walls), 5.6), squeeze=False,
-                             gridspec_kw={"width_ratios": [1.8] + [1.0] * len(walls)})
+    fig, axes = plt.subplots(
+        1,
+        n,
+        figsize=(6.5 + 3.6 * len(walls), 5.6),
+        squeeze=False,
+        gridspec_kw={"width_ratios": [1.8] + [1.0] * len(walls)},
+    )
     top = axes[0][0]
     for s in world.surfaces:
         ring = _closed(s.to_world(s.outer))
         horizontal = abs(float(s.normal[2])) >= HORIZONTAL_COS
         if horizontal:
             top.fill(ring[:, 0], ring[:, 1], color="#e4d9a8", alpha=0.6, zorder=1)
-        top.plot(ring[:, 0], ring[:, 1], color="#8a7b3a" if horizontal else "#555555", lw=1.0 if horizontal else 2.5,
-                 zorder=2)
+        top.plot(
+            ring[:, 0],
+            ring[:, 1],
+            color="#8a7b3a" if horizontal else "#555555",
+            lw=1.0 if horizontal else 2.5,
+            zorder=2,
+        )
         for h in s.holes:
             hr = _closed(s.to_world(h))
             top.fill(hr[:, 0], hr[:, 1], color="white", zorder=2)
@@ -77,8 +88,16 @@ def defect_figure(path: str | Path, world, defects: list[dict], trajectory: np.n
             top.fill(r[:, 0], r[:, 1], color="red", alpha=0.25, zorder=4)
             top.plot(r[:, 0], r[:, 1], color="red", lw=1.4, zorder=5)
             c = d["centroid"]
-            top.annotate(label, (c[0], c[1]), fontsize=7, color="darkred", zorder=6, ha="center",
-                         xytext=(0, 9), textcoords="offset points")
+            top.annotate(
+                label,
+                (c[0], c[1]),
+                fontsize=7,
+                color="darkred",
+                zorder=6,
+                ha="center",
+                xytext=(0, 9),
+                textcoords="offset points",
+            )
         else:
             # the wall it lies on: the one whose plane is nearest to the outline
             best = min(walls, key=lambda s: float(np.abs(s.to_local(ol)[:, 2]).mean()))
@@ -115,8 +134,15 @@ def defect_figure(path: str | Path, world, defects: list[dict], trajectory: np.n
             ax.fill(x, y, color="red", alpha=0.25)
             ax.plot(x, y, color="red", lw=1.4)
             cx, cy = view(s.to_local(np.asarray(d["centroid"], float))[:, :2])
-            ax.annotate(label, (cx[0], cy[0]), fontsize=7, color="darkred", ha="center", xytext=(0, 9),
-                        textcoords="offset points")
+            ax.annotate(
+                label,
+                (cx[0], cy[0]),
+                fontsize=7,
+                color="darkred",
+                ha="center",
+                xytext=(0, 9),
+                textcoords="offset points",
+            )
         ax.set_aspect("equal")
         ax.set_xlabel("across the wall, seen from the robot [m]")
         ax.set_ylabel("z [m]")
@@ -141,12 +167,26 @@ def demo_defect_outputs(out: Path, world, msg, trajectory: np.ndarray | None = N
     meta = dict(inspected_area_m2=msg.inspected_area_m2, frames_used=msg.frames_used, frames_refused=msg.frames_refused)
     gj, cs = write_defect_files(defects, out, frame_id="world", **meta)
     png = defect_figure(out / "defect_map.png", world, defects, trajectory)
-    entry = {"available": True, "frame": "world", **meta, "count": len(defects),
-             "total_area_cm2": round(sum(d["area_cm2"] for d in defects), 1),
-             "defects": [{"id": d["id"], "surface": d["surface"], "area_cm2": round(d["area_cm2"], 1),
-                          "centroid_m": [round(v, 3) for v in d["centroid"]], "views": d["views"],
-                          "first_seen_s": round(d["first_seen"], 2), "last_seen_s": round(d["last_seen"], 2),
-                          "mean_probability": round(d["mean_probability"], 3)} for d in defects]}
+    entry = {
+        "available": True,
+        "frame": "world",
+        **meta,
+        "count": len(defects),
+        "total_area_cm2": round(sum(d["area_cm2"] for d in defects), 1),
+        "defects": [
+            {
+                "id": d["id"],
+                "surface": d["surface"],
+                "area_cm2": round(d["area_cm2"], 1),
+                "centroid_m": [round(v, 3) for v in d["centroid"]],
+                "views": d["views"],
+                "first_seen_s": round(d["first_seen"], 2),
+                "last_seen_s": round(d["last_seen"], 2),
+                "mean_probability": round(d["mean_probability"], 3),
+            }
+            for d in defects
+        ],
+    }
     return [str(png), str(gj), str(cs)], entry
 
 
@@ -154,11 +194,15 @@ def defect_lines(entry: dict) -> list[str]:
     """The summary lines of the merged defects (the demo prints them after its summary)."""
     if not entry.get("available"):
         return [f"defect map: {entry.get('why', 'none')}"]
-    lines = [f"defect map: {entry['count']} defects, {entry['total_area_cm2']} cm2 on "
-             f"{entry['inspected_area_m2']:.2f} m2 inspected ({entry['frames_used']} frames used, "
-             f"{entry['frames_refused']} refused)"]
+    lines = [
+        f"defect map: {entry['count']} defects, {entry['total_area_cm2']} cm2 on "
+        f"{entry['inspected_area_m2']:.2f} m2 inspected ({entry['frames_used']} frames used, "
+        f"{entry['frames_refused']} refused)"
+    ]
     for d in entry["defects"]:
         c = d["centroid_m"]
-        lines.append(f"  #{d['id']:<3d} {d['surface']:10s} {d['area_cm2']:7.1f} cm2 at ({c[0]:.3f}, {c[1]:.3f}, "
-                     f"{c[2]:.3f}) m, {d['views']} views, p {d['mean_probability']:.2f}")
+        lines.append(
+            f"  #{d['id']:<3d} {d['surface']:10s} {d['area_cm2']:7.1f} cm2 at ({c[0]:.3f}, {c[1]:.3f}, "
+            f"{c[2]:.3f}) m, {d['views']} views, p {d['mean_probability']:.2f}"
+        )
     return lines

@@ -81,6 +81,7 @@ def fit(images, masks, *, bins: tuple[int, int, int] = (36, 16, 16)) -> HsvThres
     s0, s1 = np.triu_indices(ns + 1, 1)  # all (lo, hi) pairs, lo < hi
     v0, v1 = np.triu_indices(nv + 1, 1)
     best = (-1.0, None)
+
     def box(T, h0, h1):
         # 3-D inclusion-exclusion over every (s, v) box at once for one hue range.
         a = T[h1] - T[h0]  # (ns+1, nv+1)
@@ -98,8 +99,11 @@ def fit(images, masks, *, bins: tuple[int, int, int] = (36, 16, 16)) -> HsvThres
     h0, h1, a0, a1, b0, b1 = best[1]
     # Bin edges back to 8-bit units (upper edges exclusive; the top bin's edge is past 255).
     return HsvThresholds(
-        h_lo=int(np.ceil(h0 * 180 / nh)), h_hi=int(np.ceil(h1 * 180 / nh)),
-        s_lo=int(np.ceil(a0 * 256 / ns)), s_hi=int(np.ceil(a1 * 256 / ns)) + (1 if a1 == ns else 0),
-        v_lo=int(np.ceil(b0 * 256 / nv)), v_hi=int(np.ceil(b1 * 256 / nv)) + (1 if b1 == nv else 0),
+        h_lo=int(np.ceil(h0 * 180 / nh)),
+        h_hi=int(np.ceil(h1 * 180 / nh)),
+        s_lo=int(np.ceil(a0 * 256 / ns)),
+        s_hi=int(np.ceil(a1 * 256 / ns)) + (1 if a1 == ns else 0),
+        v_lo=int(np.ceil(b0 * 256 / nv)),
+        v_hi=int(np.ceil(b1 * 256 / nv)) + (1 if b1 == nv else 0),
         train_iou=best[0],
     )

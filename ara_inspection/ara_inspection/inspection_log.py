@@ -18,8 +18,20 @@ from dataclasses import dataclass
 from pathlib import Path
 
 CSV_FIELDS = [
-    "frame", "capture_time_utc", "stamp_s", "camera_frame", "pose_valid", "x_m", "y_m", "z_m", "heading_deg",
-    "corroded_percent", "regions", "largest_region_px", "inference_ms", "overlay_file",
+    "frame",
+    "capture_time_utc",
+    "stamp_s",
+    "camera_frame",
+    "pose_valid",
+    "x_m",
+    "y_m",
+    "z_m",
+    "heading_deg",
+    "corroded_percent",
+    "regions",
+    "largest_region_px",
+    "inference_ms",
+    "overlay_file",
 ]
 
 
@@ -68,24 +80,44 @@ class InspectionLog:
     def json_path(self) -> Path:
         return self.folder / "inspection_log.jsonl"
 
-    def record(self, *, frame: int, stamp_s: float, camera_frame: str, pose: LoggedPose | None,
-               defect_fraction: float, regions: list, inference_ms: float, overlay_file: str = "") -> None:
+    def record(
+        self,
+        *,
+        frame: int,
+        stamp_s: float,
+        camera_frame: str,
+        pose: LoggedPose | None,
+        defect_fraction: float,
+        regions: list,
+        inference_ms: float,
+        overlay_file: str = "",
+    ) -> None:
         """Write one frame's record (``regions``: objects with x, y, width, height, area_px)."""
         when = _dt.datetime.fromtimestamp(stamp_s, tz=_dt.timezone.utc).isoformat(timespec="milliseconds")
         largest = max((r.area_px for r in regions), default=0)
         row = {
-            "frame": frame, "capture_time_utc": when, "stamp_s": f"{stamp_s:.3f}", "camera_frame": camera_frame,
+            "frame": frame,
+            "capture_time_utc": when,
+            "stamp_s": f"{stamp_s:.3f}",
+            "camera_frame": camera_frame,
             "pose_valid": pose is not None,
-            "x_m": f"{pose.x:.3f}" if pose else "", "y_m": f"{pose.y:.3f}" if pose else "",
+            "x_m": f"{pose.x:.3f}" if pose else "",
+            "y_m": f"{pose.y:.3f}" if pose else "",
             "z_m": f"{pose.z:.3f}" if pose else "",
             "heading_deg": f"{math.degrees(pose.yaw):.1f}" if pose else "",
-            "corroded_percent": f"{100.0 * defect_fraction:.3f}", "regions": len(regions),
-            "largest_region_px": largest, "inference_ms": f"{inference_ms:.1f}", "overlay_file": overlay_file,
+            "corroded_percent": f"{100.0 * defect_fraction:.3f}",
+            "regions": len(regions),
+            "largest_region_px": largest,
+            "inference_ms": f"{inference_ms:.1f}",
+            "overlay_file": overlay_file,
         }
         rec = dict(row)
-        rec.update(pose_valid=pose is not None, stamp_s=stamp_s, defect_fraction=defect_fraction,
-                   regions=[{"x": r.x, "y": r.y, "width": r.width, "height": r.height, "area_px": r.area_px}
-                            for r in regions])
+        rec.update(
+            pose_valid=pose is not None,
+            stamp_s=stamp_s,
+            defect_fraction=defect_fraction,
+            regions=[{"x": r.x, "y": r.y, "width": r.width, "height": r.height, "area_px": r.area_px} for r in regions],
+        )
         try:
             self._csv.writerow(row)
             self._csv_fh.flush()

@@ -54,8 +54,15 @@ def stamp(t: float) -> Timestamp:
 def raw_image(rgb: np.ndarray, t: float, frame_id: str) -> RawImage:
     """An rgb8 RawImage of an (H, W, 3) uint8 array."""
     h, w = rgb.shape[:2]
-    return RawImage(timestamp=stamp(t), frame_id=frame_id, width=w, height=h, encoding="rgb8", step=3 * w,
-                    data=np.ascontiguousarray(rgb, dtype=np.uint8).tobytes())
+    return RawImage(
+        timestamp=stamp(t),
+        frame_id=frame_id,
+        width=w,
+        height=h,
+        encoding="rgb8",
+        step=3 * w,
+        data=np.ascontiguousarray(rgb, dtype=np.uint8).tobytes(),
+    )
 
 
 def point_cloud(xyz: np.ndarray, t: float, frame_id: str, max_points: int = 40000) -> PointCloud:
@@ -66,13 +73,21 @@ def point_cloud(xyz: np.ndarray, t: float, frame_id: str, max_points: int = 4000
         pts = pts[:: int(np.ceil(len(pts) / max_points))]
     f32 = PackedElementFieldNumericType.Float32
     fields = [PackedElementField(name=n, offset=4 * i, type=f32) for i, n in enumerate("xyz")]
-    return PointCloud(timestamp=stamp(t), frame_id=frame_id, pose=_pose(), point_stride=12, fields=fields,
-                      data=np.ascontiguousarray(pts).tobytes())
+    return PointCloud(
+        timestamp=stamp(t),
+        frame_id=frame_id,
+        pose=_pose(),
+        point_stride=12,
+        fields=fields,
+        data=np.ascontiguousarray(pts).tobytes(),
+    )
 
 
 def _pose(p=(0.0, 0.0, 0.0), q=(0.0, 0.0, 0.0, 1.0)) -> Pose:
-    return Pose(position=Vector3(x=float(p[0]), y=float(p[1]), z=float(p[2])),
-                orientation=Quaternion(x=float(q[0]), y=float(q[1]), z=float(q[2]), w=float(q[3])))
+    return Pose(
+        position=Vector3(x=float(p[0]), y=float(p[1]), z=float(p[2])),
+        orientation=Quaternion(x=float(q[0]), y=float(q[1]), z=float(q[2]), w=float(q[3])),
+    )
 
 
 def _color(c) -> Color:
@@ -81,11 +96,18 @@ def _color(c) -> Color:
 
 def transforms(items: list[tuple[str, str, tuple, tuple]], t: float) -> FrameTransforms:
     """FrameTransforms of (parent, child, translation, quaternion xyzw) tuples."""
-    return FrameTransforms(transforms=[
-        FrameTransform(timestamp=stamp(t), parent_frame_id=p, child_frame_id=c,
-                       translation=Vector3(x=float(tr[0]), y=float(tr[1]), z=float(tr[2])),
-                       rotation=Quaternion(x=float(q[0]), y=float(q[1]), z=float(q[2]), w=float(q[3])))
-        for p, c, tr, q in items])
+    return FrameTransforms(
+        transforms=[
+            FrameTransform(
+                timestamp=stamp(t),
+                parent_frame_id=p,
+                child_frame_id=c,
+                translation=Vector3(x=float(tr[0]), y=float(tr[1]), z=float(tr[2])),
+                rotation=Quaternion(x=float(q[0]), y=float(q[1]), z=float(q[2]), w=float(q[3])),
+            )
+            for p, c, tr, q in items
+        ]
+    )
 
 
 def markers_scene(markers, t: float, default_frame: str = "") -> SceneUpdate:
@@ -108,11 +130,13 @@ def markers_scene(markers, t: float, default_frame: str = "") -> SceneUpdate:
         pts = [Point3(x=float(a.x), y=float(a.y), z=float(a.z)) for a in m.points]
         if m.type in (LINE_STRIP, LINE_LIST):
             kind = LinePrimitiveLineType.LineStrip if m.type == LINE_STRIP else LinePrimitiveLineType.LineList
-            kw["lines"] = [LinePrimitive(type=kind, pose=pose, thickness=float(m.scale.x) or 0.005, points=pts,
-                                         color=col)]
+            kw["lines"] = [
+                LinePrimitive(type=kind, pose=pose, thickness=float(m.scale.x) or 0.005, points=pts, color=col)
+            ]
         elif m.type == TEXT:
-            kw["texts"] = [TextPrimitive(pose=pose, billboard=True, font_size=float(m.scale.z) or 0.03,
-                                         color=col, text=m.text)]
+            kw["texts"] = [
+                TextPrimitive(pose=pose, billboard=True, font_size=float(m.scale.z) or 0.03, color=col, text=m.text)
+            ]
         elif m.type in (CUBE, CUBE_LIST, POINTS):
             size = Vector3(x=float(m.scale.x), y=float(m.scale.y or m.scale.x), z=float(m.scale.z or m.scale.x))
             if m.type == CUBE:
@@ -121,12 +145,22 @@ def markers_scene(markers, t: float, default_frame: str = "") -> SceneUpdate:
                 kw["cubes"] = [CubePrimitive(pose=_pose((a.x, a.y, a.z)), size=size, color=col) for a in m.points]
         elif m.type in (SPHERE, SPHERE_LIST):
             size = Vector3(x=float(m.scale.x), y=float(m.scale.y), z=float(m.scale.z))
-            kw["spheres"] = ([SpherePrimitive(pose=pose, size=size, color=col)] if m.type == SPHERE else
-                             [SpherePrimitive(pose=_pose((a.x, a.y, a.z)), size=size, color=col) for a in m.points])
+            kw["spheres"] = (
+                [SpherePrimitive(pose=pose, size=size, color=col)]
+                if m.type == SPHERE
+                else [SpherePrimitive(pose=_pose((a.x, a.y, a.z)), size=size, color=col) for a in m.points]
+            )
         elif m.type == ARROW:
-            kw["arrows"] = [ArrowPrimitive(pose=pose, shaft_length=float(m.scale.x), shaft_diameter=float(m.scale.y),
-                                           head_length=float(m.scale.x) * 0.3, head_diameter=float(m.scale.z) or
-                                           float(m.scale.y) * 2, color=col)]
+            kw["arrows"] = [
+                ArrowPrimitive(
+                    pose=pose,
+                    shaft_length=float(m.scale.x),
+                    shaft_diameter=float(m.scale.y),
+                    head_length=float(m.scale.x) * 0.3,
+                    head_diameter=float(m.scale.z) or float(m.scale.y) * 2,
+                    color=col,
+                )
+            ]
         else:
             continue
         entities.append(SceneEntity(timestamp=stamp(t), frame_id=frame, id=eid, **kw))
@@ -135,8 +169,10 @@ def markers_scene(markers, t: float, default_frame: str = "") -> SceneUpdate:
 
 def robot_scene(t: float, frame_id: str = "base_link") -> SceneUpdate:
     """The robot as boxes in ``frame_id`` (its pose comes from the transforms)."""
-    cubes = [CubePrimitive(pose=_pose(c), size=Vector3(x=s[0], y=s[1], z=s[2]), color=Color(r=k[0], g=k[1], b=k[2],
-                                                                                          a=k[3]))
-             for c, s, k in ROBOT_BOXES]
-    return SceneUpdate(entities=[SceneEntity(timestamp=stamp(t), frame_id=frame_id, id="robot", frame_locked=True,
-                                             cubes=cubes)])
+    cubes = [
+        CubePrimitive(pose=_pose(c), size=Vector3(x=s[0], y=s[1], z=s[2]), color=Color(r=k[0], g=k[1], b=k[2], a=k[3]))
+        for c, s, k in ROBOT_BOXES
+    ]
+    return SceneUpdate(
+        entities=[SceneEntity(timestamp=stamp(t), frame_id=frame_id, id="robot", frame_locked=True, cubes=cubes)]
+    )

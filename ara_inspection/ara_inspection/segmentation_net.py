@@ -174,8 +174,9 @@ def shipped_model_path(name: str = SHIPPED_MODEL) -> Path:
     return Path(__file__).resolve().parent / "models" / name
 
 
-def save_model(path, net: EncoderDecoderNet, *, threshold: float = 0.5, min_region_px: int = 0,
-               meta: dict | None = None) -> None:
+def save_model(
+    path, net: EncoderDecoderNet, *, threshold: float = 0.5, min_region_px: int = 0, meta: dict | None = None
+) -> None:
     """Save weights, architecture and post-processing settings as one torch file.
 
     Only tensors and plain Python values are stored, so :func:`load_model` can use
@@ -225,6 +226,10 @@ def load_model(path=None) -> tuple[EncoderDecoderNet, dict]:
     except (KeyError, TypeError, NetConfigError, RuntimeError) as exc:
         raise ModelLoadError(f"{path_s}: inconsistent model file ({exc})") from exc
     net.eval()
-    info = {"threshold": float(blob.get("threshold", 0.5)), "min_region_px": int(blob.get("min_region_px", 0)),
-            "meta": blob.get("meta", {}), "path": path_s}
+    info = {
+        "threshold": float(blob.get("threshold", 0.5)),
+        "min_region_px": int(blob.get("min_region_px", 0)),
+        "meta": blob.get("meta", {}),
+        "path": path_s,
+    }
     return net, info

@@ -22,12 +22,12 @@ import numpy as np
 # RGB paint colours of the steel (the lab's mock-up is yellow; bridges are also grey/green).
 _BASE_COLOURS = np.array(
     [
-        [196, 178, 70],   # safety yellow (the ASBIR mock-up)
+        [196, 178, 70],  # safety yellow (the ASBIR mock-up)
         [210, 190, 90],
         [180, 165, 60],
         [150, 152, 150],  # grey primer / bare steel
         [110, 115, 118],  # dark bare steel
-        [90, 120, 100],   # green bridge paint
+        [90, 120, 100],  # green bridge paint
     ],
     dtype=np.float32,
 )
@@ -127,7 +127,7 @@ def generate_sample(rng: np.random.Generator, config: SyntheticConfig | None = N
         bg = rng.uniform(120, 235, 3).astype(np.float32)
         speck = _smooth_noise(rng, h, w, 3.0) > 0.7
         if rng.random() < 0.5:
-            region[:, int(edge * w):] = True
+            region[:, int(edge * w) :] = True
         else:
             region[: int(edge * h), :] = True
         bgimg = bg[None, None, :] * np.ones((h, w, 1), np.float32)

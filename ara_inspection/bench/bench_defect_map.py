@@ -39,13 +39,24 @@ def main(argv=None) -> int:
     torch.set_num_threads(1)
     insp = CorrosionInspector()
     # Naive: the whole frame is "steel" (tolerance beyond the scene), mapped at the net's threshold.
-    naive = dict(registration=RegistrationParams(tolerance=0.2, fit_tolerance=0.2, max_depth=20.0, close_px=0,
-                                                 core_fraction=0.0, max_planes=1),
-                 map_threshold=0.5, markers="", map_params=DefectMapParams(min_vote=0.01))
-    configs = [("shipped", {}), ("naive baseline", naive), ("markers inspected", dict(markers="")),
-               ("odometry drift 2 mm/frame", dict(pose_noise=0.002))]
-    print(f"{'world':10s} {'configuration':27s} {'frames':>6s} {'counted':>7s} {'detected':>8s} {'area err':>8s} "
-          f"{'centr cm':>8s} {'false/m2':>8s} {'off':>4s} {'bg px':>7s} {'ms/frame':>8s} {'meets':>5s}")
+    naive = dict(
+        registration=RegistrationParams(
+            tolerance=0.2, fit_tolerance=0.2, max_depth=20.0, close_px=0, core_fraction=0.0, max_planes=1
+        ),
+        map_threshold=0.5,
+        markers="",
+        map_params=DefectMapParams(min_vote=0.01),
+    )
+    configs = [
+        ("shipped", {}),
+        ("naive baseline", naive),
+        ("markers inspected", dict(markers="")),
+        ("odometry drift 2 mm/frame", dict(pose_noise=0.002)),
+    ]
+    print(
+        f"{'world':10s} {'configuration':27s} {'frames':>6s} {'counted':>7s} {'detected':>8s} {'area err':>8s} "
+        f"{'centr cm':>8s} {'false/m2':>8s} {'off':>4s} {'bg px':>7s} {'ms/frame':>8s} {'meets':>5s}"
+    )
     for name in args.worlds:
         w = load_world(resolve_world(name))
         poses = drive_poses(w, 0.0, STOPS.get(name, 0.6), args.step)
@@ -56,12 +67,17 @@ def main(argv=None) -> int:
             wall, cpu = time.perf_counter() - t0, time.process_time() - c0
             s = r.score
             counted = sum(p.counts for p in s.patches)
-            print(f"{name:10s} {label:27s} {r.frames:6d} {counted:7d} {100 * s.detected_fraction:7.0f}% "
-                  f"{100 * s.max_area_error:7.1f}% {s.max_centroid_error_cm:8.2f} {s.false_per_m2:8.2f} "
-                  f"{len(s.off_steel):4d} {r.background_rust_px:7d} {np.median(r.frame_ms):8.0f} "
-                  f"{'yes' if s.meets() else 'no':>5s}   (wall {wall:.1f} s, cpu {cpu:.1f} s)", flush=True)
-    print("goals: detected >= 90 %, area error <= 20 %, centroid <= 3 cm, <= 1 false defect / m2, 0 off steel; "
-          "ms/frame = median per frame (registration + net + map), one torch thread")
+            print(
+                f"{name:10s} {label:27s} {r.frames:6d} {counted:7d} {100 * s.detected_fraction:7.0f}% "
+                f"{100 * s.max_area_error:7.1f}% {s.max_centroid_error_cm:8.2f} {s.false_per_m2:8.2f} "
+                f"{len(s.off_steel):4d} {r.background_rust_px:7d} {np.median(r.frame_ms):8.0f} "
+                f"{'yes' if s.meets() else 'no':>5s}   (wall {wall:.1f} s, cpu {cpu:.1f} s)",
+                flush=True,
+            )
+    print(
+        "goals: detected >= 90 %, area error <= 20 %, centroid <= 3 cm, <= 1 false defect / m2, 0 off steel; "
+        "ms/frame = median per frame (registration + net + map), one torch thread"
+    )
     return 0
 
 

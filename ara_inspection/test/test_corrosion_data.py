@@ -29,14 +29,17 @@ def _rgb(h=32, w=48, seed=0):
     return np.random.default_rng(seed).integers(0, 256, (h, w, 3), dtype=np.uint8)
 
 
-@pytest.mark.parametrize("img, err, match", [
-    (np.zeros((0, 10, 3), np.uint8), ImageFormatError, "zero-size"),
-    (np.full((20, 20), 128, np.uint8), ImageFormatError, "grayscale"),
-    (np.full((20, 20, 1), 128, np.uint8), ImageFormatError, "grayscale"),
-    (np.full((20, 20, 3), 128, np.uint16), ImageFormatError, "uint8"),
-    (np.full((20, 20, 2), 128, np.uint8), ImageFormatError, "3 colour channels"),
-    ((np.random.default_rng(0).random((20, 20, 3)) > 0.5).astype(np.uint8), MaskCopyError, "0/1"),
-])
+@pytest.mark.parametrize(
+    "img, err, match",
+    [
+        (np.zeros((0, 10, 3), np.uint8), ImageFormatError, "zero-size"),
+        (np.full((20, 20), 128, np.uint8), ImageFormatError, "grayscale"),
+        (np.full((20, 20, 1), 128, np.uint8), ImageFormatError, "grayscale"),
+        (np.full((20, 20, 3), 128, np.uint16), ImageFormatError, "uint8"),
+        (np.full((20, 20, 2), 128, np.uint8), ImageFormatError, "3 colour channels"),
+        ((np.random.default_rng(0).random((20, 20, 3)) > 0.5).astype(np.uint8), MaskCopyError, "0/1"),
+    ],
+)
 def test_bad_images_get_clear_errors(img, err, match):
     with pytest.raises(err, match=match):
         check_image(img)
@@ -83,7 +86,7 @@ def test_loader_refuses_a_mask_copy_in_the_folder(tmp_path):
     imgs, masks = generate_batch(3, seed=1, config=SyntheticConfig(size=(64, 64)))
     root = write_dataset(tmp_path, imgs, masks)
     assert len(load_dataset(root)) == 3
-    m = (masks[1].astype(np.uint8))
+    m = masks[1].astype(np.uint8)
     cv2.imwrite(str(root / "images" / "frame_0001.png"), np.stack([m] * 3, axis=2))
     with pytest.raises(MaskCopyError, match="frame_0001"):
         load_dataset(root)
@@ -137,8 +140,10 @@ def test_real_data_loads_and_splits_by_blocks(tmp_path):
     files = list_images(ASBIR / "images")
     assert len(files) == 148 and [f.name for f in files] == sorted(f.name for f in files)
     masks = [read_mask(ASBIR / "masks" / f.name, shape=(480, 640)) for f in files]
-    frames = [Frame(name=f.name, index=i, image=np.zeros((1, 1, 3), np.uint8), mask=m)
-              for i, (f, m) in enumerate(zip(files, masks))]
+    frames = [
+        Frame(name=f.name, index=i, image=np.zeros((1, 1, 3), np.uint8), mask=m)
+        for i, (f, m) in enumerate(zip(files, masks))
+    ]
     rust = np.mean([f.rust_fraction for f in frames])
     assert 0.02 < rust < 0.1  # "about 5 % of the pixels"
     assert sum(not m.any() for m in masks) == 53  # "53 masks are empty"

@@ -24,8 +24,11 @@ def test_map_meets_the_goals_against_the_painted_rust(world, stop, inspector):
     w = load_world(resolve_world(world))
     r = survey(w, drive_poses(w, 0.0, stop, 0.1), inspector=inspector, seed=3)
     s = r.score
-    detail = "\n".join(f"{p.name}: counts {p.counts} detected {p.detected} area {p.area_cm2:.1f}/{p.area_true_cm2:.1f}"
-                       f" err {p.area_error:.3f} centroid {p.centroid_error_cm:.2f} cm" for p in s.patches)
+    detail = "\n".join(
+        f"{p.name}: counts {p.counts} detected {p.detected} area {p.area_cm2:.1f}/{p.area_true_cm2:.1f}"
+        f" err {p.area_error:.3f} centroid {p.centroid_error_cm:.2f} cm"
+        for p in s.patches
+    )
     assert r.refused == 0
     assert r.background_rust_px == 0
     assert sum(p.counts for p in s.patches) >= 4, detail

@@ -59,8 +59,11 @@ def _test_frame() -> np.ndarray:
 @pytest.fixture
 def io(ros):
     pubs = {"image": ros.publisher(Image, "image"), "odom": ros.publisher(Odometry, "odom", qos=50)}
-    cols = {"summary": ros.collector(DefectSummary, "defect_summary"),
-            "mask": ros.collector(Image, "defect_mask"), "overlay": ros.collector(Image, "defect_overlay")}
+    cols = {
+        "summary": ros.collector(DefectSummary, "defect_summary"),
+        "mask": ros.collector(Image, "defect_mask"),
+        "overlay": ros.collector(Image, "defect_overlay"),
+    }
     return pubs, cols
 
 
@@ -74,8 +77,9 @@ def _connect(ros, pubs, cols):
 
 def test_inspector_publishes_mask_overlay_and_summary_with_capture_pose(ros, launch_node, io, tmp_path):
     pubs, cols = io
-    launch_node("inspector", params_file=CONFIG, params={"log_dir": str(tmp_path / "log"), "require_depth": False},
-                timeout=60)
+    launch_node(
+        "inspector", params_file=CONFIG, params={"log_dir": str(tmp_path / "log"), "require_depth": False}, timeout=60
+    )
     _connect(ros, pubs, cols)
     t0 = 1000.0
     for k in range(11):  # odometry at 10 Hz, x = 0.1 m per sample
@@ -159,8 +163,7 @@ def test_bad_frames_are_refused_clearly_and_lose_nothing(ros, launch_node, io):
 
 def test_drops_frames_when_behind_and_says_so(ros, launch_node, io):
     pubs, cols = io
-    proc = launch_node("inspector", params={"log_dir": "", "drop_report_s": 0.1, "require_depth": False},
-                       timeout=60)
+    proc = launch_node("inspector", params={"log_dir": "", "drop_report_s": 0.1, "require_depth": False}, timeout=60)
     _connect(ros, pubs, cols)
     img = _test_frame()
     n = 40

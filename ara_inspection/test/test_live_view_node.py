@@ -75,8 +75,15 @@ def test_converters_build_foxglove_messages():
     text = lv.markers_scene(_markers("odom", "labels", Marker.TEXT_VIEW_FACING), 2.0).encode()
     assert b"#1 12 cm2" in text
     assert b"robot" in lv.robot_scene(0.0).encode()
-    for kind in (Marker.CUBE_LIST, Marker.SPHERE_LIST, Marker.POINTS, Marker.ARROW, Marker.SPHERE, Marker.CUBE,
-                 Marker.LINE_LIST):
+    for kind in (
+        Marker.CUBE_LIST,
+        Marker.SPHERE_LIST,
+        Marker.POINTS,
+        Marker.ARROW,
+        Marker.SPHERE,
+        Marker.CUBE,
+        Marker.LINE_LIST,
+    ):
         assert b"k/1" in lv.markers_scene(_markers("base_link", "k", kind), 1.0).encode()
     empty = lv.markers_scene(MarkerArray(markers=[Marker(action=Marker.DELETEALL)]), 0.0)
     assert b"defect" not in empty.encode()

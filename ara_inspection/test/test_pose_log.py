@@ -58,10 +58,24 @@ def test_bad_odometry_is_refused():
 def test_inspection_log_is_readable_csv_and_jsonl(tmp_path):
     log = InspectionLog(tmp_path / "log")
     regions = [Region(1, 2, 3, 4, 10, 10 / 307200)]
-    log.record(frame=1, stamp_s=1700000000.25, camera_frame="camera_link", pose=LoggedPose(1.5, -2.0, 0.0, math.pi / 2),
-               defect_fraction=0.0123, regions=regions, inference_ms=31.2)
-    log.record(frame=2, stamp_s=1700000001.0, camera_frame="camera_link", pose=None, defect_fraction=0.0,
-               regions=[], inference_ms=30.0)
+    log.record(
+        frame=1,
+        stamp_s=1700000000.25,
+        camera_frame="camera_link",
+        pose=LoggedPose(1.5, -2.0, 0.0, math.pi / 2),
+        defect_fraction=0.0123,
+        regions=regions,
+        inference_ms=31.2,
+    )
+    log.record(
+        frame=2,
+        stamp_s=1700000001.0,
+        camera_frame="camera_link",
+        pose=None,
+        defect_fraction=0.0,
+        regions=[],
+        inference_ms=30.0,
+    )
     log.close()
     rows = list(csv.DictReader(open(tmp_path / "log" / "inspection_log.csv")))
     assert rows[0]["capture_time_utc"].startswith("2023-11-14T22:13:20.250")

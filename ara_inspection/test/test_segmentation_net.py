@@ -37,8 +37,16 @@ def test_skip_variant_has_more_decoder_inputs():
     assert skip.num_parameters() > paper.num_parameters()
 
 
-@pytest.mark.parametrize("bad", [dict(widths=(8, 16)), dict(widths=(8, 16, 0, 8, 8)), dict(encoder_kernel=4),
-                                 dict(input_size=(100, 64)), dict(input_size=(16, 64))])
+@pytest.mark.parametrize(
+    "bad",
+    [
+        dict(widths=(8, 16)),
+        dict(widths=(8, 16, 0, 8, 8)),
+        dict(encoder_kernel=4),
+        dict(input_size=(100, 64)),
+        dict(input_size=(16, 64)),
+    ],
+)
 def test_bad_config_is_refused(bad):
     with pytest.raises(NetConfigError):
         EncoderDecoderNet(NetConfig(**bad))

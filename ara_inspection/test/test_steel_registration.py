@@ -90,8 +90,10 @@ def test_frames_that_cannot_be_registered_are_refused():
         register_frame(junk, RegistrationParams())
 
 
-@pytest.mark.parametrize("kw", [dict(tolerance=0.0), dict(max_depth=0.01), dict(fit_tolerance=0.05),
-                                dict(max_planes=0), dict(core_fraction=1.5)])
+@pytest.mark.parametrize(
+    "kw",
+    [dict(tolerance=0.0), dict(max_depth=0.01), dict(fit_tolerance=0.05), dict(max_planes=0), dict(core_fraction=1.5)],
+)
 def test_bad_params_are_refused(kw):
     with pytest.raises(RegistrationError):
         RegistrationParams(**kw).validate()

@@ -18,7 +18,7 @@ from . import protocol as p
 from .link import ArduinoLink, LinkError
 
 VELOCITY_FRAMES = 5  # wheel speed differenced over 5 telemetry frames (80 ms)
-WHEEL_NAMES = ('front_left_wheel', 'front_right_wheel', 'rear_left_wheel', 'rear_right_wheel')
+WHEEL_NAMES = ("front_left_wheel", "front_right_wheel", "rear_left_wheel", "rear_right_wheel")
 
 
 class BridgeError(ValueError):
@@ -39,7 +39,7 @@ def twist_to_wheels(v: float, w: float, geom: Geometry) -> tuple[float, float, f
     the path's curvature is kept (clipping one side alone would turn the robot off its path).
     """
     if not (math.isfinite(v) and math.isfinite(w)):
-        raise BridgeError(f'non-finite twist v={v} w={w}')
+        raise BridgeError(f"non-finite twist v={v} w={w}")
     left = (v - w * geom.track_m / 2.0) / geom.wheel_radius_m
     right = (v + w * geom.track_m / 2.0) / geom.wheel_radius_m
     peak = max(abs(left), abs(right))
@@ -64,22 +64,28 @@ class FootView:
 
 def foot_view(foot: int, ft: p.FootTelemetry, link_up: bool = True) -> FootView:
     """Convert a telemetry foot record; a down link reports FAULT 'link lost'."""
-    dist = tuple(float('nan') if d == p.DIST_INVALID else d / 1000.0 for d in ft.dist_um)
+    dist = tuple(float("nan") if d == p.DIST_INVALID else d / 1000.0 for d in ft.dist_um)
     faults = []
     if ft.faults & p.FOOT_FAULT_STALL:
-        faults.append('stall')
+        faults.append("stall")
     if ft.faults & p.FOOT_FAULT_SENSOR:
-        faults.append('sensor disagreement')
+        faults.append("sensor disagreement")
     if ft.faults & p.FOOT_FAULT_INJECTED:
-        faults.append('injected')
+        faults.append("injected")
     mode = ft.mode
     if not link_up:
-        faults.append('link lost')
+        faults.append("link lost")
         mode = p.MODE_FAULT
     req = ft.requested_mode if ft.requested_mode != p.MODE_NONE else mode
-    return FootView(foot=foot, mode=mode, requested_mode=req, distance_mm=dist,
-                    setpoint_mm=ft.setpoint_um / 1000.0, on_surface=ft.on_surface,
-                    fault=', '.join(faults))
+    return FootView(
+        foot=foot,
+        mode=mode,
+        requested_mode=req,
+        distance_mm=dist,
+        setpoint_mm=ft.setpoint_um / 1000.0,
+        on_surface=ft.on_surface,
+        fault=", ".join(faults),
+    )
 
 
 @dataclass
@@ -100,7 +106,7 @@ class MagnetBridge:
         self._tel: p.Telemetry | None = None
         self._tel_count = 0
         self._tel_time = 0.0
-        self._tel_epoch = -1   # link.session when the cached telemetry arrived
+        self._tel_epoch = -1  # link.session when the cached telemetry arrived
         self._enc_hist: deque[tuple[tuple[int, ...], int]] = deque(maxlen=VELOCITY_FRAMES + 1)
         self.wheel_velocity = [0.0] * 4
 
@@ -136,9 +142,12 @@ class MagnetBridge:
         new fake on the same link starts with both feet touched): after a reconnect, nothing
         is fresh until the new device has spoken.
         """
-        return (self._tel is not None and self.link.connected
-                and self._tel_epoch == self.link.session
-                and time.monotonic() - self._tel_time < self.stale_s)
+        return (
+            self._tel is not None
+            and self.link.connected
+            and self._tel_epoch == self.link.session
+            and time.monotonic() - self._tel_time < self.stale_s
+        )
 
     def wheel_positions(self) -> list[float]:
         tel = self._tel
@@ -157,38 +166,38 @@ class MagnetBridge:
     def host_interlock(self, foot: int, setpoint_um: int) -> str:
         """The host's copy of the firmware's interlock; returns the refusal reason or ''."""
         if setpoint_um == 0:
-            return ''
+            return ""
         tel = self._tel
         if tel is None or not self.fresh():
-            return 'interlock (host): no fresh telemetry, cannot confirm the partner foot'
+            return "interlock (host): no fresh telemetry, cannot confirm the partner foot"
         partner = tel.feet[1 - foot]
         if not partner.on_surface:
-            return (f'interlock (host): partner foot {1 - foot} is not on a surface '
-                    f'(sensors {partner.dist_um}); releasing foot {foot} would drop the robot')
-        return ''
+            return (
+                f"interlock (host): partner foot {1 - foot} is not on a surface "
+                f"(sensors {partner.dist_um}); releasing foot {foot} would drop the robot"
+            )
+        return ""
 
-    def set_magnet(self, foot: int, mode: int, setpoint_mm: float = -1.0,
-                   timeout_s: float = 5.0) -> MagnetResult:
+    def set_magnet(self, foot: int, mode: int, setpoint_mm: float = -1.0, timeout_s: float = 5.0) -> MagnetResult:
         """Command ``foot`` to ``mode`` and wait until the firmware reports it reached."""
         if foot not in (p.FOOT_FRONT, p.FOOT_REAR):
-            raise BridgeError(f'foot {foot} is neither FRONT (0) nor REAR (1)')
+            raise BridgeError(f"foot {foot} is neither FRONT (0) nor REAR (1)")
         if mode not in (p.MODE_UNTOUCHED, p.MODE_TOUCHED):
-            raise BridgeError(f'mode {mode} is neither UNTOUCHED (0) nor TOUCHED (1)')
+            raise BridgeError(f"mode {mode} is neither UNTOUCHED (0) nor TOUCHED (1)")
         if not math.isfinite(setpoint_mm) or setpoint_mm > p.MAX_SETPOINT_UM / 1000.0:
-            raise BridgeError(f'setpoint {setpoint_mm} mm is not in [0, {p.MAX_SETPOINT_UM / 1000.0}]')
+            raise BridgeError(f"setpoint {setpoint_mm} mm is not in [0, {p.MAX_SETPOINT_UM / 1000.0}]")
         if setpoint_mm < 0:
             sp_um = p.UNTOUCHED_SETPOINT_UM if mode == p.MODE_UNTOUCHED else p.TOUCHED_SETPOINT_UM
         else:
             sp_um = int(round(setpoint_mm * 1000.0))
         if mode == p.MODE_TOUCHED and sp_um != 0:
-            raise BridgeError('TOUCHED means 0 mm: give UNTOUCHED with a custom setpoint instead')
+            raise BridgeError("TOUCHED means 0 mm: give UNTOUCHED with a custom setpoint instead")
         if mode == p.MODE_UNTOUCHED and sp_um == 0:
-            raise BridgeError('an UNTOUCHED setpoint of 0 mm is TOUCHED: ask for TOUCHED')
+            raise BridgeError("an UNTOUCHED setpoint of 0 mm is TOUCHED: ask for TOUCHED")
         if not self.link.connected:
             # Nothing is sent, so nothing moves: a magnet never changes state on a dead link.
-            why = self.link.stats.last_loss or self.link.stats.last_error or 'not connected yet'
-            return MagnetResult(False, f'link down ({why}): command not sent, magnets unchanged',
-                                self.view(foot))
+            why = self.link.stats.last_loss or self.link.stats.last_error or "not connected yet"
+            return MagnetResult(False, f"link down ({why}): command not sent, magnets unchanged", self.view(foot))
         reason = self.host_interlock(foot, sp_um)
         if reason:
             return MagnetResult(False, reason, self.view(foot))
@@ -206,20 +215,21 @@ class MagnetBridge:
                     ft = tel.feet[foot]
                     if ft.requested_mode == mode and ft.setpoint_um == sp_um:
                         if ft.mode == mode:
-                            return MagnetResult(True, f'{p.MODE_NAMES[mode]} reached', self.view(foot))
+                            return MagnetResult(True, f"{p.MODE_NAMES[mode]} reached", self.view(foot))
                         if ft.mode == p.MODE_FAULT:
-                            return MagnetResult(False, f'fault: {foot_view(foot, ft).fault or "array fault"}',
-                                                self.view(foot))
+                            return MagnetResult(
+                                False, f"fault: {foot_view(foot, ft).fault or 'array fault'}", self.view(foot)
+                            )
                     else:
                         # Someone else commanded this foot meanwhile (or the firmware rebooted).
-                        return MagnetResult(False, 'superseded: the foot was commanded elsewhere',
-                                            self.view(foot))
+                        return MagnetResult(False, "superseded: the foot was commanded elsewhere", self.view(foot))
                 if not self.link.connected:
-                    return MagnetResult(False, 'link down while waiting for the mode', self.view(foot))
+                    return MagnetResult(False, "link down while waiting for the mode", self.view(foot))
                 left = end - time.monotonic()
                 if left <= 0:
-                    return MagnetResult(False, f'timeout: {p.MODE_NAMES[mode]} not reached in {timeout_s} s',
-                                        self.view(foot))
+                    return MagnetResult(
+                        False, f"timeout: {p.MODE_NAMES[mode]} not reached in {timeout_s} s", self.view(foot)
+                    )
                 self._cv.wait(min(left, 0.1))
 
     def view(self, foot: int) -> FootView | None:

@@ -51,7 +51,7 @@ class CommandRefused(LinkError):
     """The firmware acknowledged with a non-OK status."""
 
     def __init__(self, ack: p.Ack) -> None:
-        super().__init__(f'firmware refused {ack.msg_type:#04x}: {ack.reason} (detail {ack.detail})')
+        super().__init__(f"firmware refused {ack.msg_type:#04x}: {ack.reason} (detail {ack.detail})")
         self.ack = ack
 
 
@@ -69,9 +69,9 @@ class LinkConfig:
     # the link mid-command in the node test). A vanished or replaced device is caught at once by
     # the hang-up and the identity check, so this rule only has to catch a wedged one.
     liveness_periods: float = 125.0
-    stale_timeout_s: float = 0.0     # > 0: a fixed silence limit [s] instead of the rule above
-    identity_check_s: float = 0.1    # how often ``port`` is re-resolved while connected
-    exclusive: bool = True           # flock the port: one owner per device
+    stale_timeout_s: float = 0.0  # > 0: a fixed silence limit [s] instead of the rule above
+    identity_check_s: float = 0.1  # how often ``port`` is re-resolved while connected
+    exclusive: bool = True  # flock the port: one owner per device
 
 
 @dataclass
@@ -81,18 +81,21 @@ class LinkStats:
     telemetry: int = 0
     telemetry_seq_gaps: int = 0
     acks: int = 0
-    last_error: str = ''
-    last_loss: str = ''            # why the link was last lost ('' = never)
-    last_outage_s: float = 0.0     # how long the last loss lasted (until the next connect)
-    device: str = ''               # the device the port resolved to at the last connect
+    last_error: str = ""
+    last_loss: str = ""  # why the link was last lost ('' = never)
+    last_outage_s: float = 0.0  # how long the last loss lasted (until the next connect)
+    device: str = ""  # the device the port resolved to at the last connect
 
 
 class ArduinoLink:
     """Serial link to the ARA firmware (or the fake / simavr on a pty)."""
 
-    def __init__(self, cfg: LinkConfig,
-                 on_telemetry: Callable[[p.Telemetry], None] | None = None,
-                 on_state: Callable[[bool, str], None] | None = None) -> None:
+    def __init__(
+        self,
+        cfg: LinkConfig,
+        on_telemetry: Callable[[p.Telemetry], None] | None = None,
+        on_state: Callable[[bool, str], None] | None = None,
+    ) -> None:
         self.cfg = cfg
         self.on_telemetry = on_telemetry
         self.on_state = on_state
@@ -109,17 +112,17 @@ class ArduinoLink:
         self._thread: threading.Thread | None = None
         self._last_tx = 0.0
         self._last_rx_tel = 0.0
-        self._last_rx = 0.0             # last valid frame of any type (the liveness rule)
+        self._last_rx = 0.0  # last valid frame of any type (the liveness rule)
         self._last_identity = 0.0
         self._dev_id: tuple[str, int] | None = None
         self._down_since: float | None = None
-        self._session = 0               # one per open attempt: tags the frames of one device
+        self._session = 0  # one per open attempt: tags the frames of one device
         self._last_tel_seq: int | None = None
         self.decoder = p.FrameDecoder()
 
     # ---- lifecycle ---------------------------------------------------------------------
     def start(self) -> ArduinoLink:
-        self._thread = threading.Thread(target=self._run, name='arduino-link', daemon=True)
+        self._thread = threading.Thread(target=self._run, name="arduino-link", daemon=True)
         self._thread.start()
         return self
 
@@ -127,7 +130,7 @@ class ArduinoLink:
         self._stop.set()
         if self._thread is not None:
             self._thread.join(timeout=3.0)
-        self._close('stopped')
+        self._close("stopped")
 
     @property
     def connected(self) -> bool:
@@ -146,8 +149,11 @@ class ArduinoLink:
         """Seconds without a valid frame after which a connected link is declared lost."""
         if self.cfg.stale_timeout_s > 0:
             return self.cfg.stale_timeout_s
-        period_ms = self._hello.telemetry_period_ms if self._hello and self._hello.telemetry_period_ms \
+        period_ms = (
+            self._hello.telemetry_period_ms
+            if self._hello and self._hello.telemetry_period_ms
             else p.TELEMETRY_PERIOD_MS
+        )
         return self.cfg.liveness_periods * period_ms / 1000.0
 
     def wait_connected(self, timeout: float) -> bool:
@@ -162,23 +168,23 @@ class ArduinoLink:
         return True
 
     # ---- commands ------------------------------------------------------------------------
-    def send(self, msg_type: int, payload: bytes = b'') -> int:
+    def send(self, msg_type: int, payload: bytes = b"") -> int:
         """Send one frame; returns its sequence number. Raises :class:`LinkDown`."""
         with self._tx_lock:
             ser = self._ser
             if ser is None or not self._connected and msg_type != p.MSG_HELLO:
-                raise LinkDown('link down: serial link not connected')
+                raise LinkDown("link down: serial link not connected")
             seq = self._seq.next()
             with self._cv:
                 self._acks.pop(seq, None)
             try:
                 ser.write(p.encode_frame(seq, msg_type, payload))
             except (serial.SerialException, OSError) as exc:
-                raise LinkDown(f'write failed: {exc}') from exc
+                raise LinkDown(f"write failed: {exc}") from exc
             self._last_tx = time.monotonic()
             return seq
 
-    def command(self, msg_type: int, payload: bytes = b'', timeout: float = 0.5) -> p.Ack:
+    def command(self, msg_type: int, payload: bytes = b"", timeout: float = 0.5) -> p.Ack:
         """Send a command and wait for its ACK; raises :class:`CommandRefused` on a non-OK one."""
         seq = self.send(msg_type, payload)
         end = time.monotonic() + timeout
@@ -188,10 +194,10 @@ class ArduinoLink:
                 if ack is not None and ack.msg_type == msg_type:
                     break
                 if not self._connected:
-                    raise LinkDown('link down while waiting for the acknowledgement')
+                    raise LinkDown("link down while waiting for the acknowledgement")
                 left = end - time.monotonic()
                 if left <= 0:
-                    raise AckTimeout(f'no acknowledgement of {msg_type:#04x} seq {seq} in {timeout} s')
+                    raise AckTimeout(f"no acknowledgement of {msg_type:#04x} seq {seq} in {timeout} s")
                 self._cv.wait(left)
         if not ack.ok:
             raise CommandRefused(ack)
@@ -207,7 +213,7 @@ class ArduinoLink:
             while pid not in self._params:
                 left = end - time.monotonic()
                 if left <= 0:
-                    raise AckTimeout(f'no value for parameter {pid}')
+                    raise AckTimeout(f"no value for parameter {pid}")
                 self._cv.wait(left)
             return self._params.pop(pid)
 
@@ -247,23 +253,22 @@ class ArduinoLink:
         """What ``port`` names now: (resolved path, device number); raises LinkDown if nothing."""
         port = self.cfg.port
         try:
-            st = os.stat(port)   # follows the symlink: resolved afresh every time
+            st = os.stat(port)  # follows the symlink: resolved afresh every time
         except OSError as exc:
-            raise LinkDown(f'port {port} vanished ({exc.strerror})') from exc
+            raise LinkDown(f"port {port} vanished ({exc.strerror})") from exc
         return os.path.realpath(port), st.st_rdev
 
     def _open(self) -> None:
         port = self.cfg.port
         if not os.path.exists(port):
-            raise LinkDown(f'port {port} does not exist')
+            raise LinkDown(f"port {port} does not exist")
         self._dev_id = None
         self._session += 1
         try:
-            ser = serial.Serial(port, self.cfg.baud, timeout=0.02, write_timeout=0.5,
-                                exclusive=self.cfg.exclusive)
+            ser = serial.Serial(port, self.cfg.baud, timeout=0.02, write_timeout=0.5, exclusive=self.cfg.exclusive)
         except serial.SerialException as exc:
-            if 'exclusively lock' in str(exc):
-                raise LinkDown(f'port {port} is held by another process (exclusive lock)') from exc
+            if "exclusively lock" in str(exc):
+                raise LinkDown(f"port {port} is held by another process (exclusive lock)") from exc
             raise
         self._ser = ser
         # The device actually opened (the link may be replaced between resolving and opening:
@@ -276,22 +281,24 @@ class ArduinoLink:
         self.send(p.MSG_HELLO, p.encode_hello())
         while self._hello is None:
             if time.monotonic() > end:
-                raise LinkDown(f'no handshake reply on {port} in {self.cfg.hello_timeout_s} s')
+                raise LinkDown(f"no handshake reply on {port} in {self.cfg.hello_timeout_s} s")
             self._read_once(ser)
         if self._hello.version != p.PROTO_VERSION:
-            raise LinkDown(f'firmware protocol version {self._hello.version}, host {p.PROTO_VERSION}')
+            raise LinkDown(f"firmware protocol version {self._hello.version}, host {p.PROTO_VERSION}")
         self._check_identity()
         now = time.monotonic()
         self._last_rx_tel = self._last_rx = self._last_identity = now
         self.stats.device = self._dev_id[0]
         dev = self._dev_id[0]
-        self._set_connected(True, f'connected to {port}' + (f' ({dev})' if dev != port else ''))
+        self._set_connected(True, f"connected to {port}" + (f" ({dev})" if dev != port else ""))
 
     def _check_identity(self) -> None:
         ident = self._identity()
         if self._dev_id is not None and ident[1] != self._dev_id[1]:
-            raise LinkDown(f'port {self.cfg.port} now names another device ({self._dev_id[0]} -> '
-                           f'{ident[0]}): the link was replaced')
+            raise LinkDown(
+                f"port {self.cfg.port} now names another device ({self._dev_id[0]} -> "
+                f"{ident[0]}): the link was replaced"
+            )
 
     def _run(self) -> None:
         backoff = self.cfg.backoff_min_s
@@ -315,7 +322,7 @@ class ArduinoLink:
             now = time.monotonic()
             limit = self.silence_limit_s()
             if now - self._last_rx > limit:
-                raise LinkDown(f'no valid frame for {now - self._last_rx:.2f} s (limit {limit:.2f} s)')
+                raise LinkDown(f"no valid frame for {now - self._last_rx:.2f} s (limit {limit:.2f} s)")
             if now - self._last_identity >= self.cfg.identity_check_s:
                 self._last_identity = now
                 self._check_identity()
@@ -328,7 +335,7 @@ class ArduinoLink:
         except (serial.SerialException, OSError) as exc:
             # EIO, or "readiness to read but returned no data": the other end hung up (the pty
             # master closed: the fake or simulator exited, the USB cable came out).
-            raise LinkDown(f'port {self.cfg.port} hung up ({exc})') from exc
+            raise LinkDown(f"port {self.cfg.port} hung up ({exc})") from exc
         if not data:
             return
         for fr in self.decoder.feed(data):
@@ -364,7 +371,7 @@ class ArduinoLink:
                     self._cv.notify_all()
         except p.ProtocolError as exc:
             # A frame with a valid CRC but a malformed payload: count it, do not act on it.
-            self.stats.last_error = f'malformed frame {fr.type:#04x}: {exc}'
+            self.stats.last_error = f"malformed frame {fr.type:#04x}: {exc}"
         # The firmware's tx seq is shared by all frame types: re-anchor on every frame.
         if fr.type != p.MSG_TELEMETRY:
             self._last_tel_seq = fr.seq

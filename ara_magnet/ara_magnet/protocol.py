@@ -55,13 +55,13 @@ ACK_UNKNOWN_TYPE = 4
 ACK_FAULT = 5
 ACK_NO_HELLO = 6
 ACK_NAMES = {
-    ACK_OK: 'ok',
-    ACK_INTERLOCK: 'interlock',
-    ACK_BAD_ARG: 'bad argument',
-    ACK_BAD_VERSION: 'bad version',
-    ACK_UNKNOWN_TYPE: 'unknown type',
-    ACK_FAULT: 'fault',
-    ACK_NO_HELLO: 'no handshake',
+    ACK_OK: "ok",
+    ACK_INTERLOCK: "interlock",
+    ACK_BAD_ARG: "bad argument",
+    ACK_BAD_VERSION: "bad version",
+    ACK_UNKNOWN_TYPE: "unknown type",
+    ACK_FAULT: "fault",
+    ACK_NO_HELLO: "no handshake",
 }
 
 # ---- feet and modes ------------------------------------------------------------------------
@@ -73,8 +73,13 @@ MODE_TOUCHED = MagnetMode.TOUCHED
 MODE_MOVING = MagnetMode.MOVING
 MODE_FAULT = MagnetMode.FAULT
 MODE_NONE = 0xFF
-MODE_NAMES = {MODE_UNTOUCHED: 'UNTOUCHED', MODE_TOUCHED: 'TOUCHED', MODE_MOVING: 'MOVING',
-              MODE_FAULT: 'FAULT', MODE_NONE: 'NONE'}
+MODE_NAMES = {
+    MODE_UNTOUCHED: "UNTOUCHED",
+    MODE_TOUCHED: "TOUCHED",
+    MODE_MOVING: "MOVING",
+    MODE_FAULT: "FAULT",
+    MODE_NONE: "NONE",
+}
 SETPOINT_DEFAULT = 0xFFFF
 UNTOUCHED_SETPOINT_UM = 1000
 TOUCHED_SETPOINT_UM = 0
@@ -99,9 +104,15 @@ PARAM_WHEEL_KP = 4
 PARAM_WHEEL_KI = 5
 PARAM_DEADBAND_PWM = 6
 PARAM_COUNT = 7
-PARAM_NAMES = {PARAM_KP: 'kp', PARAM_KI: 'ki', PARAM_KD: 'kd', PARAM_TILT_KP: 'tilt_kp',
-               PARAM_WHEEL_KP: 'wheel_kp', PARAM_WHEEL_KI: 'wheel_ki',
-               PARAM_DEADBAND_PWM: 'deadband_pwm'}
+PARAM_NAMES = {
+    PARAM_KP: "kp",
+    PARAM_KI: "ki",
+    PARAM_KD: "kd",
+    PARAM_TILT_KP: "tilt_kp",
+    PARAM_WHEEL_KP: "wheel_kp",
+    PARAM_WHEEL_KI: "wheel_ki",
+    PARAM_DEADBAND_PWM: "deadband_pwm",
+}
 
 ENCODER_CPR = 360
 PID_PERIOD_US = 2000
@@ -150,14 +161,14 @@ class Frame:
     payload: bytes
 
 
-def encode_frame(seq: int, msg_type: int, payload: bytes = b'') -> bytes:
+def encode_frame(seq: int, msg_type: int, payload: bytes = b"") -> bytes:
     """Frame ``payload`` as message ``msg_type`` with sequence number ``seq`` (0..255)."""
     if not 0 <= seq <= 255 or not 0 <= msg_type <= 255:
-        raise ProtocolError(f'seq {seq} / type {msg_type} out of byte range')
+        raise ProtocolError(f"seq {seq} / type {msg_type} out of byte range")
     if len(payload) > MAX_PAYLOAD:
-        raise ProtocolError(f'payload of {len(payload)} bytes exceeds {MAX_PAYLOAD}')
+        raise ProtocolError(f"payload of {len(payload)} bytes exceeds {MAX_PAYLOAD}")
     body = bytes((len(payload), seq, msg_type)) + bytes(payload)
-    return bytes((SYNC0, SYNC1)) + body + struct.pack('<H', crc16(body))
+    return bytes((SYNC0, SYNC1)) + body + struct.pack("<H", crc16(body))
 
 
 @dataclass
@@ -184,12 +195,12 @@ class FrameDecoder:
         out: list[Frame] = []
         st = self.stats
         while True:
-            i = buf.find(b'\xa5\x5a')
+            i = buf.find(b"\xa5\x5a")
             if i < 0:
                 # Keep a trailing SYNC0: it may be the first half of the next sync pair.
                 keep = 1 if buf and buf[-1] == SYNC0 else 0
                 st.dropped_bytes += len(buf) - keep
-                del buf[:len(buf) - keep]
+                del buf[: len(buf) - keep]
                 break
             if i:
                 st.dropped_bytes += i
@@ -205,14 +216,14 @@ class FrameDecoder:
             total = HEADER_LEN + n + CRC_LEN
             if len(buf) < total:
                 break
-            body = bytes(buf[2:HEADER_LEN + n])
-            (crc,) = struct.unpack_from('<H', buf, HEADER_LEN + n)
+            body = bytes(buf[2 : HEADER_LEN + n])
+            (crc,) = struct.unpack_from("<H", buf, HEADER_LEN + n)
             if crc != crc16(body):
                 st.crc_errors += 1
                 st.dropped_bytes += 1
                 del buf[:1]
                 continue
-            out.append(Frame(seq=buf[3], type=buf[4], payload=bytes(buf[HEADER_LEN:HEADER_LEN + n])))
+            out.append(Frame(seq=buf[3], type=buf[4], payload=bytes(buf[HEADER_LEN : HEADER_LEN + n])))
             st.frames += 1
             del buf[:total]
         return out
@@ -262,8 +273,8 @@ class Telemetry:
     rx_frames: int
 
 
-_FOOT_FMT = 'HHHBBBhh'
-_TELEM = struct.Struct('<I' + _FOOT_FMT * 2 + '4i4hH3H')
+_FOOT_FMT = "HHHBBBhh"
+_TELEM = struct.Struct("<I" + _FOOT_FMT * 2 + "4i4hH3H")
 assert _TELEM.size == TELEMETRY_LEN
 
 
@@ -271,30 +282,53 @@ def encode_telemetry(t: Telemetry) -> bytes:
     """Pack a :class:`Telemetry` into its payload bytes."""
     vals: list[int] = [t.t_ms & 0xFFFFFFFF]
     for f in t.feet:
-        vals += [f.dist_um[0], f.dist_um[1], f.setpoint_um, f.mode, f.requested_mode, f.faults,
-                 f.motor_out[0], f.motor_out[1]]
+        vals += [
+            f.dist_um[0],
+            f.dist_um[1],
+            f.setpoint_um,
+            f.mode,
+            f.requested_mode,
+            f.faults,
+            f.motor_out[0],
+            f.motor_out[1],
+        ]
     vals += list(t.encoders) + [t.gyro_z_mrad_s] + list(t.accel_cm_s2)
     vals += [t.faults, t.rx_crc_errors & 0xFFFF, t.rx_dropped_bytes & 0xFFFF, t.rx_frames & 0xFFFF]
     try:
         return _TELEM.pack(*vals)
     except struct.error as exc:
-        raise ProtocolError(f'telemetry field out of range: {exc}') from exc
+        raise ProtocolError(f"telemetry field out of range: {exc}") from exc
 
 
 def decode_telemetry(payload: bytes) -> Telemetry:
     """Unpack a telemetry payload; raises :class:`ProtocolError` on a wrong length."""
     if len(payload) != TELEMETRY_LEN:
-        raise ProtocolError(f'telemetry payload of {len(payload)} bytes, expected {TELEMETRY_LEN}')
+        raise ProtocolError(f"telemetry payload of {len(payload)} bytes, expected {TELEMETRY_LEN}")
     v = _TELEM.unpack(payload)
     feet = []
     for k in range(2):
         o = 1 + 8 * k
-        feet.append(FootTelemetry(dist_um=(v[o], v[o + 1]), setpoint_um=v[o + 2], mode=v[o + 3],
-                                  requested_mode=v[o + 4], faults=v[o + 5],
-                                  motor_out=(v[o + 6], v[o + 7])))
-    return Telemetry(t_ms=v[0], feet=(feet[0], feet[1]), encoders=tuple(v[17:21]),
-                     gyro_z_mrad_s=v[21], accel_cm_s2=tuple(v[22:25]), faults=v[25],
-                     rx_crc_errors=v[26], rx_dropped_bytes=v[27], rx_frames=v[28])
+        feet.append(
+            FootTelemetry(
+                dist_um=(v[o], v[o + 1]),
+                setpoint_um=v[o + 2],
+                mode=v[o + 3],
+                requested_mode=v[o + 4],
+                faults=v[o + 5],
+                motor_out=(v[o + 6], v[o + 7]),
+            )
+        )
+    return Telemetry(
+        t_ms=v[0],
+        feet=(feet[0], feet[1]),
+        encoders=tuple(v[17:21]),
+        gyro_z_mrad_s=v[21],
+        accel_cm_s2=tuple(v[22:25]),
+        faults=v[25],
+        rx_crc_errors=v[26],
+        rx_dropped_bytes=v[27],
+        rx_frames=v[28],
+    )
 
 
 @dataclass(frozen=True)
@@ -314,7 +348,7 @@ class Ack:
     @property
     def reason(self) -> str:
         """The status in words (``'interlock'``, ``'fault'``, ...)."""
-        return ACK_NAMES.get(self.status, f'status {self.status}')
+        return ACK_NAMES.get(self.status, f"status {self.status}")
 
 
 def encode_ack(a: Ack) -> bytes:
@@ -325,7 +359,7 @@ def encode_ack(a: Ack) -> bytes:
 def decode_ack(payload: bytes) -> Ack:
     """Unpack an ``MSG_ACK`` payload; raises :class:`ProtocolError` on a wrong length."""
     if len(payload) != ACK_LEN:
-        raise ProtocolError(f'ack payload of {len(payload)} bytes, expected {ACK_LEN}')
+        raise ProtocolError(f"ack payload of {len(payload)} bytes, expected {ACK_LEN}")
     return Ack(payload[0], payload[1], payload[2], payload[3])
 
 
@@ -340,14 +374,14 @@ class HelloReply:
 
 def encode_hello_reply(h: HelloReply) -> bytes:
     """Payload of ``MSG_HELLO_REPLY``."""
-    return struct.pack('<BHB', h.version, h.watchdog_ms, h.telemetry_period_ms)
+    return struct.pack("<BHB", h.version, h.watchdog_ms, h.telemetry_period_ms)
 
 
 def decode_hello_reply(payload: bytes) -> HelloReply:
     """Unpack a ``MSG_HELLO_REPLY`` payload; raises :class:`ProtocolError` on a wrong length."""
     if len(payload) != HELLO_REPLY_LEN:
-        raise ProtocolError(f'hello reply of {len(payload)} bytes, expected {HELLO_REPLY_LEN}')
-    return HelloReply(*struct.unpack('<BHB', payload))
+        raise ProtocolError(f"hello reply of {len(payload)} bytes, expected {HELLO_REPLY_LEN}")
+    return HelloReply(*struct.unpack("<BHB", payload))
 
 
 def encode_hello(version: int = PROTO_VERSION) -> bytes:
@@ -358,46 +392,46 @@ def encode_hello(version: int = PROTO_VERSION) -> bytes:
 def encode_set_magnet(foot: int, mode: int, setpoint_um: int = SETPOINT_DEFAULT) -> bytes:
     """Payload of ``MSG_SET_MAGNET``; ``setpoint_um`` = SETPOINT_DEFAULT for the mode's standard."""
     if foot not in (FOOT_FRONT, FOOT_REAR):
-        raise ProtocolError(f'foot {foot} is neither FRONT (0) nor REAR (1)')
+        raise ProtocolError(f"foot {foot} is neither FRONT (0) nor REAR (1)")
     if mode not in (MODE_UNTOUCHED, MODE_TOUCHED):
-        raise ProtocolError(f'mode {mode} is neither UNTOUCHED (0) nor TOUCHED (1)')
+        raise ProtocolError(f"mode {mode} is neither UNTOUCHED (0) nor TOUCHED (1)")
     if setpoint_um != SETPOINT_DEFAULT and not 0 <= setpoint_um <= MAX_SETPOINT_UM:
-        raise ProtocolError(f'setpoint {setpoint_um} um outside 0..{MAX_SETPOINT_UM}')
-    return struct.pack('<BBH', foot, mode, setpoint_um)
+        raise ProtocolError(f"setpoint {setpoint_um} um outside 0..{MAX_SETPOINT_UM}")
+    return struct.pack("<BBH", foot, mode, setpoint_um)
 
 
 def decode_set_magnet(payload: bytes) -> tuple[int, int, int]:
     """(foot, mode, setpoint_um) of a ``MSG_SET_MAGNET`` payload."""
     if len(payload) != 4:
-        raise ProtocolError(f'set_magnet payload of {len(payload)} bytes, expected 4')
-    return struct.unpack('<BBH', payload)
+        raise ProtocolError(f"set_magnet payload of {len(payload)} bytes, expected 4")
+    return struct.unpack("<BBH", payload)
 
 
 def encode_set_wheels(mrad_s: tuple[int, int, int, int]) -> bytes:
     """Payload of ``MSG_SET_WHEELS``: FL FR RL RR wheel speeds in mrad/s (clamped to int16)."""
     vals = [max(-32768, min(32767, int(round(v)))) for v in mrad_s]
     if len(vals) != 4:
-        raise ProtocolError('set_wheels needs four wheel speeds')
-    return struct.pack('<4h', *vals)
+        raise ProtocolError("set_wheels needs four wheel speeds")
+    return struct.pack("<4h", *vals)
 
 
 def decode_set_wheels(payload: bytes) -> tuple[int, int, int, int]:
     """FL FR RL RR wheel speeds [mrad/s] of a ``MSG_SET_WHEELS`` payload."""
     if len(payload) != 8:
-        raise ProtocolError(f'set_wheels payload of {len(payload)} bytes, expected 8')
-    return struct.unpack('<4h', payload)
+        raise ProtocolError(f"set_wheels payload of {len(payload)} bytes, expected 8")
+    return struct.unpack("<4h", payload)
 
 
 def encode_param_set(pid: int, value: float) -> bytes:
     """Payload of ``MSG_PARAM_SET`` / ``MSG_PARAM_VALUE``: id and float32 value."""
-    return struct.pack('<Bf', pid, value)
+    return struct.pack("<Bf", pid, value)
 
 
 def decode_param(payload: bytes) -> tuple[int, float]:
     """Payload of PARAM_SET or PARAM_VALUE: (id, value)."""
     if len(payload) != 5:
-        raise ProtocolError(f'param payload of {len(payload)} bytes, expected 5')
-    return struct.unpack('<Bf', payload)
+        raise ProtocolError(f"param payload of {len(payload)} bytes, expected 5")
+    return struct.unpack("<Bf", payload)
 
 
 def encode_param_get(pid: int) -> bytes:

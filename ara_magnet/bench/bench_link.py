@@ -64,11 +64,18 @@ def measure(dev_factory, link_path):
         time.sleep(3.0)
         dts = [(b - a) * 1000.0 for a, b in zip(arrivals, arrivals[1:])]
         rate = (len(arrivals) - 1) / (arrivals[-1] - arrivals[0])
-        return dict(connect_ms=connect * 1000.0, rtt_med=statistics.median(rtt), rtt_p95=pct(rtt, 0.95),
-                    rtt_max=max(rtt), untouch_s=statistics.median(confirmed[p.MODE_UNTOUCHED]),
-                    touch_s=statistics.median(confirmed[p.MODE_TOUCHED]), rate=rate,
-                    jitter_p95=pct(dts, 0.95), seq_gaps=link.stats.telemetry_seq_gaps - gaps0,
-                    clock=(fw_ms[-1] - fw_ms[0]) / 1000.0 / (arrivals[-1] - arrivals[0]))
+        return dict(
+            connect_ms=connect * 1000.0,
+            rtt_med=statistics.median(rtt),
+            rtt_p95=pct(rtt, 0.95),
+            rtt_max=max(rtt),
+            untouch_s=statistics.median(confirmed[p.MODE_UNTOUCHED]),
+            touch_s=statistics.median(confirmed[p.MODE_TOUCHED]),
+            rate=rate,
+            jitter_p95=pct(dts, 0.95),
+            seq_gaps=link.stats.telemetry_seq_gaps - gaps0,
+            clock=(fw_ms[-1] - fw_ms[0]) / 1000.0 / (arrivals[-1] - arrivals[0]),
+        )
     finally:
         link.stop()
         dev.stop()
@@ -81,11 +88,12 @@ def cli_start(tmp: str, extra: tuple[str, ...]) -> float:
 
     import serial
 
-    link = Path(tmp) / 'cli_link'
-    exe = Path(sys.executable).parent / 'ara-fake-arduino'
+    link = Path(tmp) / "cli_link"
+    exe = Path(sys.executable).parent / "ara-fake-arduino"
     t0 = time.monotonic()
-    proc = subprocess.Popen([str(exe), '--link', str(link), *extra], stdout=subprocess.DEVNULL,
-                            stderr=subprocess.DEVNULL)
+    proc = subprocess.Popen(
+        [str(exe), "--link", str(link), *extra], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL
+    )
     try:
         while not link.exists():
             time.sleep(0.002)
@@ -101,33 +109,42 @@ def cli_start(tmp: str, extra: tuple[str, ...]) -> float:
 
 
 def main() -> int:
-    print(f'load average at start: {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores')
+    print(f"load average at start: {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
     with tempfile.TemporaryDirectory() as tmp:
-        lp = Path(tmp) / 'link'
-        rows = [('fake', measure(lambda: FakeArduino(lp, seed=1), lp))]
+        lp = Path(tmp) / "link"
+        rows = [("fake", measure(lambda: FakeArduino(lp, seed=1), lp))]
         if default_elf().exists():
-            rows.append(('simavr', measure(lambda: SimavrArduino(lp, seed=1), lp)))
+            rows.append(("simavr", measure(lambda: SimavrArduino(lp, seed=1), lp)))
         else:
-            print('firmware not built: simavr row left out (make -C firmware all)', file=sys.stderr)
-        rows[0][1]['cli_ms'] = 1000.0 * cli_start(tmp, ())
+            print("firmware not built: simavr row left out (make -C firmware all)", file=sys.stderr)
+        rows[0][1]["cli_ms"] = 1000.0 * cli_start(tmp, ())
         if len(rows) > 1:
-            rows[1][1]['cli_ms'] = 1000.0 * cli_start(tmp, ('--simavr', str(default_elf())))
+            rows[1][1]["cli_ms"] = 1000.0 * cli_start(tmp, ("--simavr", str(default_elf())))
     base = rows[0][1]
-    cols = [('cli_ms', 'CLI start -> HELLO [ms]', '.0f'), ('connect_ms', 'connect [ms]', '.1f'),
-             ('rtt_med', 'ack rtt med [ms]', '.2f'),
-            ('rtt_p95', 'ack rtt p95 [ms]', '.2f'), ('rtt_max', 'ack rtt max [ms]', '.2f'),
-            ('untouch_s', 'confirmed untouched [s]', '.3f'), ('touch_s', 'confirmed touched [s]', '.3f'),
-            ('rate', 'telemetry [Hz]', '.1f'), ('jitter_p95', 'telemetry dt p95 [ms]', '.1f'),
-            ('seq_gaps', 'lost frames (3 s)', 'd'), ('clock', 'device s per wall s', '.3f')]
-    print(f'{"metric":26}' + ''.join(f'{k:>12}' for k, _ in rows) + f'{"ratio":>10}')
+    cols = [
+        ("cli_ms", "CLI start -> HELLO [ms]", ".0f"),
+        ("connect_ms", "connect [ms]", ".1f"),
+        ("rtt_med", "ack rtt med [ms]", ".2f"),
+        ("rtt_p95", "ack rtt p95 [ms]", ".2f"),
+        ("rtt_max", "ack rtt max [ms]", ".2f"),
+        ("untouch_s", "confirmed untouched [s]", ".3f"),
+        ("touch_s", "confirmed touched [s]", ".3f"),
+        ("rate", "telemetry [Hz]", ".1f"),
+        ("jitter_p95", "telemetry dt p95 [ms]", ".1f"),
+        ("seq_gaps", "lost frames (3 s)", "d"),
+        ("clock", "device s per wall s", ".3f"),
+    ]
+    print(f"{'metric':26}" + "".join(f"{k:>12}" for k, _ in rows) + f"{'ratio':>10}")
     for key, name, fmt in cols:
         vals = [r[key] for _, r in rows]
-        ratio = (vals[-1] / base[key]) if len(vals) > 1 and base[key] else float('nan')
-        print(f'{name:26}' + ''.join(f'{v:>12{fmt}}' for v in vals) + f'{ratio:>10.2f}')
-    print(f'ack rtt over {N_ACK} SET_WHEELS commands; confirmed = ACK + telemetry reporting the mode reached '
-          '(median of 3, motion of 1 mm included); ratio = simavr / fake')
+        ratio = (vals[-1] / base[key]) if len(vals) > 1 and base[key] else float("nan")
+        print(f"{name:26}" + "".join(f"{v:>12{fmt}}" for v in vals) + f"{ratio:>10.2f}")
+    print(
+        f"ack rtt over {N_ACK} SET_WHEELS commands; confirmed = ACK + telemetry reporting the mode reached "
+        "(median of 3, motion of 1 mm included); ratio = simavr / fake"
+    )
     return 0
 
 
-if __name__ == '__main__':
+if __name__ == "__main__":
     sys.exit(main())

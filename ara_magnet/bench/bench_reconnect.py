@@ -24,7 +24,7 @@ from ara_magnet.fake_arduino import FakeArduino
 from ara_magnet.link import ArduinoLink, LinkConfig
 
 REPEATS = 5
-OLD_STOP_AFTER_S = 3.0   # takeover: the old fake exits this long after the new one took the link
+OLD_STOP_AFTER_S = 3.0  # takeover: the old fake exits this long after the new one took the link
 
 
 def recover_once(link_path: Path, scenario: str, identity_check_s: float) -> float:
@@ -35,14 +35,16 @@ def recover_once(link_path: Path, scenario: str, identity_check_s: float) -> flo
             got_new.append(time.monotonic())
 
     old = FakeArduino(link_path, seed=1).start()
-    link = ArduinoLink(LinkConfig(str(link_path), backoff_min_s=0.05, backoff_max_s=0.2,
-                                  identity_check_s=identity_check_s), on_telemetry=on_tel).start()
+    link = ArduinoLink(
+        LinkConfig(str(link_path), backoff_min_s=0.05, backoff_max_s=0.2, identity_check_s=identity_check_s),
+        on_telemetry=on_tel,
+    ).start()
     new = FakeArduino(link_path, seed=2)
     new.set_surface(1, False)
     try:
-        assert link.wait_connected(5.0), 'no first connection'
+        assert link.wait_connected(5.0), "no first connection"
         time.sleep(0.3)
-        if scenario == 'hang-up':
+        if scenario == "hang-up":
             old.stop()
         t0 = time.monotonic()
         new.start()
@@ -52,7 +54,7 @@ def recover_once(link_path: Path, scenario: str, identity_check_s: float) -> flo
                 old.stop()
                 stopped = True
             time.sleep(0.002)
-        return (got_new[0] - t0) if got_new else float('inf')
+        return (got_new[0] - t0) if got_new else float("inf")
     finally:
         link.stop()
         new.stop()
@@ -74,23 +76,27 @@ def identity_cost_us(link_path: Path) -> float:
 
 def main() -> None:
     with tempfile.TemporaryDirectory() as d:
-        link_path = Path(d) / 'arduino'
+        link_path = Path(d) / "arduino"
         rows = []
-        for scenario in ('hang-up', 'takeover'):
+        for scenario in ("hang-up", "takeover"):
             fixed = [recover_once(link_path, scenario, 0.1) for _ in range(REPEATS)]
-            base = [recover_once(link_path, scenario, float('inf')) for _ in range(REPEATS)]
+            base = [recover_once(link_path, scenario, float("inf")) for _ in range(REPEATS)]
             rows.append((scenario, statistics.median(fixed), max(fixed), statistics.median(base), max(base)))
         cost = identity_cost_us(link_path)
-    print(f'load average {os.getloadavg()[0]:.1f}; {REPEATS} runs each; recovery = new fake started -> '
-          f'its first telemetry frame [s]')
-    print('| scenario | identity check, median | max | baseline (no check), median | max | ratio baseline/fixed |')
-    print('|---|---|---|---|---|---|')
+    print(
+        f"load average {os.getloadavg()[0]:.1f}; {REPEATS} runs each; recovery = new fake started -> "
+        f"its first telemetry frame [s]"
+    )
+    print("| scenario | identity check, median | max | baseline (no check), median | max | ratio baseline/fixed |")
+    print("|---|---|---|---|---|---|")
     for sc, fm, fx, bm, bx in rows:
-        print(f'| {sc} | {fm:.3f} | {fx:.3f} | {bm:.3f} | {bx:.3f} | {bm / fm:.1f} |')
-    print(f'(takeover baseline: the old fake is stopped {OLD_STOP_AFTER_S:.0f} s after the new one took the link; '
-          f'without that it never recovers)')
-    print(f'identity check (stat + realpath): {cost:.1f} us, every 0.1 s -> {cost / 1e3:.4f} % of one core')
+        print(f"| {sc} | {fm:.3f} | {fx:.3f} | {bm:.3f} | {bx:.3f} | {bm / fm:.1f} |")
+    print(
+        f"(takeover baseline: the old fake is stopped {OLD_STOP_AFTER_S:.0f} s after the new one took the link; "
+        f"without that it never recovers)"
+    )
+    print(f"identity check (stat + realpath): {cost:.1f} us, every 0.1 s -> {cost / 1e3:.4f} % of one core")
 
 
-if __name__ == '__main__':
+if __name__ == "__main__":
     main()

@@ -17,14 +17,14 @@ def simavr_built() -> bool:
     return default_elf().exists() and default_sim_binary().exists()
 
 
-@pytest.fixture(params=['fake', 'simavr'])
+@pytest.fixture(params=["fake", "simavr"])
 def device(request, tmp_path):
     """A running device behind ``tmp_path/link``; the firmware build must exist for simavr."""
-    link = tmp_path / 'link'
-    if request.param == 'fake':
+    link = tmp_path / "link"
+    if request.param == "fake":
         dev = FakeArduino(link, seed=3)
     else:
-        assert simavr_built(), 'firmware/build missing: `make -C firmware all` (make setup runs it)'
+        assert simavr_built(), "firmware/build missing: `make -C firmware all` (make setup runs it)"
         dev = SimavrArduino(link, seed=3)
     dev.kind = request.param
     dev.start()
@@ -52,7 +52,7 @@ class RawClient:
     def write(self, raw: bytes) -> None:
         self.ser.write(raw)
 
-    def send(self, msg_type: int, payload: bytes = b'') -> int:
+    def send(self, msg_type: int, payload: bytes = b"") -> int:
         seq = self.seq.next()
         self.ser.write(p.encode_frame(seq, msg_type, payload))
         self.last_tx = time.monotonic()
@@ -77,9 +77,9 @@ class RawClient:
                 if pred(fr):
                     return self.frames.pop(i)
             self.pump(0.01)
-        raise TimeoutError('no matching frame')
+        raise TimeoutError("no matching frame")
 
-    def command(self, msg_type: int, payload: bytes = b'', timeout: float = 2.0) -> p.Ack:
+    def command(self, msg_type: int, payload: bytes = b"", timeout: float = 2.0) -> p.Ack:
         seq = self.send(msg_type, payload)
         fr = self.wait_frame(lambda f: f.type == p.MSG_ACK and f.payload[0] == seq, timeout)
         return p.decode_ack(fr.payload)
@@ -110,9 +110,9 @@ class RawClient:
                 if pred(t):
                     return t
                 if t.t_ms - t_start > timeout * 1000.0:
-                    raise TimeoutError(f'telemetry condition not met in {timeout} s of device time')
+                    raise TimeoutError(f"telemetry condition not met in {timeout} s of device time")
             start = len(self.telemetry)
-        raise TimeoutError('telemetry condition not met (wall-clock cap)')
+        raise TimeoutError("telemetry condition not met (wall-clock cap)")
 
 
 @pytest.fixture

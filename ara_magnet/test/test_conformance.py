@@ -58,8 +58,9 @@ def test_untouched_step_settles_then_touches(device, client):
     assert reached.feet[1].mode == p.MODE_TOUCHED
     # touched -> 0
     assert client.command(p.MSG_SET_MAGNET, p.encode_set_magnet(0, p.MODE_TOUCHED)).ok
-    t = client.wait_telemetry(lambda t: t.feet[0].mode == p.MODE_TOUCHED and
-                              t.feet[0].requested_mode == p.MODE_TOUCHED, 3.0)
+    t = client.wait_telemetry(
+        lambda t: t.feet[0].mode == p.MODE_TOUCHED and t.feet[0].requested_mode == p.MODE_TOUCHED, 3.0
+    )
     assert gap_mm(t, 0) < p.TOUCH_TOL_UM / 1000.0
 
 
@@ -68,8 +69,7 @@ def test_custom_setpoint(device, client):
     assert client.command(p.MSG_SET_MAGNET, p.encode_set_magnet(1, p.MODE_UNTOUCHED, 2000)).ok
     t = client.wait_telemetry(lambda t: t.feet[1].mode == p.MODE_UNTOUCHED, 4.0)
     assert abs(gap_mm(t, 1) - 2.0) <= 0.05
-    assert client.command(p.MSG_SET_MAGNET, struct.pack("<BBH", 1, p.MODE_UNTOUCHED, 9000)).status == \
-        p.ACK_BAD_ARG
+    assert client.command(p.MSG_SET_MAGNET, struct.pack("<BBH", 1, p.MODE_UNTOUCHED, 9000)).status == p.ACK_BAD_ARG
 
 
 def test_watchdog_stops_wheels_keeps_magnets(device, client):
@@ -125,10 +125,10 @@ def test_garbage_truncated_and_corrupted_frames(device, client):
     good = p.encode_frame(200, p.MSG_SET_MAGNET, p.encode_set_magnet(0, p.MODE_UNTOUCHED))
     corrupted = bytearray(good)
     corrupted[6] ^= 0x01  # flips the mode byte: UNTOUCHED would become TOUCHED
-    client.write(bytes(range(256)) * 2)                  # garbage
-    client.write(good[:-3])                              # truncated
-    client.write(bytes(corrupted))                       # bad CRC
-    client.write(bytes(p.MAX_PAYLOAD + 10))              # flush the truncated frame's length
+    client.write(bytes(range(256)) * 2)  # garbage
+    client.write(good[:-3])  # truncated
+    client.write(bytes(corrupted))  # bad CRC
+    client.write(bytes(p.MAX_PAYLOAD + 10))  # flush the truncated frame's length
     client.pump(0.3)
     assert not any(f.type == p.MSG_ACK and f.payload[0] == 200 for f in client.frames)
     t = client.wait_telemetry(lambda t: t.rx_crc_errors > before.rx_crc_errors, 1.0)
@@ -150,12 +150,11 @@ def test_params_get_set_and_reset(device, client):
     assert p.decode_param(client.wait_frame(lambda f: f.type == p.MSG_PARAM_VALUE).payload)[1] == 10.0
     assert client.command(p.MSG_PARAM_SET, p.encode_param_set(p.PARAM_KP, 55.5)).ok
     client.send(p.MSG_PARAM_GET, p.encode_param_get(p.PARAM_KP))
-    vals = [p.decode_param(client.wait_frame(lambda f: f.type == p.MSG_PARAM_VALUE).payload)
-            for _ in range(2)]
+    vals = [p.decode_param(client.wait_frame(lambda f: f.type == p.MSG_PARAM_VALUE).payload) for _ in range(2)]
     assert vals[-1] == (p.PARAM_KP, 55.5)
-    assert client.command(p.MSG_PARAM_SET, p.encode_param_set(p.PARAM_KP, float('nan'))).status == p.ACK_BAD_ARG
+    assert client.command(p.MSG_PARAM_SET, p.encode_param_set(p.PARAM_KP, float("nan"))).status == p.ACK_BAD_ARG
     assert client.command(p.MSG_PARAM_SET, p.encode_param_set(99, 1.0)).status == p.ACK_BAD_ARG
-    assert client.command(0x55, b'').status == p.ACK_UNKNOWN_TYPE
+    assert client.command(0x55, b"").status == p.ACK_UNKNOWN_TYPE
     assert client.command(p.MSG_RESET).ok
     t = client.wait_telemetry(lambda t: True, 1.0)
     assert t.feet[0].mode == p.MODE_TOUCHED  # reset never moves a magnet
@@ -180,6 +179,7 @@ def test_link_drop_and_return(device, client, make_client):
     client.close()
     t0 = time.monotonic()
     import os
+
     while not os.path.exists(device.link_path):
         assert time.monotonic() - t0 < 3.0
         time.sleep(0.02)

@@ -19,31 +19,51 @@ from ara_magnet.link import AckTimeout, ArduinoLink, CommandRefused, LinkConfig
 
 def telemetry(t_ms: int, on_surface=(True, True), req=((p.MODE_NONE, 0), (p.MODE_NONE, 0)), enc=0) -> bytes:
     # A foot with a pending command reports MOVING forever: this device never gets anywhere.
-    feet = tuple(p.FootTelemetry(dist_um=(0, 0) if on else (p.DIST_INVALID, p.DIST_INVALID), setpoint_um=r[1],
-                                 mode=p.MODE_TOUCHED if r[0] == p.MODE_NONE else p.MODE_MOVING,
-                                 requested_mode=r[0], faults=0, motor_out=(0, 0))
-                 for on, r in zip(on_surface, req))
+    feet = tuple(
+        p.FootTelemetry(
+            dist_um=(0, 0) if on else (p.DIST_INVALID, p.DIST_INVALID),
+            setpoint_um=r[1],
+            mode=p.MODE_TOUCHED if r[0] == p.MODE_NONE else p.MODE_MOVING,
+            requested_mode=r[0],
+            faults=0,
+            motor_out=(0, 0),
+        )
+        for on, r in zip(on_surface, req)
+    )
     return p.encode_telemetry(p.Telemetry(t_ms, feet, (enc, enc, enc, enc), 0, (0, 0, 981), 0, 0, 0, 0))
 
 
 class ScriptedDevice:
     """A pty peer that answers HELLO as told and streams telemetry (plus whatever is injected)."""
 
-    def __init__(self, tmp_path, version=p.PROTO_VERSION, answer_hello=True, ack_status=p.ACK_OK,
-                 answer_acks=True, link_name='dev', enc=0, on_surface=(True, True)):
+    def __init__(
+        self,
+        tmp_path,
+        version=p.PROTO_VERSION,
+        answer_hello=True,
+        ack_status=p.ACK_OK,
+        answer_acks=True,
+        link_name="dev",
+        enc=0,
+        on_surface=(True, True),
+    ):
         self.master, slave = os.openpty()
         tty.setraw(slave)
         self.slave = slave
         self.slave_name = os.ttyname(slave)
         self.link = tmp_path / link_name
         # Atomically (re)place the link, as ara-fake-arduino does over a stale or live one.
-        tmp = tmp_path / f'{link_name}.tmp'
+        tmp = tmp_path / f"{link_name}.tmp"
         os.symlink(self.slave_name, tmp)
         os.replace(tmp, self.link)
-        self.enc = enc              # encoder counts in its telemetry: tells devices apart
-        self.silent = False         # True: reads but sends nothing (a wedged device, port open)
-        self.version, self.answer_hello, self.ack_status, self.answer_acks = version, answer_hello, ack_status, \
-            answer_acks
+        self.enc = enc  # encoder counts in its telemetry: tells devices apart
+        self.silent = False  # True: reads but sends nothing (a wedged device, port open)
+        self.version, self.answer_hello, self.ack_status, self.answer_acks = (
+            version,
+            answer_hello,
+            ack_status,
+            answer_acks,
+        )
         self.inject = bytearray()
         self.hellos = 0
         self.received: list[p.Frame] = []
@@ -67,7 +87,7 @@ class ScriptedDevice:
             try:
                 data = os.read(self.master, 4096)
             except (BlockingIOError, OSError):
-                data = b''
+                data = b""
             if self.silent:
                 time.sleep(0.002)
                 continue
@@ -86,8 +106,10 @@ class ScriptedDevice:
                 os.write(self.master, bytes(self.inject))
                 self.inject.clear()
             if time.monotonic() >= next_tel:
-                self._send(p.MSG_TELEMETRY, telemetry(int((time.monotonic() - t0) * 1000), self.on_surface,
-                                                      tuple(self.req), self.enc))
+                self._send(
+                    p.MSG_TELEMETRY,
+                    telemetry(int((time.monotonic() - t0) * 1000), self.on_surface, tuple(self.req), self.enc),
+                )
                 next_tel += 0.016
             time.sleep(0.002)
 
@@ -127,11 +149,11 @@ def test_garbage_and_malformed_frames_lose_nothing(make_device):
         # garbage, a frame with a valid CRC but a telemetry payload of the wrong length, a bad CRC
         bad_crc = bytearray(p.encode_frame(9, p.MSG_TELEMETRY, telemetry(5)))
         bad_crc[10] ^= 0xFF
-        dev.inject += os.urandom(300) + p.encode_frame(8, p.MSG_TELEMETRY, b'\x01\x02') + bytes(bad_crc)
+        dev.inject += os.urandom(300) + p.encode_frame(8, p.MSG_TELEMETRY, b"\x01\x02") + bytes(bad_crc)
         # the bad CRC is the last of the injected bytes; good telemetry goes on after it
         wait_until(lambda: link.decoder.stats.crc_errors > 0 and len(got) > n0 + 5, 5, message="past the garbage")
         assert link.connected
-        assert 'malformed frame' in link.stats.last_error
+        assert "malformed frame" in link.stats.last_error
         assert link.decoder.stats.dropped_bytes >= 250
         assert len(got) > n0 + 5 and all(len(t.feet) == 2 for t in got)
     finally:
@@ -141,14 +163,16 @@ def test_garbage_and_malformed_frames_lose_nothing(make_device):
 def test_wrong_version_is_refused_and_retried_with_backoff(make_device):
     dev = make_device(version=p.PROTO_VERSION + 1)
     states = []
-    link = ArduinoLink(LinkConfig(str(dev.link), backoff_min_s=0.05, backoff_max_s=0.2),
-                       on_state=lambda up, why: states.append((up, why))).start()
+    link = ArduinoLink(
+        LinkConfig(str(dev.link), backoff_min_s=0.05, backoff_max_s=0.2),
+        on_state=lambda up, why: states.append((up, why)),
+    ).start()
     try:
         t0 = time.monotonic()
         wait_until(lambda: dev.hellos >= 4, 10, message="four handshake attempts")
         elapsed = time.monotonic() - t0
         assert not link.connected
-        assert 'protocol version' in link.stats.last_error
+        assert "protocol version" in link.stats.last_error
         # doubling backoff 0.05, 0.1, 0.2 s between the four attempts: a handful, not a busy loop
         # (a lower bound on time: load only makes it longer)
         assert elapsed >= 0.05 + 0.1 + 0.2 - 0.02, elapsed
@@ -160,13 +184,13 @@ def test_silent_device_and_missing_port(make_device, tmp_path):
     dev = make_device(answer_hello=False)
     link = ArduinoLink(LinkConfig(str(dev.link), hello_timeout_s=0.2, backoff_min_s=0.05)).start()
     try:
-        wait_until(lambda: 'no handshake reply' in (link.stats.last_error or ''), 5, message="handshake timeout")
+        wait_until(lambda: "no handshake reply" in (link.stats.last_error or ""), 5, message="handshake timeout")
         assert not link.connected
     finally:
         link.stop()
-    link = ArduinoLink(LinkConfig(str(tmp_path / 'nothing'), backoff_min_s=0.05)).start()
+    link = ArduinoLink(LinkConfig(str(tmp_path / "nothing"), backoff_min_s=0.05)).start()
     try:
-        wait_until(lambda: 'does not exist' in (link.stats.last_error or ''), 5, message="missing port")
+        wait_until(lambda: "does not exist" in (link.stats.last_error or ""), 5, message="missing port")
         assert not link.connected
     finally:
         link.stop()
@@ -179,7 +203,7 @@ def test_refusal_and_ack_timeout(make_device):
         assert link.wait_connected(3.0)
         with pytest.raises(CommandRefused) as exc:
             link.command(p.MSG_SET_MAGNET, p.encode_set_magnet(0, p.MODE_UNTOUCHED))
-        assert exc.value.ack.status == p.ACK_INTERLOCK and 'interlock' in str(exc.value)
+        assert exc.value.ack.status == p.ACK_INTERLOCK and "interlock" in str(exc.value)
         dev.answer_acks = False
         with pytest.raises(AckTimeout):
             link.command(p.MSG_RESET, timeout=0.2)
@@ -204,23 +228,28 @@ def test_bridge_host_interlock_and_failures(make_device):
         dev.on_surface = (True, False)
         wait_until(lambda: _rear_off(bridge), 5, message="telemetry with the rear foot off the surface")
         r = bridge.set_magnet(p.FOOT_FRONT, p.MODE_UNTOUCHED)
-        assert not r.success and 'interlock (host)' in r.message
+        assert not r.success and "interlock (host)" in r.message
         assert not any(f.type == p.MSG_SET_MAGNET for f in dev.received)  # never sent
         dev.on_surface = (True, True)
         wait_until(lambda: bridge.telemetry is not None and not _rear_off(bridge), 5, message="both feet on")
         # accepted, but this scripted device never reaches the mode: timeout with the reason
         r = bridge.set_magnet(p.FOOT_FRONT, p.MODE_UNTOUCHED, timeout_s=0.3)
-        assert not r.success and r.message.startswith('timeout')
-        for bad in (dict(foot=2, mode=0), dict(foot=0, mode=3), dict(foot=0, mode=0, setpoint_mm=float('nan')),
-                    dict(foot=0, mode=0, setpoint_mm=9.0), dict(foot=0, mode=p.MODE_TOUCHED, setpoint_mm=1.0),
-                    dict(foot=0, mode=p.MODE_UNTOUCHED, setpoint_mm=0.0)):
+        assert not r.success and r.message.startswith("timeout")
+        for bad in (
+            dict(foot=2, mode=0),
+            dict(foot=0, mode=3),
+            dict(foot=0, mode=0, setpoint_mm=float("nan")),
+            dict(foot=0, mode=0, setpoint_mm=9.0),
+            dict(foot=0, mode=p.MODE_TOUCHED, setpoint_mm=1.0),
+            dict(foot=0, mode=p.MODE_UNTOUCHED, setpoint_mm=0.0),
+        ):
             with pytest.raises(BridgeError):
                 bridge.set_magnet(**bad)
     finally:
         link.stop()
     # stale telemetry: the host interlock refuses any release
-    wait_until(lambda: 'no fresh telemetry' in bridge.host_interlock(0, 1000), 5, message="stale telemetry")
-    assert bridge.host_interlock(0, 0) == ''  # touching is always allowed
+    wait_until(lambda: "no fresh telemetry" in bridge.host_interlock(0, 1000), 5, message="stale telemetry")
+    assert bridge.host_interlock(0, 0) == ""  # touching is always allowed
 
 
 def test_twist_to_wheels():
@@ -237,14 +266,19 @@ def test_twist_to_wheels():
 
 
 def test_foot_view_units_and_faults():
-    ft = p.FootTelemetry(dist_um=(1000, p.DIST_INVALID), setpoint_um=1500, mode=p.MODE_FAULT,
-                         requested_mode=p.MODE_UNTOUCHED, faults=p.FOOT_FAULT_STALL | p.FOOT_FAULT_SENSOR,
-                         motor_out=(0, 0))
+    ft = p.FootTelemetry(
+        dist_um=(1000, p.DIST_INVALID),
+        setpoint_um=1500,
+        mode=p.MODE_FAULT,
+        requested_mode=p.MODE_UNTOUCHED,
+        faults=p.FOOT_FAULT_STALL | p.FOOT_FAULT_SENSOR,
+        motor_out=(0, 0),
+    )
     v = foot_view(1, ft)
     assert v.distance_mm[0] == 1.0 and math.isnan(v.distance_mm[1])
     assert v.setpoint_mm == 1.5 and not v.on_surface
-    assert 'stall' in v.fault and 'sensor' in v.fault
-    assert foot_view(1, ft, link_up=False).fault.endswith('link lost')
+    assert "stall" in v.fault and "sensor" in v.fault
+    assert foot_view(1, ft, link_up=False).fault.endswith("link lost")
 
 
 # ---- losing the device and finding it again (issue 4 follow-up) ---------------------------------
@@ -286,15 +320,15 @@ def test_hang_up_then_a_new_device_on_the_same_link(make_device):
         a.hang_up()
         wait_for(lambda: not link.connected, 2.0)
         t_down = time.monotonic()
-        assert 'hung up' in rec.states[-1][1], rec.states
+        assert "hung up" in rec.states[-1][1], rec.states
         # the bridge retries the stale link meanwhile
-        wait_for(lambda: 'does not exist' in (link.stats.last_error or ''), 3.0)
+        wait_for(lambda: "does not exist" in (link.stats.last_error or ""), 3.0)
         assert not link.connected
         t_new = time.monotonic()
         b = make_device(enc=2)
         assert rec.wait_source(2, 5.0), rec.states
         assert [up for up, _ in rec.states] == [True, False, True]
-        assert link.stats.last_loss.startswith(f'port {a.link} hung up')
+        assert link.stats.last_loss.startswith(f"port {a.link} hung up")
         assert link.stats.last_outage_s >= t_new - t_down and link.stats.device == b.slave_name
         assert b.hellos == 1
     finally:
@@ -309,10 +343,10 @@ def test_link_replaced_while_the_old_device_still_answers(make_device):
     link = fast_link(a, rec)
     try:
         assert link.wait_connected(5.0) and rec.wait_source(1, 5.0)
-        b = make_device(enc=2)   # same link path, a's pty still open and streaming
+        b = make_device(enc=2)  # same link path, a's pty still open and streaming
         assert rec.wait_source(2, 5.0), rec.states
         down = [why for up, why in rec.states if not up]
-        assert len(down) == 1 and 'now names another device' in down[0]
+        assert len(down) == 1 and "now names another device" in down[0]
         assert a.slave_name in down[0] and b.slave_name in down[0]
         n = len(rec.sources)
         wait_for(lambda: len(rec.sources) >= n + 10, 3.0)
@@ -327,7 +361,7 @@ def test_stale_link_to_a_reused_pty_is_left_when_the_link_is_replaced(make_devic
     device (on a shared machine: another test's fake). The bridge cannot tell and connects; it
     must move on as soon as the real device replaces the link."""
     a = make_device(enc=1)
-    foreign = make_device(enc=9, link_name='other')
+    foreign = make_device(enc=9, link_name="other")
     rec = Recorder()
     link = fast_link(a, rec)
     try:
@@ -339,7 +373,7 @@ def test_stale_link_to_a_reused_pty_is_left_when_the_link_is_replaced(make_devic
         assert rec.wait_source(9, 5.0)
         make_device(enc=2)
         assert rec.wait_source(2, 5.0), rec.states
-        assert 'now names another device' in link.stats.last_loss
+        assert "now names another device" in link.stats.last_loss
     finally:
         link.stop()
 
@@ -356,11 +390,11 @@ def test_silent_device_is_dropped_and_reopened(make_device):
         t0 = time.monotonic()
         wait_for(lambda: not link.connected, 2.0)
         assert time.monotonic() - t0 < 1.0
-        assert 'no valid frame' in rec.states[-1][1]
+        assert "no valid frame" in rec.states[-1][1]
         hellos = a.hellos
         a.silent = False
         assert link.wait_connected(5.0)
-        assert a.hellos == hellos + 1    # reopened and handshaken again
+        assert a.hellos == hellos + 1  # reopened and handshaken again
     finally:
         link.stop()
 
@@ -374,7 +408,7 @@ def test_a_second_opener_is_refused_and_the_owner_keeps_its_bytes(make_device):
         assert owner.wait_connected(5.0)
         other = ArduinoLink(LinkConfig(str(dev.link), backoff_min_s=0.05)).start()
         wait_for(lambda: other.stats.last_error, 3.0)
-        assert not other.connected and 'held by another process' in other.stats.last_error
+        assert not other.connected and "held by another process" in other.stats.last_error
         n = owner.stats.telemetry
         wait_for(lambda: owner.stats.telemetry - n >= 8, 3.0)
         assert owner.decoder.stats.crc_errors == 0
@@ -395,18 +429,18 @@ def test_bridge_while_the_link_is_down_sends_nothing_and_forgets_old_telemetry(m
         wait_for(bridge.fresh, 2.0)
         a.hang_up()
         wait_for(lambda: not link.connected, 2.0)
-        assert not bridge.fresh()           # 5 s young, but from a link that is gone
+        assert not bridge.fresh()  # 5 s young, but from a link that is gone
         for mode in (p.MODE_UNTOUCHED, p.MODE_TOUCHED):
             r = bridge.set_magnet(p.FOOT_FRONT, mode)
-            assert not r.success and r.message.startswith('link down (') and 'not sent' in r.message
-            assert r.state is not None and r.state.mode == p.MODE_FAULT and 'link lost' in r.state.fault
+            assert not r.success and r.message.startswith("link down (") and "not sent" in r.message
+            assert r.state is not None and r.state.mode == p.MODE_FAULT and "link lost" in r.state.fault
         # A new device (its rear foot off the steel): the cache from the old one must not vouch
         # for the partner foot; the host interlock judges the new device's telemetry only.
         b = make_device(enc=2, on_surface=(True, False))
         assert link.wait_connected(5.0)
         wait_for(bridge.fresh, 2.0)
         r = bridge.set_magnet(p.FOOT_FRONT, p.MODE_UNTOUCHED)
-        assert not r.success and 'interlock (host)' in r.message
+        assert not r.success and "interlock (host)" in r.message
         assert not any(f.type == p.MSG_SET_MAGNET for f in a.received + b.received)
     finally:
         link.stop()
@@ -415,5 +449,5 @@ def test_bridge_while_the_link_is_down_sends_nothing_and_forgets_old_telemetry(m
 def wait_for(pred, timeout):
     end = time.monotonic() + timeout
     while not pred():
-        assert time.monotonic() < end, 'condition not met in time'
+        assert time.monotonic() < end, "condition not met in time"
         time.sleep(0.01)

@@ -32,6 +32,7 @@ from ara_mobile.paths import Path, PathError
 class CoverageError(PathError):
     """No coverage path fits (degenerate polygon, too small for the margin) or bad input."""
 
+
 # --------------------------------------------------------------------------- surface lanes
 
 
@@ -68,12 +69,17 @@ class SurfaceRegion:
     the half-plane beyond a measured edge.
     """
 
-    def __init__(self, spec: LaneSpec, x0: float, y0: float, yaw0: float, behind: float = 0.5,
-                 slack: float = 0.01) -> None:
+    def __init__(
+        self, spec: LaneSpec, x0: float, y0: float, yaw0: float, behind: float = 0.5, slack: float = 0.01
+    ) -> None:
         spec.validate()
         _finite_pose(x0=x0, y0=y0, yaw0=yaw0)
-        local = [(-behind, -slack), (spec.length + slack, -slack), (spec.length + slack, spec.width + slack),
-                 (-behind, spec.width + slack)]
+        local = [
+            (-behind, -slack),
+            (spec.length + slack, -slack),
+            (spec.length + slack, spec.width + slack),
+            (-behind, spec.width + slack),
+        ]
         self.polygon: Polygon = Polygon(_to_odom(np.asarray(local, float), x0, y0, yaw0))
         self.cuts = 0
 
@@ -84,8 +90,9 @@ class SurfaceRegion:
         """
         _finite_pose(x=x, y=y, yaw=yaw, distance=distance)
         big = 1e3
-        beyond = _to_odom(np.array([[distance, -big], [distance + big, -big], [distance + big, big], [distance, big]]),
-                          x, y, yaw)
+        beyond = _to_odom(
+            np.array([[distance, -big], [distance + big, -big], [distance + big, big], [distance, big]]), x, y, yaw
+        )
         new = self.polygon.difference(Polygon(beyond))
         if new.is_empty:
             new = Polygon()
@@ -226,7 +233,7 @@ def remaining_path(
     if not (math.isfinite(x) and math.isfinite(y)):
         raise CoverageError(f"position must be finite, got ({x!r}, {y!r})")
     start = min(max(0, int(start_index)), path.shape[0] - 1)
-    seg = path[start:start + window, :2]
+    seg = path[start : start + window, :2]
     i = start + int(np.argmin(np.hypot(seg[:, 0] - x, seg[:, 1] - y)))
     return i, path[i:]
 
@@ -401,8 +408,7 @@ def _transit(poly, margin, p, q, res) -> list[np.ndarray]:
     return out[1:]
 
 
-def boustrophedon(polygon, swath: float, margin: float, sweep_angle: float | None = None,
-                  overlap: float = 0.1) -> Path:
+def boustrophedon(polygon, swath: float, margin: float, sweep_angle: float | None = None, overlap: float = 0.1) -> Path:
     """Lawn-mower coverage path over a surface polygon.
 
     Args:
@@ -446,8 +452,14 @@ def boustrophedon(polygon, swath: float, margin: float, sweep_angle: float | Non
         # passes hugging each vertex level (an inner edge of a concave plate): evenly spaced
         # passes alone would fall inside the margin band there and leave a strip unseen; a
         # regular pass within 10 % of the spacing of one of these is dropped (gaps stay < swath)
-        extra = sorted({float(v) + sgn * inset for v in q[:, 1] for sgn in (-1.0, 1.0)
-                        if y0 + 1e-9 < float(v) + sgn * inset < y1 - 1e-9})
+        extra = sorted(
+            {
+                float(v) + sgn * inset
+                for v in q[:, 1]
+                for sgn in (-1.0, 1.0)
+                if y0 + 1e-9 < float(v) + sgn * inset < y1 - 1e-9
+            }
+        )
         if extra:
             ex = np.array(extra)
             ys = sorted([y for y in ys if np.min(np.abs(ex - y)) > 0.1 * spacing] + extra)
@@ -475,7 +487,8 @@ def boustrophedon(polygon, swath: float, margin: float, sweep_angle: float | Non
         open_cells = nxt
     if not cells:
         raise CoverageError(
-            f"no pass fits: polygon narrower than twice the margin {margin} m (sweep {sweep_angle:.3f} rad)")
+            f"no pass fits: polygon narrower than twice the margin {margin} m (sweep {sweep_angle:.3f} rad)"
+        )
     res = max(min(swath / 4.0, 0.02), 1e-3)
 
     def cell_points(cell: _Cell, from_top: bool, start_right: bool) -> list[np.ndarray]:

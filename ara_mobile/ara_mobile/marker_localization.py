@@ -61,8 +61,12 @@ DICTIONARIES = {name: getattr(cv2.aruco, name) for name in dir(cv2.aruco) if nam
 #: ArUco corner refinements by name. ``apriltag`` is the most accurate and 5-15x slower; its
 #: corners use the pixel-corner origin (a pixel's centre at +0.5) and are shifted by -0.5 px to
 #: OpenCV's (a pixel's centre at integer coordinates).
-CORNER_REFINEMENTS = {"none": cv2.aruco.CORNER_REFINE_NONE, "subpix": cv2.aruco.CORNER_REFINE_SUBPIX,
-                      "contour": cv2.aruco.CORNER_REFINE_CONTOUR, "apriltag": cv2.aruco.CORNER_REFINE_APRILTAG}
+CORNER_REFINEMENTS = {
+    "none": cv2.aruco.CORNER_REFINE_NONE,
+    "subpix": cv2.aruco.CORNER_REFINE_SUBPIX,
+    "contour": cv2.aruco.CORNER_REFINE_CONTOUR,
+    "apriltag": cv2.aruco.CORNER_REFINE_APRILTAG,
+}
 
 
 @dataclass(frozen=True)
@@ -123,11 +127,13 @@ def image_to_gray(data, width: int, height: int, encoding: str, step: int = 0) -
         raise ImageFormatError(f"empty image {width}x{height}")
     bpp = channels[enc] * (2 if enc in ("mono16", "16uc1") else 1)
     step = step or width * bpp
-    buf = np.frombuffer(bytes(data) if not isinstance(data, (bytes, bytearray, memoryview, np.ndarray)) else data,
-                        dtype=np.uint8)
+    buf = np.frombuffer(
+        bytes(data) if not isinstance(data, (bytes, bytearray, memoryview, np.ndarray)) else data, dtype=np.uint8
+    )
     if step < width * bpp or buf.size < step * height:
         raise ImageFormatError(
-            f"image buffer of {buf.size} bytes too small for {width}x{height} {encoding} step {step}")
+            f"image buffer of {buf.size} bytes too small for {width}x{height} {encoding} step {step}"
+        )
     rows = buf[: step * height].reshape(height, step)[:, : width * bpp]
     if bpp == 2:
         img16 = rows.copy().view("<u2").reshape(height, width)
@@ -193,14 +199,23 @@ class MarkerLocalizer:
         corner_refinement: ArUco's corner refinement, one of :data:`CORNER_REFINEMENTS`.
     """
 
-    def __init__(self, marker_map: dict[int, np.ndarray], marker_length: float, camera_to_base: np.ndarray,
-                 dictionary: str = "DICT_4X4_50", max_reprojection_error_px: float = 3.0,
-                 min_marker_side_px: float = 12.0, planar: bool = True, corner_refinement: str = "contour") -> None:
+    def __init__(
+        self,
+        marker_map: dict[int, np.ndarray],
+        marker_length: float,
+        camera_to_base: np.ndarray,
+        dictionary: str = "DICT_4X4_50",
+        max_reprojection_error_px: float = 3.0,
+        min_marker_side_px: float = 12.0,
+        planar: bool = True,
+        corner_refinement: str = "contour",
+    ) -> None:
         if dictionary not in DICTIONARIES:
             raise MarkerLocalizationError(f"unknown ArUco dictionary {dictionary!r}")
         if corner_refinement not in CORNER_REFINEMENTS:
-            raise MarkerLocalizationError(f"unknown corner_refinement {corner_refinement!r} "
-                                          f"(one of {', '.join(CORNER_REFINEMENTS)})")
+            raise MarkerLocalizationError(
+                f"unknown corner_refinement {corner_refinement!r} (one of {', '.join(CORNER_REFINEMENTS)})"
+            )
         if not (marker_length > 0.0 and math.isfinite(marker_length)):
             raise MarkerLocalizationError(f"marker_length must be > 0, got {marker_length}")
         T = np.asarray(camera_to_base, dtype=float)
@@ -241,8 +256,7 @@ class MarkerLocalizer:
             side = float(np.mean(np.linalg.norm(c - np.roll(c, 1, axis=0), axis=1)))
             # a marker cut by the image border is decoded from the rest, but its corner there is
             # wherever the border cut it (measured: 8 px off): no corner within border_px of it
-            cut = (np.any(c < border) or np.any(c[:, 0] > w - 1 - border)
-                   or np.any(c[:, 1] > h - 1 - border))
+            cut = np.any(c < border) or np.any(c[:, 0] > w - 1 - border) or np.any(c[:, 1] > h - 1 - border)
             if side >= self.min_marker_side_px and not cut:
                 out.append(MarkerDetection(int(i), c))
         return out
@@ -252,8 +266,11 @@ class MarkerLocalizer:
         all_dets = self.detect(gray)
         dets = [d for d in all_dets if d.marker_id in self.marker_map]
         if not dets:
-            self.last_rejection = (f"no mapped marker in view (seen: {[d.marker_id for d in all_dets]})"
-                                   if all_dets else "no marker in view")
+            self.last_rejection = (
+                f"no mapped marker in view (seen: {[d.marker_id for d in all_dets]})"
+                if all_dets
+                else "no marker in view"
+            )
             return None
         obj = []
         img = []
@@ -266,8 +283,9 @@ class MarkerLocalizer:
         candidates = []
         if len(dets) == 1:
             # IPPE in the marker frame gives both planar solutions
-            n, rvecs, tvecs, _ = cv2.solvePnPGeneric(self._local, img_a, camera.K, camera.D,
-                                                     flags=cv2.SOLVEPNP_IPPE_SQUARE)
+            n, rvecs, tvecs, _ = cv2.solvePnPGeneric(
+                self._local, img_a, camera.K, camera.D, flags=cv2.SOLVEPNP_IPPE_SQUARE
+            )
             Tm = self.marker_map[dets[0].marker_id]
             for r, t in zip(rvecs[:n], tvecs[:n]):
                 T_cam_marker = pose_matrix(cv2.Rodrigues(r)[0], t)
@@ -299,14 +317,17 @@ class MarkerLocalizer:
             self.last_rejection = "PnP found no solution"
             return None
         if best[2] > self.max_reprojection_error_px:
-            self.last_rejection = (f"reprojection error {best[2]:.2f} px > {self.max_reprojection_error_px} px "
-                                   f"(markers {[d.marker_id for d in dets]})")
+            self.last_rejection = (
+                f"reprojection error {best[2]:.2f} px > {self.max_reprojection_error_px} px "
+                f"(markers {[d.marker_id for d in dets]})"
+            )
             return None
         self.last_rejection = ""
         return BasePoseEstimate(best[1], [d.marker_id for d in dets], best[2], dets)
 
-    def _solve_planar(self, obj: np.ndarray, img: np.ndarray, camera: CameraIntrinsics,
-                      T_start: np.ndarray, iterations: int = 30) -> np.ndarray | None:
+    def _solve_planar(
+        self, obj: np.ndarray, img: np.ndarray, camera: CameraIntrinsics, T_start: np.ndarray, iterations: int = 30
+    ) -> np.ndarray | None:
         """T_odom_base of the base upright on the plane z = 0 of odom, (x, y, yaw) minimising the
         reprojection error of ``obj`` (odom points) on ``img`` (pixels), started from ``T_start``.
 
@@ -332,9 +353,14 @@ class MarkerLocalizer:
             r = (f * (uv - und)).reshape(-1)
             if not jacobian:
                 return r, None
-            dpb = np.stack((np.broadcast_to([-c, s, 0.0], pb.shape), np.broadcast_to([-s, -c, 0.0], pb.shape),
-                            np.column_stack((-s * d[:, 0] + c * d[:, 1], -c * d[:, 0] - s * d[:, 1],
-                                             np.zeros(len(d))))), axis=2)  # (N, 3 coords, 3 params)
+            dpb = np.stack(
+                (
+                    np.broadcast_to([-c, s, 0.0], pb.shape),
+                    np.broadcast_to([-s, -c, 0.0], pb.shape),
+                    np.column_stack((-s * d[:, 0] + c * d[:, 1], -c * d[:, 0] - s * d[:, 1], np.zeros(len(d)))),
+                ),
+                axis=2,
+            )  # (N, 3 coords, 3 params)
             dpc = np.einsum("ij,njk->nik", Rc, dpb)
             duv = (dpc[:, :2, :] - uv[:, :, None] * dpc[:, 2:3, :]) / z[:, None, None]
             return r, f * duv.reshape(-1, 3)

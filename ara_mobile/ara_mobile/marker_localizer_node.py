@@ -68,13 +68,14 @@ def build_localizer(p: MarkerLocalizerParams) -> MarkerLocalizer:
     ids = list(p.marker_ids)
     poses = list(p.marker_poses)
     if len(poses) != 7 * len(ids):
-        raise MarkerLocalizationError(f"marker_poses needs 7 numbers per marker id: {len(ids)} ids, "
-                                      f"{len(poses)} numbers")
+        raise MarkerLocalizationError(
+            f"marker_poses needs 7 numbers per marker id: {len(ids)} ids, {len(poses)} numbers"
+        )
     if len(set(ids)) != len(ids):
         raise MarkerLocalizationError(f"duplicate marker ids in {ids}")
     mmap = {}
     for k, mid in enumerate(ids):
-        v = poses[7 * k: 7 * k + 7]
+        v = poses[7 * k : 7 * k + 7]
         try:
             mmap[int(mid)] = pose_to_matrix(v[0:3], v[3:7])
         except TransformError as exc:
@@ -86,8 +87,16 @@ def build_localizer(p: MarkerLocalizerParams) -> MarkerLocalizer:
         T = pose_to_matrix(t, q)
     except TransformError as exc:
         raise MarkerLocalizationError(f"camera_to_base: {exc}") from exc
-    return MarkerLocalizer(mmap, p.marker_length, T, p.dictionary, p.max_reprojection_error_px, p.min_marker_side_px,
-                           planar=bool(p.planar), corner_refinement=str(p.corner_refinement))
+    return MarkerLocalizer(
+        mmap,
+        p.marker_length,
+        T,
+        p.dictionary,
+        p.max_reprojection_error_px,
+        p.min_marker_side_px,
+        planar=bool(p.planar),
+        corner_refinement=str(p.corner_refinement),
+    )
 
 
 class MarkerLocalizerNode(Node):
@@ -105,8 +114,10 @@ class MarkerLocalizerNode(Node):
         self.pub = self.create_publisher(PoseStamped, "marker_pose", 10)
         self.create_subscription(CameraInfo, "camera_info", self._on_info, sensor)
         self.create_subscription(Image, "image", self._on_image, sensor)
-        self.get_logger().info(f"marker_localizer: {len(self.localizer.marker_map)} mapped markers, "
-                               f"{self.params.dictionary}, {self.params.marker_length} m")
+        self.get_logger().info(
+            f"marker_localizer: {len(self.localizer.marker_map)} mapped markers, "
+            f"{self.params.dictionary}, {self.params.marker_length} m"
+        )
 
     def _apply(self, candidate: MarkerLocalizerParams) -> None:
         try:

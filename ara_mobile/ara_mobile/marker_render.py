@@ -26,10 +26,21 @@ def look_at(eye, target, up=(0.0, 0.0, 1.0)) -> np.ndarray:
     return pose_matrix(np.column_stack((x, y, z)), eye)
 
 
-def render_markers(K: np.ndarray, size: tuple[int, int], T_world_cam: np.ndarray, markers: dict[int, np.ndarray],
-                   marker_length: float, dictionary: str = "DICT_4X4_50", *, background: int = 150,
-                   blur_sigma: float = 0.0, noise_std: float = 0.0, occluders: dict | None = None, seed: int = 0,
-                   marker_px: int = 240) -> np.ndarray:
+def render_markers(
+    K: np.ndarray,
+    size: tuple[int, int],
+    T_world_cam: np.ndarray,
+    markers: dict[int, np.ndarray],
+    marker_length: float,
+    dictionary: str = "DICT_4X4_50",
+    *,
+    background: int = 150,
+    blur_sigma: float = 0.0,
+    noise_std: float = 0.0,
+    occluders: dict | None = None,
+    seed: int = 0,
+    marker_px: int = 240,
+) -> np.ndarray:
     """Grey image (uint8, ``size`` = (width, height)) of markers (id -> T_world_marker).
 
     ``occluders``: marker id -> (u0, v0, u1, v1), a rectangle in fractions of the marker's black
@@ -48,12 +59,12 @@ def render_markers(K: np.ndarray, size: tuple[int, int], T_world_cam: np.ndarray
         bits = cv2.aruco.generateImageMarker(d, int(mid), marker_px)
         quiet = marker_px // 4
         tile = np.full((marker_px + 2 * quiet, marker_px + 2 * quiet), 255, np.uint8)
-        tile[quiet:quiet + marker_px, quiet:quiet + marker_px] = bits
+        tile[quiet : quiet + marker_px, quiet : quiet + marker_px] = bits
         if occluders and int(mid) in occluders:
             u0, v0, u1, v1 = occluders[int(mid)]
             c0, c1 = (int(round(quiet + f * marker_px)) for f in (u0, u1))
             r0, r1 = (int(round(quiet + f * marker_px)) for f in (v0, v1))
-            tile[max(r0, 0):max(r1, 0), max(c0, 0):max(c1, 0)] = 40
+            tile[max(r0, 0) : max(r1, 0), max(c0, 0) : max(c1, 0)] = 40
         # tile corners in the marker frame (quiet zone included), ArUco corner order
         scale = (marker_px + 2 * quiet) / marker_px
         local = marker_corners_local(marker_length * scale)

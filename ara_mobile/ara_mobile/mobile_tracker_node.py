@@ -106,12 +106,19 @@ SPECS = {
 def tracker_params(p: MobileTrackerParams) -> TrackerParams:
     """The core's parameters from the node's (validated by TrackerParams.validate)."""
     tp = TrackerParams(
-        track_width=p.track_width, max_wheel_speed=p.max_wheel_speed, max_speed=p.max_speed,
-        max_yaw_rate=p.max_yaw_rate, lookahead_time=p.lookahead_time, min_lookahead=p.min_lookahead,
+        track_width=p.track_width,
+        max_wheel_speed=p.max_wheel_speed,
+        max_speed=p.max_speed,
+        max_yaw_rate=p.max_yaw_rate,
+        lookahead_time=p.lookahead_time,
+        min_lookahead=p.min_lookahead,
         distance_gains=PidGains(p.distance_kp, p.distance_ki, p.distance_kd, p.distance_i_limit),
         heading_gains=PidGains(p.heading_kp, p.heading_ki, p.heading_kd, p.heading_i_limit),
-        arrival_tolerance=p.arrival_tolerance, corner_tolerance=p.corner_tolerance, corner_angle=p.corner_angle,
-        turn_in_place_angle=p.turn_in_place_angle, turn_exit_angle=p.turn_exit_angle,
+        arrival_tolerance=p.arrival_tolerance,
+        corner_tolerance=p.corner_tolerance,
+        corner_angle=p.corner_angle,
+        turn_in_place_angle=p.turn_in_place_angle,
+        turn_exit_angle=p.turn_exit_angle,
         behind="reverse" if p.reverse_when_behind else "turn",
     )
     tp.validate()
@@ -124,7 +131,7 @@ class _ActiveGoal:
     tracker: MixedPidTracker
     deadline: float
     done: threading.Event = dataclasses.field(default_factory=threading.Event)
-    outcome: str = ""          # succeed | abort | cancel
+    outcome: str = ""  # succeed | abort | cancel
     message: str = ""
     errors: list = dataclasses.field(default_factory=list)
     final_error: float = math.nan
@@ -152,9 +159,15 @@ class MobileTrackerNode(Node):
         qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)
         self.create_subscription(Odometry, "odom", self._on_odom, qos, callback_group=self._cb)
         self.create_service(SetBool, "enable", self._on_enable, callback_group=self._cb)
-        self._server = ActionServer(self, TrackPath, "track_path", execute_callback=self._execute,
-                                    goal_callback=self._on_goal, cancel_callback=lambda _: CancelResponse.ACCEPT,
-                                    callback_group=self._cb)
+        self._server = ActionServer(
+            self,
+            TrackPath,
+            "track_path",
+            execute_callback=self._execute,
+            goal_callback=self._on_goal,
+            cancel_callback=lambda _: CancelResponse.ACCEPT,
+            callback_group=self._cb,
+        )
         self.create_timer(1.0 / self.params.control_rate, self._control, callback_group=self._cb)
         self.get_logger().info(f"mobile_tracker ready (enabled={self._enabled}, {self.params.control_rate:.0f} Hz)")
 
@@ -180,8 +193,10 @@ class MobileTrackerNode(Node):
             self.get_logger().warning(f"ignored non-finite odometry ({x}, {y}, {yaw})", throttle_duration_sec=2.0)
             return
         if msg.header.frame_id and msg.header.frame_id != self.params.frame_id:
-            self.get_logger().warning(f"ignored odometry in frame {msg.header.frame_id!r}, expected "
-                                      f"{self.params.frame_id!r}", throttle_duration_sec=2.0)
+            self.get_logger().warning(
+                f"ignored odometry in frame {msg.header.frame_id!r}, expected {self.params.frame_id!r}",
+                throttle_duration_sec=2.0,
+            )
             return
         with self._lock:
             self._odom = (x, y, yaw)
@@ -247,7 +262,7 @@ class MobileTrackerNode(Node):
                 g.outcome, g.message = "abort", "shutting down"
                 break
         err = np.array(g.errors) if g.errors else np.array([math.nan])
-        result.rms_cross_track_error = float(np.sqrt(np.mean(err ** 2)))
+        result.rms_cross_track_error = float(np.sqrt(np.mean(err**2)))
         result.max_cross_track_error = float(np.max(np.abs(err)))
         result.final_error = float(g.final_error)
         result.message = g.message
@@ -259,7 +274,8 @@ class MobileTrackerNode(Node):
         else:
             handle.abort()
         self.get_logger().info(
-            f"track_path {g.outcome}: {g.message} (rms {result.rms_cross_track_error * 1000:.1f} mm)")
+            f"track_path {g.outcome}: {g.message} (rms {result.rms_cross_track_error * 1000:.1f} mm)"
+        )
         return result
 
     def _finish(self, g: _ActiveGoal, outcome: str, message: str) -> None:
@@ -294,8 +310,9 @@ class MobileTrackerNode(Node):
             if self._odom is None or age > self.params.odom_timeout:
                 if g.stale_since is None:
                     g.stale_since = now
-                    self.get_logger().warning(f"odometry stale ({age:.2f} s > {self.params.odom_timeout} s): "
-                                              "wheels stopped")
+                    self.get_logger().warning(
+                        f"odometry stale ({age:.2f} s > {self.params.odom_timeout} s): wheels stopped"
+                    )
                 self._stop()
                 g.last_step = None
                 if now - g.stale_since > self.params.odom_abort_timeout:

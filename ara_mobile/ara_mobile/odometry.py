@@ -33,22 +33,29 @@ class OdometryError(ValueError):
 class OdometryParams:
     """Parameters of :class:`WheelImuOdometry` (units in brackets)."""
 
-    wheel_radius: float = 0.05        # [m]
-    track_width: float = 0.30          # [m]
-    gyro_weight: float = 1.0           # [-] 1 = heading from the gyro, 0 = from the encoders
-    gyro_timeout: float = 0.1          # [s] an older gyro sample is not used (encoders only)
-    bias_rate: float = 0.02            # [-] per-sample gain of the gyro bias estimate at standstill
-    marker_gain: float = 0.5           # [-] fraction of the marker innovation applied per fix
-    marker_gate: float = 0.25          # [m] innovations larger than this are refused (after the first fix)
-    marker_yaw_gate: float = 0.5       # [rad]
-    history: float = 2.0               # [s] pose history for latency-compensated fixes
-    max_dt: float = 0.5                # [s] a longer gap between wheel samples: gyro not trusted over it
-    distance_variance: float = 1e-4    # [m^2 / m] position variance growth per metre travelled
-    yaw_variance: float = 1e-4         # [rad^2 / rad] heading variance growth per radian turned
+    wheel_radius: float = 0.05  # [m]
+    track_width: float = 0.30  # [m]
+    gyro_weight: float = 1.0  # [-] 1 = heading from the gyro, 0 = from the encoders
+    gyro_timeout: float = 0.1  # [s] an older gyro sample is not used (encoders only)
+    bias_rate: float = 0.02  # [-] per-sample gain of the gyro bias estimate at standstill
+    marker_gain: float = 0.5  # [-] fraction of the marker innovation applied per fix
+    marker_gate: float = 0.25  # [m] innovations larger than this are refused (after the first fix)
+    marker_yaw_gate: float = 0.5  # [rad]
+    history: float = 2.0  # [s] pose history for latency-compensated fixes
+    max_dt: float = 0.5  # [s] a longer gap between wheel samples: gyro not trusted over it
+    distance_variance: float = 1e-4  # [m^2 / m] position variance growth per metre travelled
+    yaw_variance: float = 1e-4  # [rad^2 / rad] heading variance growth per radian turned
 
     def validate(self) -> None:
-        for name in ("wheel_radius", "track_width", "gyro_timeout", "history", "max_dt", "marker_gate",
-                     "marker_yaw_gate"):
+        for name in (
+            "wheel_radius",
+            "track_width",
+            "gyro_timeout",
+            "history",
+            "max_dt",
+            "marker_gate",
+            "marker_yaw_gate",
+        ):
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0.0):
                 raise OdometryError(f"{name} must be finite and > 0, got {v!r}")
@@ -221,8 +228,9 @@ class WheelImuOdometry:
             return MarkerCorrection(False, f"fix at t={t:.3f} is older than the {self.p.history:.1f} s history")
         ex, ey, eyaw = x - then[0], y - then[1], wrap_angle(yaw - then[2])
         if math.hypot(ex, ey) > self.p.marker_gate or abs(eyaw) > self.p.marker_yaw_gate:
-            return MarkerCorrection(False, f"innovation ({ex:.3f} m, {ey:.3f} m, {eyaw:.3f} rad) beyond the gate",
-                                    ex, ey, eyaw)
+            return MarkerCorrection(
+                False, f"innovation ({ex:.3f} m, {ey:.3f} m, {eyaw:.3f} rad) beyond the gate", ex, ey, eyaw
+            )
         k = self.p.marker_gain
         dx, dy, dyaw = k * ex, k * ey, k * eyaw
         self.x += dx
@@ -230,6 +238,6 @@ class WheelImuOdometry:
         self.yaw = wrap_angle(self.yaw + dyaw)
         # shift the history too, so the next (possibly older) fix is compared consistently
         self._hist = deque((hx + dx, hy + dy, wrap_angle(hyaw + dyaw)) for hx, hy, hyaw in self._hist)
-        self.var_xy *= (1.0 - k)
-        self.var_yaw *= (1.0 - k)
+        self.var_xy *= 1.0 - k
+        self.var_yaw *= 1.0 - k
         return MarkerCorrection(True, "applied", dx, dy, dyaw)

@@ -58,9 +58,15 @@ SPECS = {
 
 
 def _core_params(p: OdometryNodeParams) -> OdometryParams:
-    op = OdometryParams(wheel_radius=p.wheel_radius, track_width=p.track_width, gyro_weight=p.gyro_weight,
-                        gyro_timeout=p.gyro_timeout, marker_gain=p.marker_gain, marker_gate=p.marker_gate,
-                        marker_yaw_gate=p.marker_yaw_gate)
+    op = OdometryParams(
+        wheel_radius=p.wheel_radius,
+        track_width=p.track_width,
+        gyro_weight=p.gyro_weight,
+        gyro_timeout=p.gyro_timeout,
+        marker_gain=p.marker_gain,
+        marker_gate=p.marker_gate,
+        marker_yaw_gate=p.marker_yaw_gate,
+    )
     op.validate()
     return op
 
@@ -99,8 +105,9 @@ class OdometryNode(Node):
         if msg.angular_velocity_covariance[0] < 0.0:
             # REP-145: -1 marks the rate as invalid (the bridge's IMU fault); let the gyro time out
             # so the heading comes from the encoders until the IMU recovers
-            self.get_logger().warning("imu reports an invalid angular velocity: encoder heading",
-                                      throttle_duration_sec=5.0)
+            self.get_logger().warning(
+                "imu reports an invalid angular velocity: encoder heading", throttle_duration_sec=5.0
+            )
             return
         try:
             self.odo.update_gyro(self._now(msg.header.stamp), msg.angular_velocity.z)
@@ -123,17 +130,20 @@ class OdometryNode(Node):
         left = self._side_angle(msg, self.params.left_joints)
         right = self._side_angle(msg, self.params.right_joints)
         if left is None or right is None:
-            self.get_logger().warning(f"wheel_joint_states lacks the configured joints (got {list(msg.name)}, "
-                                      f"want {self.params.left_joints} + {self.params.right_joints})",
-                                      throttle_duration_sec=5.0)
+            self.get_logger().warning(
+                f"wheel_joint_states lacks the configured joints (got {list(msg.name)}, "
+                f"want {self.params.left_joints} + {self.params.right_joints})",
+                throttle_duration_sec=5.0,
+            )
             return
         t = self._now(msg.header.stamp)
         gaps, last = self.odo.gaps, self.odo.stamp
         try:
             self.odo.update_wheels(t, left, right)
         except OdometryError as exc:
-            self.get_logger().warning(f"wheel sample ignored: {exc} (left={left}, right={right}, t={t:.3f})",
-                                      throttle_duration_sec=2.0)
+            self.get_logger().warning(
+                f"wheel sample ignored: {exc} (left={left}, right={right}, t={t:.3f})", throttle_duration_sec=2.0
+            )
             if "backwards" in str(exc):
                 # a restarted bridge / replayed bag: restart integration from this sample
                 x, y, yaw = self.odo.x, self.odo.y, self.odo.yaw
@@ -142,16 +152,19 @@ class OdometryNode(Node):
                 self.odo.localized = localized
             return
         if self.odo.gaps > gaps:
-            self.get_logger().warning(f"wheel samples {t - last:.2f} s apart: integrated with the encoder heading",
-                                      throttle_duration_sec=5.0)
+            self.get_logger().warning(
+                f"wheel samples {t - last:.2f} s apart: integrated with the encoder heading", throttle_duration_sec=5.0
+            )
         self._publish(msg.header.stamp if stamp_to_seconds(msg.header.stamp) > 0 else self.get_clock().now().to_msg())
 
     def _on_marker(self, msg: PoseStamped) -> None:
         if not self.params.use_markers:
             return
         if msg.header.frame_id and msg.header.frame_id != self.params.odom_frame:
-            self.get_logger().warning(f"marker_pose in frame {msg.header.frame_id!r} ignored (want "
-                                      f"{self.params.odom_frame!r})", throttle_duration_sec=5.0)
+            self.get_logger().warning(
+                f"marker_pose in frame {msg.header.frame_id!r} ignored (want {self.params.odom_frame!r})",
+                throttle_duration_sec=5.0,
+            )
             return
         try:
             yaw = yaw_from_quaternion(msg.pose.orientation)

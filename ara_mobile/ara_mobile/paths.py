@@ -192,7 +192,7 @@ class Path:
             np.minimum.at(out, rows, out_close)
         far = np.flatnonzero(u >= 10.0 * h)
         for j in range(0, len(far), 128):  # brute force, chunked, per coordinate
-            k = far[j:j + 128]
+            k = far[j : j + 128]
             rx = q[k, 0][:, None] - self._ax[None, :]
             ry = q[k, 1][:, None] - self._ay[None, :]
             t = np.clip(rx * self._ux + ry * self._uy, 0.0, self._len)

@@ -20,13 +20,13 @@ from ara_mobile.tracker import TrackerError, TrackerOutput, mix
 class PurePursuitParams:
     """Parameters of :class:`PurePursuit` (units in brackets)."""
 
-    track_width: float = 0.30          # [m]
-    max_wheel_speed: float = 0.30      # [m/s]
-    max_speed: float = 0.25            # [m/s]
-    max_yaw_rate: float = 1.5          # [rad/s]
-    lookahead: float = 0.15            # [m] (Nav2's 1.5 s lookahead time at 0.1 m/s)
-    arrival_tolerance: float = 0.005   # [m]
-    projection_window: float = 0.5     # [m]
+    track_width: float = 0.30  # [m]
+    max_wheel_speed: float = 0.30  # [m/s]
+    max_speed: float = 0.25  # [m/s]
+    max_yaw_rate: float = 1.5  # [rad/s]
+    lookahead: float = 0.15  # [m] (Nav2's 1.5 s lookahead time at 0.1 m/s)
+    arrival_tolerance: float = 0.005  # [m]
+    projection_window: float = 0.5  # [m]
 
     def validate(self) -> None:
         for name, v in vars(self).items():

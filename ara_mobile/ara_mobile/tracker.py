@@ -96,34 +96,45 @@ class Pid:
 class TrackerParams:
     """Parameters of :class:`MixedPidTracker` (units in brackets)."""
 
-    track_width: float = 0.30                # [m] wheel separation, for the mixer
-    max_wheel_speed: float = 0.30            # [m/s] per wheel
-    max_speed: float = 0.25                  # [m/s] body speed limit
-    max_yaw_rate: float = 1.5                # [rad/s]
-    lookahead_time: float = 0.3              # [s] tracking point leads the projection by v * this ...
-    min_lookahead: float = 0.03              # [m] ... but at least this
+    track_width: float = 0.30  # [m] wheel separation, for the mixer
+    max_wheel_speed: float = 0.30  # [m/s] per wheel
+    max_speed: float = 0.25  # [m/s] body speed limit
+    max_yaw_rate: float = 1.5  # [rad/s]
+    lookahead_time: float = 0.3  # [s] tracking point leads the projection by v * this ...
+    min_lookahead: float = 0.03  # [m] ... but at least this
     # gains: ours (the paper gives none); see the README for why the heading loop has ki = 0
     distance_gains: PidGains = field(default_factory=lambda: PidGains(kp=4.0, ki=0.5, kd=0.0, i_limit=0.05))
     heading_gains: PidGains = field(default_factory=lambda: PidGains(kp=6.5, ki=0.0, kd=0.1, i_limit=0.3))
-    arrival_tolerance: float = 0.005         # [m] at the path end
-    corner_tolerance: float = 0.008          # [m] a corner counts as reached within this
-    corner_angle: float = math.radians(35)   # [rad] turns sharper than this are stop-and-turn corners
+    arrival_tolerance: float = 0.005  # [m] at the path end
+    corner_tolerance: float = 0.008  # [m] a corner counts as reached within this
+    corner_angle: float = math.radians(35)  # [rad] turns sharper than this are stop-and-turn corners
     turn_in_place_angle: float = math.radians(50)  # [rad] |heading error| above this: rotate on the spot
-    turn_exit_angle: float = math.radians(4)       # [rad] ... until below this
-    behind: str = "turn"                     # 'turn' (on the spot) or 'reverse' when the point is behind
-    projection_window: float = 0.25          # [m] projection search ahead of the previous one
+    turn_exit_angle: float = math.radians(4)  # [rad] ... until below this
+    behind: str = "turn"  # 'turn' (on the spot) or 'reverse' when the point is behind
+    projection_window: float = 0.25  # [m] projection search ahead of the previous one
 
     def validate(self) -> None:
         """Raise :class:`TrackerError` for an unusable parameter set."""
-        pos = ("track_width", "max_wheel_speed", "max_speed", "max_yaw_rate", "lookahead_time", "min_lookahead",
-               "arrival_tolerance", "corner_tolerance", "projection_window")
+        pos = (
+            "track_width",
+            "max_wheel_speed",
+            "max_speed",
+            "max_yaw_rate",
+            "lookahead_time",
+            "min_lookahead",
+            "arrival_tolerance",
+            "corner_tolerance",
+            "projection_window",
+        )
         for name in pos:
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0.0):
                 raise TrackerError(f"{name} must be finite and > 0, got {v!r}")
         if not 0.0 < self.turn_exit_angle < self.turn_in_place_angle <= math.pi:
-            raise TrackerError(f"need 0 < turn_exit_angle < turn_in_place_angle <= pi, got "
-                               f"{self.turn_exit_angle}, {self.turn_in_place_angle}")
+            raise TrackerError(
+                f"need 0 < turn_exit_angle < turn_in_place_angle <= pi, got "
+                f"{self.turn_exit_angle}, {self.turn_in_place_angle}"
+            )
         if not 0.0 < self.corner_angle < math.pi:
             raise TrackerError(f"corner_angle must be in (0, pi), got {self.corner_angle}")
         if self.behind not in ("turn", "reverse"):
@@ -152,7 +163,7 @@ class TrackerOutput:
     cross_track: float = 0.0
     progress: float = 0.0
     distance_to_end: float = 0.0
-    mode: str = "idle"       # idle | track | turn | arrived
+    mode: str = "idle"  # idle | track | turn | arrived
     done: bool = False
     saturated: bool = False
 

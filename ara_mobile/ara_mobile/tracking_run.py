@@ -29,16 +29,16 @@ CONTROLLERS = ("mixed_pid", "pure_pursuit")
 class RunConfig:
     """Conditions of one run (units in brackets)."""
 
-    speed: float = 0.1                 # [m/s] cruise speed
+    speed: float = 0.1  # [m/s] cruise speed
     seed: int = 0
-    noise: bool = True                 # slip, lag, quantization, gyro noise on (SimParams defaults)
-    control_rate: float = 50.0         # [Hz]
-    marker_rate: float = 10.0          # [Hz] marker fixes (0: none, odometry only)
-    marker_noise: float = 0.0015       # [m] std of a marker fix's position
-    marker_yaw_noise: float = 0.004    # [rad]
-    marker_latency: float = 0.05       # [s] image-to-fix delay
-    time_limit: float | None = None    # [s] default: 3 x path length / speed + 20 s
-    sim: SimParams | None = None       # plant override
+    noise: bool = True  # slip, lag, quantization, gyro noise on (SimParams defaults)
+    control_rate: float = 50.0  # [Hz]
+    marker_rate: float = 10.0  # [Hz] marker fixes (0: none, odometry only)
+    marker_noise: float = 0.0015  # [m] std of a marker fix's position
+    marker_yaw_noise: float = 0.004  # [rad]
+    marker_latency: float = 0.05  # [s] image-to-fix delay
+    time_limit: float | None = None  # [s] default: 3 x path length / speed + 20 s
+    sim: SimParams | None = None  # plant override
 
 
 @dataclass
@@ -74,8 +74,13 @@ def make_controller(name: str, speed: float, track_width: float):
     raise TrackerError(f"unknown controller {name!r}; choose one of {', '.join(CONTROLLERS)}")
 
 
-def run_tracking(path: Path, controller="mixed_pid", config: RunConfig | None = None, *,
-                 start_pose: tuple[float, float, float] | None = None) -> RunResult:
+def run_tracking(
+    path: Path,
+    controller="mixed_pid",
+    config: RunConfig | None = None,
+    *,
+    start_pose: tuple[float, float, float] | None = None,
+) -> RunResult:
     """Drive ``path`` closed-loop; the robot starts at the first point facing the second.
 
     ``start_pose`` overrides the start pose (x, y, yaw), e.g. off the path, for tests of
@@ -88,8 +93,9 @@ def run_tracking(path: Path, controller="mixed_pid", config: RunConfig | None = 
     yaw0 = math.atan2(path.points[1][1] - p0[1], path.points[1][0] - p0[0])
     sx, sy, syaw = start_pose if start_pose is not None else (p0[0], p0[1], yaw0)
     sim = DiffDriveSim(sim_p, x=sx, y=sy, yaw=syaw, seed=cfg.seed)
-    odo = WheelImuOdometry(OdometryParams(wheel_radius=sim_p.wheel_radius, track_width=sim_p.track_width),
-                           x=sx, y=sy, yaw=syaw)
+    odo = WheelImuOdometry(
+        OdometryParams(wheel_radius=sim_p.wheel_radius, track_width=sim_p.track_width), x=sx, y=sy, yaw=syaw
+    )
     odo.localized = True  # the run starts from a known pose; fixes are then gated corrections
     rng = np.random.default_rng(cfg.seed + 7919)
     ctrl.set_path(path, cfg.speed)
@@ -136,7 +142,7 @@ def run_tracking(path: Path, controller="mixed_pid", config: RunConfig | None = 
     xt = path.distance(traj_a[:, :2])
     final = float(np.hypot(sim.x - path.end[0], sim.y - path.end[1]))
     return RunResult(
-        rms_cross_track_m=float(np.sqrt(np.mean(xt ** 2))),
+        rms_cross_track_m=float(np.sqrt(np.mean(xt**2))),
         max_cross_track_m=float(np.max(xt)),
         final_error_m=final,
         time_s=t,

@@ -49,16 +49,21 @@ def tracking_table(seeds, speed) -> None:
         path = standard_path(name)
         pid = _runs(path, MixedPidTracker, seeds, speed)
         pp = _runs(path, PurePursuit, seeds, speed)
-        sweep = {L: _runs(path, lambda L=L: PurePursuit(PurePursuitParams(lookahead=L)), seeds, speed)["rms"]
-                 for L in SWEEP}
+        sweep = {
+            L: _runs(path, lambda L=L: PurePursuit(PurePursuitParams(lookahead=L)), seeds, speed)["rms"] for L in SWEEP
+        }
         sweep[PurePursuitParams().lookahead] = pp["rms"]
         best_L = min(sweep, key=sweep.get)
         for label, r in (("mixed_pid", pid), ("pure_pursuit L=0.15", pp)):
             ratio = f"{pp['rms'] / pid['rms']:.2f}" if label == "mixed_pid" else ""
-            print(f"| {name} | {label} | {r['rms'] * 1e3:.2f} | {r['max'] * 1e3:.1f} | {r['final'] * 1e3:.1f} | "
-                  f"{r['time']:.1f} | {r['done']} | {ratio} |")
-        print(f"| {name} | pure_pursuit best L={best_L} | {sweep[best_L] * 1e3:.2f} | | | | | "
-              f"{sweep[best_L] / pid['rms']:.2f} |")
+            print(
+                f"| {name} | {label} | {r['rms'] * 1e3:.2f} | {r['max'] * 1e3:.1f} | {r['final'] * 1e3:.1f} | "
+                f"{r['time']:.1f} | {r['done']} | {ratio} |"
+            )
+        print(
+            f"| {name} | pure_pursuit best L={best_L} | {sweep[best_L] * 1e3:.2f} | | | | | "
+            f"{sweep[best_L] / pid['rms']:.2f} |"
+        )
 
 
 def speed_table(speeds=(0.05, 0.2, 0.25), seed=1) -> None:
@@ -72,8 +77,10 @@ def speed_table(speeds=(0.05, 0.2, 0.25), seed=1) -> None:
             a = run_tracking(path, "mixed_pid", RunConfig(speed=v, seed=seed))
             b = run_tracking(path, "pure_pursuit", RunConfig(speed=v, seed=seed))
             flag = "" if a.completed and b.completed else " (!)"
-            cells.append(f"{a.rms_cross_track_m * 1e3:.2f} / {b.rms_cross_track_m * 1e3:.2f} "
-                         f"({b.rms_cross_track_m / a.rms_cross_track_m:.1f}x){flag}")
+            cells.append(
+                f"{a.rms_cross_track_m * 1e3:.2f} / {b.rms_cross_track_m * 1e3:.2f} "
+                f"({b.rms_cross_track_m / a.rms_cross_track_m:.1f}x){flag}"
+            )
         print(f"| {v} | " + " | ".join(cells) + " |")
 
 

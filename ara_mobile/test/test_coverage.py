@@ -79,8 +79,12 @@ def test_an_empty_or_missed_region_drives_nothing():
 
 
 @settings(max_examples=60, deadline=None)
-@given(st.floats(-math.pi, math.pi), st.floats(-0.1, 0.1), st.lists(st.floats(0.05, 2.5), min_size=1, max_size=4),
-       st.floats(0.0, 0.6))
+@given(
+    st.floats(-math.pi, math.pi),
+    st.floats(-0.1, 0.1),
+    st.lists(st.floats(0.05, 2.5), min_size=1, max_size=4),
+    st.floats(0.0, 0.6),
+)
 def test_lanes_never_leave_the_region(yaw, y0, edges, width):
     spec = LaneSpec(length=2.5, width=width, lane_spacing=0.2, step=0.05)
     region = SurfaceRegion(spec, 0.0, y0, yaw)
@@ -100,8 +104,16 @@ def test_remaining_path_is_monotonic_and_does_not_jump_lanes():
     assert j >= i and np.isclose(p[j, 1], 0.0)
 
 
-@pytest.mark.parametrize("spec", [LaneSpec(length=0.0), LaneSpec(lane_spacing=0.0), LaneSpec(step=math.nan),
-                                  LaneSpec(width=-1.0), LaneSpec(length=0.1, step=0.2)])
+@pytest.mark.parametrize(
+    "spec",
+    [
+        LaneSpec(length=0.0),
+        LaneSpec(lane_spacing=0.0),
+        LaneSpec(step=math.nan),
+        LaneSpec(width=-1.0),
+        LaneSpec(length=0.1, step=0.2),
+    ],
+)
 def test_bad_specs_raise(spec):
     with pytest.raises(CoverageError):
         SurfaceRegion(spec, 0.0, 0.0, 0.0)

@@ -49,8 +49,12 @@ def test_odometry_node_integrates_wheels_imu_and_marker_fixes(ros, launch_node):
         return g
 
     # the first sample starts the integration: repeat it until the node has it
-    wait_until(lambda: (imu.publish(stamp(t0)), js.publish(_joints(ros, t0, 0.0, 0.0)), odom.messages)[-1],
-               10, interval=0.1, message="first odom")
+    wait_until(
+        lambda: (imu.publish(stamp(t0)), js.publish(_joints(ros, t0, 0.0, 0.0)), odom.messages)[-1],
+        10,
+        interval=0.1,
+        message="first odom",
+    )
     # 1 s straight at 0.1 m/s in 0.2 s steps (wheel angle 0.1 / r rad/s, gyro 0); each sample is
     # repeated until its odom is out (best-effort sensor QoS may drop one; the node must not
     # integrate over gaps longer than max_dt, so the test must not create them)
@@ -77,9 +81,15 @@ def test_odometry_node_integrates_wheels_imu_and_marker_fixes(ros, launch_node):
     marker.publish(fix)
     odom.clear()
     k = 51
-    wait_until(lambda: (js.publish(_joints(ros, t0 + 0.02 * k, 0.1 / r, 0.1 / r))
-                        or any(abs(m.pose.pose.position.x - 2.0) < 1e-6 for m in odom.messages)),
-               10, interval=0.1, message="odom at the marker fix")
+    wait_until(
+        lambda: (
+            js.publish(_joints(ros, t0 + 0.02 * k, 0.1 / r, 0.1 / r))
+            or any(abs(m.pose.pose.position.x - 2.0) < 1e-6 for m in odom.messages)
+        ),
+        10,
+        interval=0.1,
+        message="odom at the marker fix",
+    )
     m = odom.messages[-1]
     yaw = 2 * math.atan2(m.pose.pose.orientation.z, m.pose.pose.orientation.w)
     assert abs(m.pose.pose.position.y - 1.0) < 1e-6 and abs(yaw - 0.5) < 1e-6
@@ -90,9 +100,15 @@ def test_odometry_node_integrates_wheels_imu_and_marker_fixes(ros, launch_node):
         fix.header.stamp.sec, fix.header.stamp.nanosec = int(t_fix), int(round((t_fix % 1) * 1e9))
         fix.pose.position.x = x
         marker.publish(fix)  # once: each fix received is applied
-        return wait_until(lambda: (js.publish(_joints(ros, t_js, 0.1 / r, 0.1 / r)),
-                                   [o for o in odom.messages if abs(o.pose.pose.position.x - expect) < 1e-6])[-1],
-                          10, interval=0.1, message=f"odom at x = {expect} after the fix x = {x}")
+        return wait_until(
+            lambda: (
+                js.publish(_joints(ros, t_js, 0.1 / r, 0.1 / r)),
+                [o for o in odom.messages if abs(o.pose.pose.position.x - expect) < 1e-6],
+            )[-1],
+            10,
+            interval=0.1,
+            message=f"odom at x = {expect} after the fix x = {x}",
+        )
 
     fix_then_odom(2.02, t0 + 1.02, t0 + 1.03, expect=2.01)
     odom.clear()
@@ -107,8 +123,12 @@ def test_odometry_node_integrates_wheels_imu_and_marker_fixes(ros, launch_node):
         g.angular_velocity_covariance[0] = -1.0
         imu.publish(g)
     odom.clear()
-    msgs = wait_until(lambda: (js.publish(_joints(ros, t0 + 1.2, 0.1 / r, 0.1 / r)), odom.messages)[-1], 10,
-                      interval=0.1, message="odom after the IMU fault")
+    msgs = wait_until(
+        lambda: (js.publish(_joints(ros, t0 + 1.2, 0.1 / r, 0.1 / r)), odom.messages)[-1],
+        10,
+        interval=0.1,
+        message="odom after the IMU fault",
+    )
     m = msgs[-1]
     assert abs(2 * math.atan2(m.pose.pose.orientation.z, m.pose.pose.orientation.w) - 0.5) < 1e-6
     assert "invalid angular velocity" in node.output()
@@ -118,8 +138,12 @@ def test_odometry_node_integrates_wheels_imu_and_marker_fixes(ros, launch_node):
     js.publish(_joints(ros, t0 + 2.0, 0.0, 0.0, names=["front_left_wheel", "x"]))
     bad = _joints(ros, t0 + 2.1, float("nan"), 0.0)
     js.publish(bad)
-    msgs = wait_until(lambda: (js.publish(_joints(ros, t0 + 2.2, 0.1 / r, 0.1 / r)), odom.messages)[-1], 10,
-                      interval=0.1, message="odom after bad samples")
+    msgs = wait_until(
+        lambda: (js.publish(_joints(ros, t0 + 2.2, 0.1 / r, 0.1 / r)), odom.messages)[-1],
+        10,
+        interval=0.1,
+        message="odom after bad samples",
+    )
     assert abs(msgs[-1].pose.pose.position.x - 2.01) < 1e-6  # nothing moved, nothing lost
     assert node.alive()
     assert "lacks the configured joints" in node.output() and "non-finite" in node.output()
@@ -133,8 +157,22 @@ def test_marker_localizer_node_publishes_the_base_pose(ros, launch_node):
     params = {
         "marker_length": 0.06,
         "marker_ids": [3, 4],
-        "marker_poses": [0.45, 0.06, 0.0, 0.0, 0.0, math.sin(0.15), math.cos(0.15),
-                         0.45, -0.08, 0.0, 0.0, 0.0, math.sin(-0.1), math.cos(-0.1)],
+        "marker_poses": [
+            0.45,
+            0.06,
+            0.0,
+            0.0,
+            0.0,
+            math.sin(0.15),
+            math.cos(0.15),
+            0.45,
+            -0.08,
+            0.0,
+            0.0,
+            0.0,
+            math.sin(-0.1),
+            math.cos(-0.1),
+        ],
         "camera_to_base.translation": [0.05, 0.0, 0.25],
         "camera_to_base.rotation": q.tolist(),
     }
@@ -177,14 +215,19 @@ def test_marker_localizer_node_publishes_the_base_pose(ros, launch_node):
     for bad_img in (junk, short):
         bad_img.header.stamp.sec = 43
         img_pub.publish(bad_img)
-    wait_until(lambda: "unsupported image encoding" in node.output() and "too small" in node.output(), 10,
-               message="refusals logged")
+    wait_until(
+        lambda: "unsupported image encoding" in node.output() and "too small" in node.output(),
+        10,
+        message="refusals logged",
+    )
     assert node.alive() and not [m for m in poses.messages if m.header.stamp.sec == 43]
 
     # a marker map that does not parse is refused, the running one is kept
     setp = ros.client(SetParameters, f"{ns}/marker_localizer/set_parameters")
-    bad = Parameter(name="marker_poses",
-                    value=ParameterValue(type=ParameterType.PARAMETER_DOUBLE_ARRAY, double_array_value=[1.0, 2.0]))
+    bad = Parameter(
+        name="marker_poses",
+        value=ParameterValue(type=ParameterType.PARAMETER_DOUBLE_ARRAY, double_array_value=[1.0, 2.0]),
+    )
     r = ros.call(setp, SetParameters.Request(parameters=[bad])).results[0]
     assert not r.successful and "7 numbers per marker" in r.reason
     wait_until(publish_and_check, 15, interval=0.2, message="marker_pose after the refused update")

@@ -120,9 +120,14 @@ def test_base_off_the_map_plane_gives_no_planar_fix():
     # A base pitched 25 deg (standing on another surface than the odom plane): the planar solve
     # (x, y, yaw upright on z = 0) cannot explain the corners, so no fix; the 6-DOF solve finds it.
     pitch = math.radians(25.0)
-    Tb = marker_on_surface(0.15, 0.0, 0.0) @ np.array([
-        [math.cos(pitch), 0.0, math.sin(pitch), 0.0], [0.0, 1.0, 0.0, 0.0],
-        [-math.sin(pitch), 0.0, math.cos(pitch), 0.0], [0.0, 0.0, 0.0, 1.0]])
+    Tb = marker_on_surface(0.15, 0.0, 0.0) @ np.array(
+        [
+            [math.cos(pitch), 0.0, math.sin(pitch), 0.0],
+            [0.0, 1.0, 0.0, 0.0],
+            [-math.sin(pitch), 0.0, math.cos(pitch), 0.0],
+            [0.0, 0.0, 0.0, 1.0],
+        ]
+    )
     T_cam = look_at((0.05, 0.0, 0.25), (0.45, 0.0, 0.0))
     img = render_markers(K, (640, 480), Tb @ T_cam, MAP, LENGTH)
     planar = MarkerLocalizer(MAP, LENGTH, T_cam)

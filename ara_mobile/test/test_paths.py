@@ -103,11 +103,14 @@ def _coverage_fraction(poly, path, swath, margin):
     return seen.mean(), samples
 
 
-@pytest.mark.parametrize("poly", [
-    [[0, 0], [1.2, 0], [1.2, 0.5], [0, 0.5]],                                   # rectangle (a flange)
-    [[0, 0], [1.0, 0], [1.0, 0.3], [0.35, 0.3], [0.35, 0.9], [0, 0.9]],         # L: concave
-    [[0, 0], [1.0, 0], [1.0, 0.8], [0.7, 0.8], [0.7, 0.3], [0.3, 0.3], [0.3, 0.8], [0, 0.8]],  # U: two cells
-])
+@pytest.mark.parametrize(
+    "poly",
+    [
+        [[0, 0], [1.2, 0], [1.2, 0.5], [0, 0.5]],  # rectangle (a flange)
+        [[0, 0], [1.0, 0], [1.0, 0.3], [0.35, 0.3], [0.35, 0.9], [0, 0.9]],  # L: concave
+        [[0, 0], [1.0, 0], [1.0, 0.8], [0.7, 0.8], [0.7, 0.3], [0.3, 0.3], [0.3, 0.8], [0, 0.8]],  # U: two cells
+    ],
+)
 def test_boustrophedon_covers_the_surface_and_keeps_the_margin(poly):
     swath, margin = 0.12, 0.05
     path = boustrophedon(poly, swath, margin, sweep_angle=0.0)

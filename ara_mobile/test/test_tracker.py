@@ -117,7 +117,7 @@ def test_sharp_corners_stop_and_turn_without_cutting():
     r = run_tracking(sq, "mixed_pid", RunConfig(seed=2))
     pp = run_tracking(sq, "pure_pursuit", RunConfig(seed=2))
     assert r.completed
-    assert r.max_cross_track_m < 0.01   # corners included
+    assert r.max_cross_track_m < 0.01  # corners included
     assert pp.max_cross_track_m > 2 * r.max_cross_track_m  # pure pursuit cuts them
     # the robot passes each corner within a centimetre
     for c in ([1, 0], [1, 1], [0, 1]):

@@ -37,23 +37,29 @@ class AreaError(ValueError):
 class FootPlacement:
     """A foot rectangle on a plane (frame of the inputs)."""
 
-    position: np.ndarray     # (3,) centre of the rectangle
-    rotation: np.ndarray     # (3, 3) columns x (along length), y, z (normal)
-    corners: np.ndarray      # (4, 3)
-    clearance: float = float('nan')  # [m] distance to the surface edge (NaN: unknown)
+    position: np.ndarray  # (3,) centre of the rectangle
+    rotation: np.ndarray  # (3, 3) columns x (along length), y, z (normal)
+    corners: np.ndarray  # (4, 3)
+    clearance: float = float("nan")  # [m] distance to the surface edge (NaN: unknown)
 
 
-def rectangle_corners(center: np.ndarray, rotation: np.ndarray, length: float,
-                      width: float) -> np.ndarray:
+def rectangle_corners(center: np.ndarray, rotation: np.ndarray, length: float, width: float) -> np.ndarray:
     """The 4 corners (cyclic order) of a ``length`` x ``width`` rectangle."""
     x = rotation[:, 0] * (length / 2)
     y = rotation[:, 1] * (width / 2)
     return np.stack([center + x + y, center - x + y, center - x - y, center + x - y])
 
 
-def paper_area_check(boundary: np.ndarray, centroid: np.ndarray, normal: np.ndarray,
-                     length: float, width: float, tolerance: float, candidates: int = 5,
-                     neighbors: int = 3) -> tuple[FootPlacement | None, list[np.ndarray]]:
+def paper_area_check(
+    boundary: np.ndarray,
+    centroid: np.ndarray,
+    normal: np.ndarray,
+    length: float,
+    width: float,
+    tolerance: float,
+    candidates: int = 5,
+    neighbors: int = 3,
+) -> tuple[FootPlacement | None, list[np.ndarray]]:
     """Algorithm 2 with the corrections above.
 
     Args:
@@ -67,7 +73,7 @@ def paper_area_check(boundary: np.ndarray, centroid: np.ndarray, normal: np.ndar
     """
     b = np.asarray(boundary, dtype=np.float64)
     if b.ndim != 2 or b.shape[1] != 3 or b.shape[0] < max(neighbors, 1):
-        raise AreaError(f'need at least {max(neighbors, 1)} boundary points, got {b.shape}')
+        raise AreaError(f"need at least {max(neighbors, 1)} boundary points, got {b.shape}")
     c = np.asarray(centroid, dtype=np.float64)
     n = np.asarray(normal, dtype=np.float64)
     n = n / np.linalg.norm(n)

@@ -30,16 +30,16 @@ class BoundaryError(ValueError):
 def _check(points: np.ndarray, alpha_s: float) -> np.ndarray:
     pts = np.asarray(points, dtype=np.float64)
     if pts.ndim != 2 or pts.shape[1] not in (2, 3):
-        raise BoundaryError(f'points must be (k, 2) or (k, 3), got shape {pts.shape}')
+        raise BoundaryError(f"points must be (k, 2) or (k, 3), got shape {pts.shape}")
     if not np.isfinite(alpha_s) or alpha_s <= 0:
-        raise BoundaryError(f'slice width must be > 0, got {alpha_s!r}')
+        raise BoundaryError(f"slice width must be > 0, got {alpha_s!r}")
     return pts
 
 
 def _slices(values: np.ndarray, alpha_s: float) -> list[np.ndarray]:
     """Index arrays of the points in each slice (slice centres d_min + i * alpha_s)."""
     b = np.floor((values - values.min()) / alpha_s + 0.5).astype(np.int64)
-    order = np.argsort(b, kind='stable')
+    order = np.argsort(b, kind="stable")
     sb = b[order]
     cuts = np.flatnonzero(np.diff(sb)) + 1
     return np.split(order, cuts)
@@ -74,8 +74,9 @@ def furthest_pair(pts: np.ndarray) -> tuple[int, int]:
     return int(hv[a]), int(hv[b])
 
 
-def boundary_indices(points: np.ndarray, alpha_s: float, axes: np.ndarray | None = None,
-                     coords: np.ndarray | None = None) -> np.ndarray:
+def boundary_indices(
+    points: np.ndarray, alpha_s: float, axes: np.ndarray | None = None, coords: np.ndarray | None = None
+) -> np.ndarray:
     """Algorithm 1: indices of the boundary points of a planar cloud.
 
     Args:
@@ -106,14 +107,14 @@ def _pairwise_argmax(pts: np.ndarray, block: int = 2048) -> tuple[int, int]:
     """All-pairs furthest pair, O(k^2) time, in row blocks so memory stays bounded."""
     k = pts.shape[0]
     if k <= block:
-        d = squareform(pdist(pts, 'sqeuclidean'))
+        d = squareform(pdist(pts, "sqeuclidean"))
         a, b = np.unravel_index(int(np.argmax(d)), d.shape)
         return int(a), int(b)
     best, pair = -1.0, (0, 0)
-    sq = (pts ** 2).sum(axis=1)
+    sq = (pts**2).sum(axis=1)
     for s in range(0, k, block):
-        blk = pts[s:s + block]
-        d = sq[s:s + block, None] + sq[None, :] - 2.0 * blk @ pts.T
+        blk = pts[s : s + block]
+        d = sq[s : s + block, None] + sq[None, :] - 2.0 * blk @ pts.T
         j = int(np.argmax(d))
         r, c = divmod(j, k)
         if d[r, c] > best:
@@ -121,8 +122,9 @@ def _pairwise_argmax(pts: np.ndarray, block: int = 2048) -> tuple[int, int]:
     return pair
 
 
-def boundary_indices_naive(points: np.ndarray, alpha_s: float, axes: np.ndarray | None = None,
-                           coords: np.ndarray | None = None) -> np.ndarray:
+def boundary_indices_naive(
+    points: np.ndarray, alpha_s: float, axes: np.ndarray | None = None, coords: np.ndarray | None = None
+) -> np.ndarray:
     """The paper's Algorithm 1 literally: one mask per slice, all-pairs distances per slice.
 
     O(k^2) per slice; kept as the benchmark baseline and as the reference in tests.

@@ -27,14 +27,14 @@ from .params import AssessorParams, ParameterError, from_dict, load_yaml, parse_
 def _hold(reason: str) -> Assessment:
     a = Assessment()
     a.reason = reason
-    a.timing_ms = {'total': 0.0}
+    a.timing_ms = {"total": 0.0}
     return a
 
 
 def _fail(reason: str, as_json: bool, code: int) -> int:
     """A ``hold`` with the reason on stdout, one error line on stderr; the exit status."""
     _print(_hold(reason), as_json)
-    print(f'ara-assess: error: {reason}', file=sys.stderr)
+    print(f"ara-assess: error: {reason}", file=sys.stderr)
     return code
 
 
@@ -43,26 +43,36 @@ def _print(a: Assessment, as_json: bool) -> None:
         print(json.dumps(a.as_json()))
         return
     j = a.as_json()
-    print(f"mode: {j['mode']}  (S = {j['switch_value']}: S_pa={j['plane_available']} "
-          f"S_am={j['area_available']} S_hc={j['height_available']})")
+    print(
+        f"mode: {j['mode']}  (S = {j['switch_value']}: S_pa={j['plane_available']} "
+        f"S_am={j['area_available']} S_hc={j['height_available']})"
+    )
     print(f"reason: {j['reason']}")
-    if j['plane']:
-        pl = j['plane']
-        print('plane: normal [{}] centroid [{}] inliers {}'.format(
-            ', '.join(f'{v:.3f}' for v in pl['normal']),
-            ', '.join(f'{v:.3f}' for v in pl['centroid']), pl['inliers']))
+    if j["plane"]:
+        pl = j["plane"]
+        print(
+            "plane: normal [{}] centroid [{}] inliers {}".format(
+                ", ".join(f"{v:.3f}" for v in pl["normal"]),
+                ", ".join(f"{v:.3f}" for v in pl["centroid"]),
+                pl["inliers"],
+            )
+        )
         print(f"height difference: {j['height_difference']:.4f} m")
-    if j['foot_pose']:
-        fp = j['foot_pose']
-        print('foot pose: position [{}] orientation [{}] clearance {:.3f} m'.format(
-            ', '.join(f'{v:.3f}' for v in fp['position']),
-            ', '.join(f'{v:.3f}' for v in fp['orientation']), a.foot_clearance))
+    if j["foot_pose"]:
+        fp = j["foot_pose"]
+        print(
+            "foot pose: position [{}] orientation [{}] clearance {:.3f} m".format(
+                ", ".join(f"{v:.3f}" for v in fp["position"]),
+                ", ".join(f"{v:.3f}" for v in fp["orientation"]),
+                a.foot_clearance,
+            )
+        )
 
     def m(v):
-        return 'none' if v is None else f'{v:.3f} m'
+        return "none" if v is None else f"{v:.3f} m"
 
     print(f"approach distance: {m(j['approach_distance'])}  standing edge: {m(j['standing_edge_distance'])}")
-    print('timing [ms]: ' + ', '.join(f'{k} {v:.1f}' for k, v in j['timing_ms'].items()))
+    print("timing [ms]: " + ", ".join(f"{k} {v:.1f}" for k, v in j["timing_ms"].items()))
 
 
 def _plane_frame(a: Assessment):
@@ -83,7 +93,7 @@ def plot(a: Assessment, path: str) -> None:
     """The target plane seen along its normal: inliers, boundary, rectangles tried, foot."""
     import matplotlib
 
-    matplotlib.use('Agg')
+    matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(figsize=(7, 6))
@@ -91,34 +101,40 @@ def plot(a: Assessment, path: str) -> None:
         to2d = _plane_frame(a)
         if a.inlier_points is not None:
             p = to2d(a.inlier_points)
-            ax.scatter(p[:, 0], p[:, 1], s=0.3, c='0.6', label='plane inliers')
+            ax.scatter(p[:, 0], p[:, 1], s=0.3, c="0.6", label="plane inliers")
         if a.boundary_points is not None and len(a.boundary_points):
             b = to2d(a.boundary_points)
-            ax.scatter(b[:, 0], b[:, 1], s=6, c='tab:blue', label='boundary (Alg. 1)')
+            ax.scatter(b[:, 0], b[:, 1], s=6, c="tab:blue", label="boundary (Alg. 1)")
         for r in a.candidate_rects:
             c = to2d(r[:4])
-            ax.plot(*zip(*[*c, c[0]]), lw=0.8, c='tab:orange')
+            ax.plot(*zip(*[*c, c[0]]), lw=0.8, c="tab:orange")
         if a.foot_corners is not None:
             c = to2d(a.foot_corners)
-            ax.plot(*zip(*[*c, c[0]]), lw=2.0, c='tab:red', label='foot')
-            ax.plot(*to2d(a.foot_position), 'r+', ms=12)
-        ax.legend(loc='best', fontsize=7)
-    ax.set_aspect('equal')
-    ax.set_xlabel('plane u [m] (base x projected)')
-    ax.set_ylabel('plane v [m]')
-    ax.set_title(f'{a.mode}: {a.reason}'[:90], fontsize=8)
+            ax.plot(*zip(*[*c, c[0]]), lw=2.0, c="tab:red", label="foot")
+            ax.plot(*to2d(a.foot_position), "r+", ms=12)
+        ax.legend(loc="best", fontsize=7)
+    ax.set_aspect("equal")
+    ax.set_xlabel("plane u [m] (base x projected)")
+    ax.set_ylabel("plane v [m]")
+    ax.set_title(f"{a.mode}: {a.reason}"[:90], fontsize=8)
     fig.savefig(path, dpi=120)
     plt.close(fig)
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog='ara-assess', description=__doc__.split('\n')[1])
-    ap.add_argument('cloud', help='point cloud file (.pcd, .ply, .npy), camera frame')
-    ap.add_argument('--params', help="node params YAML (surface_assessor: ros__parameters:)")
-    ap.add_argument('--set', dest='overrides', action='append', default=[],
-                    metavar='KEY=VALUE', help='override one parameter (repeatable)')
-    ap.add_argument('--json', action='store_true', help='print exactly one JSON object')
-    ap.add_argument('--plot', metavar='OUT.png', help='write a top-view plot')
+    ap = argparse.ArgumentParser(prog="ara-assess", description=__doc__.split("\n")[1])
+    ap.add_argument("cloud", help="point cloud file (.pcd, .ply, .npy), camera frame")
+    ap.add_argument("--params", help="node params YAML (surface_assessor: ros__parameters:)")
+    ap.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override one parameter (repeatable)",
+    )
+    ap.add_argument("--json", action="store_true", help="print exactly one JSON object")
+    ap.add_argument("--plot", metavar="OUT.png", help="write a top-view plot")
     args = ap.parse_args(argv)
     try:
         params = AssessorParams()
@@ -127,15 +143,16 @@ def main(argv: list[str] | None = None) -> int:
         over: dict[str, Any] = dict(parse_assignment(s) for s in args.overrides)
         params = from_dict(over, params)
     except ParameterError as exc:
-        return _fail(f'parameter error: {exc}', args.json, 2)
+        return _fail(f"parameter error: {exc}", args.json, 2)
     try:
         cloud = load_cloud(args.cloud)
     except (CloudFormatError, OSError) as exc:
-        return _fail(f'cannot read cloud: {exc}', args.json, 1)
+        return _fail(f"cannot read cloud: {exc}", args.json, 1)
     finite = int(np.count_nonzero(np.isfinite(cloud.points).all(axis=1))) if len(cloud) else 0
     if finite < 3:
-        return _fail(f'cannot use cloud: {args.cloud}: {len(cloud)} points, {finite} finite '
-                     f'(need at least 3)', args.json, 1)
+        return _fail(
+            f"cannot use cloud: {args.cloud}: {len(cloud)} points, {finite} finite (need at least 3)", args.json, 1
+        )
     a = assess(cloud.points, params, compute_boundary=bool(args.plot))
     _print(a, args.json)
     if args.plot:
@@ -143,5 +160,5 @@ def main(argv: list[str] | None = None) -> int:
     return 0
 
 
-if __name__ == '__main__':
+if __name__ == "__main__":
     sys.exit(main())

@@ -30,8 +30,7 @@ class Shape:
 
     def bounds(self) -> tuple[float, float, float, float]:
         r = np.asarray(self.rects)
-        return float(r[:, 0].min()), float(r[:, 1].min()), float(r[:, 2].max()), \
-            float(r[:, 3].max())
+        return float(r[:, 0].min()), float(r[:, 1].min()), float(r[:, 2].max()), float(r[:, 3].max())
 
     def contains(self, uv: np.ndarray) -> np.ndarray:
         """Membership of points ``(k, 2)``."""
@@ -60,7 +59,7 @@ class GroundTruth:
 
     def __init__(self, shape: Shape | None, res: float = 0.001, mask=None) -> None:
         self.shape = shape
-        if mask is not None:      # (inside, origin, res): a surface known as a raster
+        if mask is not None:  # (inside, origin, res): a surface known as a raster
             inside, self.origin, self.res = mask
         else:
             inside, self.origin, self.res = shape.raster(res)
@@ -92,8 +91,9 @@ class GroundTruth:
     def max_inscribed_radius(self) -> float:
         return float(self.in_dist.max())
 
-    def witness(self, length: float, width: float, rng: np.random.Generator,
-                tries: int = 400, need: float = 0.02) -> float:
+    def witness(
+        self, length: float, width: float, rng: np.random.Generator, tries: int = 400, need: float = 0.02
+    ) -> float:
         """Best clearance found by a random search over poses, independent of the pipeline.
 
         Only centres at least ``min(length, width) / 2 + need`` inside the shape can give a
@@ -160,25 +160,32 @@ def plate_frame(center, normal, yaw: float = 0.0) -> tuple[np.ndarray, np.ndarra
     return np.asarray(center, dtype=np.float64), c * u + s * v, -s * u + c * v
 
 
-def sample_surface(surface: Surface, spacing: float, rng: np.random.Generator,
-                   noise: float = 0.0015, dropout: float = 0.02) -> np.ndarray:
+def sample_surface(
+    surface: Surface, spacing: float, rng: np.random.Generator, noise: float = 0.0015, dropout: float = 0.02
+) -> np.ndarray:
     """Points on a surface on a jittered grid of ``spacing``, normal noise, random dropouts."""
     u0, v0, u1, v1 = surface.shape.bounds()
-    uu, vv = np.meshgrid(np.arange(u0, u1 + spacing / 2, spacing),
-                         np.arange(v0, v1 + spacing / 2, spacing))
+    uu, vv = np.meshgrid(np.arange(u0, u1 + spacing / 2, spacing), np.arange(v0, v1 + spacing / 2, spacing))
     uv = np.stack([uu.ravel(), vv.ravel()], 1)
     uv = uv + rng.uniform(-spacing / 2, spacing / 2, uv.shape)
     uv = uv[surface.shape.contains(uv)]
     uv = uv[rng.random(len(uv)) >= dropout]
     off = rng.normal(0.0, noise, len(uv))
-    return (surface.origin + uv[:, :1] * surface.u_axis + uv[:, 1:] * surface.v_axis
-            + off[:, None] * surface.normal)
+    return surface.origin + uv[:, :1] * surface.u_axis + uv[:, 1:] * surface.v_axis + off[:, None] * surface.normal
 
 
-def render_depth(surfaces: list[Surface], cam_to_base: RigidTransform, width: int = 640,
-                 height: int = 480, fx: float = 570.3, fy: float = 570.3,
-                 rng: np.random.Generator | None = None, noise: bool = True,
-                 dropout: float = 0.01, max_range: float = 4.0) -> np.ndarray:
+def render_depth(
+    surfaces: list[Surface],
+    cam_to_base: RigidTransform,
+    width: int = 640,
+    height: int = 480,
+    fx: float = 570.3,
+    fy: float = 570.3,
+    rng: np.random.Generator | None = None,
+    noise: bool = True,
+    dropout: float = 0.01,
+    max_range: float = 4.0,
+) -> np.ndarray:
     """Organized cloud ``(height*width, 3)``, camera optical frame, NaN where nothing is hit.
 
     ``surfaces`` are in base_link; rays are cast from the camera (``cam_to_base``) and the
@@ -188,14 +195,14 @@ def render_depth(surfaces: list[Surface], cam_to_base: RigidTransform, width: in
     rng = rng or np.random.default_rng(0)
     cx, cy = (width - 1) / 2, (height - 1) / 2
     xs, ys = np.meshgrid((np.arange(width) - cx) / fx, (np.arange(height) - cy) / fy)
-    rays = np.stack([xs.ravel(), ys.ravel(), np.ones(xs.size)], 1)   # z = 1 in camera
+    rays = np.stack([xs.ravel(), ys.ravel(), np.ones(xs.size)], 1)  # z = 1 in camera
     dirs = cam_to_base.vectors(rays)
     depth = np.full(len(rays), np.inf)
     specular = np.zeros(len(rays), dtype=bool)
     for s in surfaces:
         n = s.normal
         denom = dirs @ n
-        with np.errstate(divide='ignore', invalid='ignore'):
+        with np.errstate(divide="ignore", invalid="ignore"):
             t = ((s.origin - cam_to_base.t) @ n) / denom
         ok = np.isfinite(t) & (t > 0.05) & (t < depth)
         hit = cam_to_base.t + dirs[ok] * t[ok, None]
@@ -217,20 +224,24 @@ def render_depth(surfaces: list[Surface], cam_to_base: RigidTransform, width: in
     return pts
 
 
-def sample_surface_sparse(surface: Surface, spacing: float, rng: np.random.Generator,
-                          noise: float = 0.0015, dropout: float = 0.03,
-                          nan_ratio: float = 0.01) -> np.ndarray:
+def sample_surface_sparse(
+    surface: Surface,
+    spacing: float,
+    rng: np.random.Generator,
+    noise: float = 0.0015,
+    dropout: float = 0.03,
+    nan_ratio: float = 0.01,
+) -> np.ndarray:
     """Uniform random points, one per ``spacing``^2 on average (no grid), normal noise,
     ``dropout`` of them missing and ``nan_ratio`` of the rows NaN (kept, as a driver
     publishes them); stripes of the surface are left unmeasured."""
     u0, v0, u1, v1 = surface.shape.bounds()
-    n = int(round((u1 - u0) * (v1 - v0) / spacing ** 2))
+    n = int(round((u1 - u0) * (v1 - v0) / spacing**2))
     uv = np.c_[rng.uniform(u0, u1, n), rng.uniform(v0, v1, n)]
     uv = uv[surface.shape.contains(uv) & ~surface.in_stripe(uv)]
     uv = uv[rng.random(len(uv)) >= dropout]
     off = rng.normal(0.0, noise, len(uv))
-    pts = (surface.origin + uv[:, :1] * surface.u_axis + uv[:, 1:] * surface.v_axis
-           + off[:, None] * surface.normal)
+    pts = surface.origin + uv[:, :1] * surface.u_axis + uv[:, 1:] * surface.v_axis + off[:, None] * surface.normal
     pts[rng.random(len(pts)) < nan_ratio] = np.nan
     return pts
 
@@ -260,8 +271,7 @@ def box_surfaces(on: Surface, center_uv, size_uv, height: float, yaw: float = 0.
 
 def base_surface(shape: Shape, height: float = 0.0) -> Surface:
     """A horizontal surface in base_link at ``height`` (u = x forward, v = y left)."""
-    return Surface(shape, np.array([0.0, 0.0, height]), np.array([1.0, 0, 0]),
-                   np.array([0, 1.0, 0]))
+    return Surface(shape, np.array([0.0, 0.0, height]), np.array([1.0, 0, 0]), np.array([0, 1.0, 0]))
 
 
 @dataclass
@@ -282,12 +292,13 @@ def _stripes(rng: np.random.Generator, n: int, widths=(0.006, 0.015)):
     # through the camera's view of the ground (0.15-0.8 m ahead, +-0.4 m), at one angle per
     # plate +-15 deg (a specular streak follows the light and the rolling direction)
     ang = rng.uniform(0, math.pi)
-    return [(rng.uniform(0.15, 0.8), rng.uniform(-0.4, 0.4), ang + rng.uniform(-0.26, 0.26),
-             rng.uniform(*widths)) for _ in range(n)]
+    return [
+        (rng.uniform(0.15, 0.8), rng.uniform(-0.4, 0.4), ang + rng.uniform(-0.26, 0.26), rng.uniform(*widths))
+        for _ in range(n)
+    ]
 
 
-def steel_scene(kind: str, rng: np.random.Generator, stripes: int = 6,
-                clutter: int = 2) -> SteelScene:
+def steel_scene(kind: str, rng: np.random.Generator, stripes: int = 6, clutter: int = 2) -> SteelScene:
     """One of the switching scenes (base_link, robot on plate 0 at z = 0), on bare steel:
     ``stripes // 2 + 1``..``stripes`` specular dropout stripes (6-15 mm) across each plate
     through the camera's view, roughly parallel, up to ``clutter``
@@ -299,26 +310,24 @@ def steel_scene(kind: str, rng: np.random.Generator, stripes: int = 6,
     ``flange`` (a lower flange 8-22 cm wide: no foot fits anywhere: hold).
     """
     u = rng.uniform
-    if kind == 'flat':
+    if kind == "flat":
         rects = [(Shape([(-0.5, -2, 3, 2)]), 0.0)]
     else:
         e = u(0.12, 0.2)
         g = u(0.0, 0.05)
-        if kind == 'step_down':
+        if kind == "step_down":
             rects = [(Shape([(-0.5, -2, e, 2)]), 0.0), (Shape([(e + g, -2, 3, 2)]), -u(0.04, 0.12))]
-        elif kind == 'step_up':
+        elif kind == "step_up":
             rects = [(Shape([(-0.5, -2, e, 2)]), 0.0), (Shape([(e + g, -2, 3, 2)]), u(0.03, 0.08))]
-        elif kind == 'holes':
-            holes = [(u(e + 0.1, 0.9), u(-0.4, 0.4), u(0.03, 0.08))
-                     for _ in range(int(rng.integers(1, 4)))]
-            rects = [(Shape([(-0.5, -2, e, 2)]), 0.0),
-                     (Shape([(e + g, -2, 3, 2)], circles=holes), -u(0.04, 0.12))]
-        elif kind == 'flange':
+        elif kind == "holes":
+            holes = [(u(e + 0.1, 0.9), u(-0.4, 0.4), u(0.03, 0.08)) for _ in range(int(rng.integers(1, 4)))]
+            rects = [(Shape([(-0.5, -2, e, 2)]), 0.0), (Shape([(e + g, -2, 3, 2)], circles=holes), -u(0.04, 0.12))]
+        elif kind == "flange":
             w = u(0.08, 0.22)
             y0 = u(-0.3, 0.3 - w)
             rects = [(Shape([(-0.5, -2, 0.15, 2)]), 0.0), (Shape([(0.15 + g, y0, 3, y0 + w)]), -u(0.04, 0.12))]
         else:
-            raise ValueError(f'unknown scene kind {kind!r}')
+            raise ValueError(f"unknown scene kind {kind!r}")
     plates, steel, surfaces = [], [], []
     for shape, z in rects:
         plate = base_surface(shape, z)
@@ -338,8 +347,9 @@ def steel_scene(kind: str, rng: np.random.Generator, stripes: int = 6,
     return SteelScene(kind, surfaces, plates, steel)
 
 
-def visible_truth(scene: SteelScene, cam: RigidTransform, lo, hi, width: int = 640,
-                  height: int = 480, res: float = 0.002) -> list[GroundTruth]:
+def visible_truth(
+    scene: SteelScene, cam: RigidTransform, lo, hi, width: int = 640, height: int = 480, res: float = 0.002
+) -> list[GroundTruth]:
     """Per plate: the steel the camera sees inside the pass-through box ``lo``..``hi``
     (camera frame), from a clean render (no noise, dropouts or stripes; clutter occludes),
     as a :class:`GroundTruth` raster: where a foot could be found at best."""
@@ -347,8 +357,7 @@ def visible_truth(scene: SteelScene, cam: RigidTransform, lo, hi, width: int = 6
     clean = []
     for s in scene.surfaces:
         clean.append(Surface(s.shape, s.origin, s.u_axis, s.v_axis))
-    pts = render_depth(clean, cam, width=width, height=height, fx=f, fy=f, noise=False,
-                       dropout=0.0)
+    pts = render_depth(clean, cam, width=width, height=height, fx=f, fy=f, noise=False, dropout=0.0)
     ok = np.isfinite(pts).all(1) & (pts >= lo).all(1) & (pts <= hi).all(1)
     base = cam.points(pts[ok])
     out = []
@@ -367,7 +376,7 @@ def visible_truth(scene: SteelScene, cam: RigidTransform, lo, hi, width: int = 6
         mask[idx[:, 1], idx[:, 0]] = True
         # pixels are 1-4 mm apart on the plate: close that spacing, then keep the steel only
         mask = ndimage.binary_closing(mask, structure=np.ones((3, 3), bool), iterations=2)
-        vv, uu = np.mgrid[0:shp[1], 0:shp[0]]
+        vv, uu = np.mgrid[0 : shp[1], 0 : shp[0]]
         cells = lo_uv + np.c_[uu.ravel(), vv.ravel()] * res
         mask &= steel.contains(cells).reshape(mask.shape)
         out.append(GroundTruth(None, mask=(mask, lo_uv, res)))

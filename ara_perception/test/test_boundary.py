@@ -7,8 +7,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from ara_perception.boundary import (BoundaryError, boundary_indices, boundary_indices_naive,
-                                     furthest_pair)
+from ara_perception.boundary import BoundaryError, boundary_indices, boundary_indices_naive, furthest_pair
 
 
 def _plate(rng, n, lx=0.5, ly=0.4, noise=0.002):
@@ -33,7 +32,7 @@ def test_furthest_pair_exact_against_brute_force():
         i, j = furthest_pair(p)
         d = np.linalg.norm(p[:, None] - p[None], axis=-1)
         assert np.linalg.norm(p[i] - p[j]) == pytest.approx(d.max())
-    line = np.c_[np.linspace(0, 1, 200), np.zeros(200)]   # collinear: Qhull fails, fallback
+    line = np.c_[np.linspace(0, 1, 200), np.zeros(200)]  # collinear: Qhull fails, fallback
     assert sorted(furthest_pair(line)) == [0, 199]
 
 
@@ -57,5 +56,5 @@ def test_bad_input():
     with pytest.raises(BoundaryError):
         boundary_indices(np.zeros((5, 3)), 0.0)
     assert boundary_indices(np.zeros((0, 3)), 0.02).size == 0
-    one = boundary_indices(np.ones((7, 3)), 0.02)   # duplicated points: one index, no crash
+    one = boundary_indices(np.ones((7, 3)), 0.02)  # duplicated points: one index, no crash
     assert one.size >= 1

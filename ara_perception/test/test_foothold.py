@@ -25,7 +25,7 @@ def _off_surface(gt: GroundTruth, center, yaw) -> float:
     return float(gt.outside_distance(rect_samples(center, yaw, L, W, 0.001)).max())
 
 
-@pytest.mark.parametrize('name', sorted(SHAPES))
+@pytest.mark.parametrize("name", sorted(SHAPES))
 def test_footprint_on_shapes(name):
     shape, feasible = SHAPES[name]
     rng = np.random.default_rng(hash(name) % 2**32)
@@ -33,9 +33,9 @@ def test_footprint_on_shapes(name):
     fh, raster = find_foothold(uv, L, W)
     gt = GroundTruth(shape)
     if fh is None:
-        assert not feasible, f'{name}: feasible scene rejected'
+        assert not feasible, f"{name}: feasible scene rejected"
         return
-    assert feasible, f'{name}: infeasible scene accepted at {fh.center_uv} yaw {fh.yaw}'
+    assert feasible, f"{name}: infeasible scene accepted at {fh.center_uv} yaw {fh.yaw}"
     assert _off_surface(gt, fh.center_uv, fh.yaw) == 0.0
     true_clearance = gt.clearance(fh.center_uv, fh.yaw, L, W)
     assert 0 <= fh.clearance <= true_clearance + 1e-3  # conservative
@@ -81,7 +81,7 @@ def test_dropouts_do_not_make_holes_but_real_gaps_stay():
     rng = np.random.default_rng(4)
     uv = sample_uv(shape, rng, dropout=0.3)  # 30 % of the points missing
     assert find_foothold(uv, L, W)[0] is not None
-    for slot in (0.010, 0.015, 0.03):   # a slot across the plate: never bridged
+    for slot in (0.010, 0.015, 0.03):  # a slot across the plate: never bridged
         gap = Shape([(0, 0, 0.40, 0.20), (0, 0.20 + slot, 0.40, 0.45)])
         assert find_foothold(sample_uv(gap, rng), L, W)[0] is None, slot
 
@@ -89,7 +89,7 @@ def test_dropouts_do_not_make_holes_but_real_gaps_stay():
 def test_paper_method_hangs_over_a_hole_where_footprint_does_not():
     """The paper's check only compares distances to the centroid: a hole in the middle of
     the plate is invisible to it (Algorithm 1 never sees inner outlines)."""
-    shape, _ = SHAPES['hole_big']
+    shape, _ = SHAPES["hole_big"]
     uv = sample_uv(shape, np.random.default_rng(5))
     pts = np.c_[uv, np.zeros(len(uv))]
     b = pts[boundary_indices(pts, 0.02, coords=uv)]
@@ -98,7 +98,7 @@ def test_paper_method_hangs_over_a_hole_where_footprint_does_not():
     gt = GroundTruth(shape)
     x = placement.rotation[:2, 0]
     off = _off_surface(gt, placement.position[:2], math.atan2(x[1], x[0]))
-    assert off > 0.005, 'the paper check was expected to accept a foot over the hole'
+    assert off > 0.005, "the paper check was expected to accept a foot over the hole"
     assert find_foothold(uv, L, W)[0] is None
 
 
@@ -117,8 +117,7 @@ def test_paper_rectangle_extends_inward_from_the_boundary():
     assert np.linalg.det(r) == pytest.approx(1.0)
     np.testing.assert_allclose(r[:, 2], [0, 0, 1], atol=1e-9)
     # the foot centre is l/2 inside the edge it starts from
-    edge = min(placement.position[0], 0.6 - placement.position[0], placement.position[1],
-               0.6 - placement.position[1])
+    edge = min(placement.position[0], 0.6 - placement.position[0], placement.position[1], 0.6 - placement.position[1])
     assert edge == pytest.approx(L / 2, abs=0.015)
 
 
@@ -129,9 +128,8 @@ def test_bad_input():
         rasterize(np.array([[0.0, np.nan]]), 0.005)
     with pytest.raises(FootholdError):
         find_foothold(np.zeros((5, 2)), -1, W)
-    fh, _ = find_foothold(np.zeros((50, 2)), L, W)   # all points in one spot
+    fh, _ = find_foothold(np.zeros((50, 2)), L, W)  # all points in one spot
     assert fh is None
-
 
 
 @settings(max_examples=15, deadline=None, database=None)
@@ -141,8 +139,7 @@ def test_random_shapes_never_give_an_unsafe_foot(seed):
     the shape (checked against the analytic shape at 1 mm)."""
     rng = np.random.default_rng(seed)
     s, t = rng.uniform(0.3, 0.7), rng.uniform(0.3, 0.7)
-    holes = [(rng.uniform(0, s), rng.uniform(0, t), rng.uniform(0.01, 0.08))
-             for _ in range(int(rng.integers(0, 4)))]
+    holes = [(rng.uniform(0, s), rng.uniform(0, t), rng.uniform(0.01, 0.08)) for _ in range(int(rng.integers(0, 4)))]
     g = rng.uniform(0.3 * s, 0.7 * s)
     cut = [(g, -0.1, g + rng.uniform(0.008, 0.05), rng.uniform(0.05, t + 0.1))]
     shape = Shape([(0, 0, s, t)], circles=holes, cutouts=cut)

@@ -16,8 +16,15 @@ from ara_perception.assessment import assess
 from ara_perception.foothold import find_foothold, rasterize, rect_samples
 from ara_perception.geometry import RigidTransform
 from ara_perception.params import AssessorParams, from_dict
-from ara_perception.synthetic import (GroundTruth, Shape, Surface, plate_frame, render_depth,
-                                      sample_surface_sparse, steel_scene)
+from ara_perception.synthetic import (
+    GroundTruth,
+    Shape,
+    Surface,
+    plate_frame,
+    render_depth,
+    sample_surface_sparse,
+    steel_scene,
+)
 
 sys.path.insert(0, str(Path(__file__).parent))
 from scenes import SHAPES, L, W, sample_uv, unrotate  # noqa: E402
@@ -34,7 +41,7 @@ def _off(shape: Shape, center, yaw) -> float:
     return float(GroundTruth(shape).outside_distance(rect_samples(center, yaw, L, W, 0.001)).max())
 
 
-@pytest.mark.parametrize('yaw_deg', [0, 45, 90, 135])
+@pytest.mark.parametrize("yaw_deg", [0, 45, 90, 135])
 def test_a_19_mm_seam_is_bridged_a_21_mm_slot_is_not(yaw_deg):
     rng = np.random.default_rng(yaw_deg)
     yaw = math.radians(yaw_deg)
@@ -78,8 +85,7 @@ def test_random_shapes_never_give_an_unsafe_foot_with_bridging(seed):
     (within 5 mm: a concave corner's bridged cells reach a few mm past it)."""
     rng = np.random.default_rng(seed)
     s, t = rng.uniform(0.3, 0.7), rng.uniform(0.3, 0.7)
-    holes = [(rng.uniform(0, s), rng.uniform(0, t), rng.uniform(0.015, 0.08))
-             for _ in range(int(rng.integers(0, 4)))]
+    holes = [(rng.uniform(0, s), rng.uniform(0, t), rng.uniform(0.015, 0.08)) for _ in range(int(rng.integers(0, 4)))]
     g = rng.uniform(0.3 * s, 0.7 * s)
     slot = rng.uniform(0.008, 0.05)
     cut = [(g, -0.1, g + slot, rng.uniform(0.05, t + 0.1))]
@@ -98,8 +104,7 @@ def test_holes_and_the_outer_boundary_stay_edges():
     # a 25 mm hole where every placement would cover it: not bridged
     plate = Shape([(0, 0, 0.27, 0.31)], circles=[(0.135, 0.155, 0.0125)])
     assert find_foothold(sample_uv(plate, rng), L, W, max_gap=GAP)[0] is None
-    assert find_foothold(sample_uv(Shape([(0, 0, 0.27, 0.31)]), rng), L, W,
-                         max_gap=GAP)[0] is not None
+    assert find_foothold(sample_uv(Shape([(0, 0, 0.27, 0.31)]), rng), L, W, max_gap=GAP)[0] is not None
     # a plate just too small for the foot stays too small: nothing past its outline is added
     small = Shape([(0, 0, 0.245, 0.285)])
     fh, r = find_foothold(sample_uv(small, rng), L, W, max_gap=GAP)
@@ -118,7 +123,7 @@ def test_other_things_seen_over_the_gap_are_not_bridged():
     assert fh is None and r.foreign.any()
 
 
-@pytest.mark.parametrize('name', sorted(n for n, (_, ok) in SHAPES.items() if ok))
+@pytest.mark.parametrize("name", sorted(n for n, (_, ok) in SHAPES.items() if ok))
 def test_sparse_clouds_keep_the_dense_footholds(name):
     """3 mm random spacing, 3 % dropouts, 1 % NaN (dropped as the pipeline does), two
     specular stripes across the plate: every foothold of the dense cloud is still found,
@@ -126,9 +131,16 @@ def test_sparse_clouds_keep_the_dense_footholds(name):
     shape, _ = SHAPES[name]
     rng = np.random.default_rng(abs(hash(name)) % 2**32)
     u0, v0, u1, v1 = shape.bounds()
-    surf = Surface(shape, np.zeros(3), np.array([1.0, 0, 0]), np.array([0, 1.0, 0]),
-                   stripes=[((u0 + u1) / 2, (v0 + v1) / 2, rng.uniform(0, math.pi), 0.012),
-                            (u0 + 0.1, v0 + 0.1, rng.uniform(0, math.pi), 0.008)])
+    surf = Surface(
+        shape,
+        np.zeros(3),
+        np.array([1.0, 0, 0]),
+        np.array([0, 1.0, 0]),
+        stripes=[
+            ((u0 + u1) / 2, (v0 + v1) / 2, rng.uniform(0, math.pi), 0.012),
+            (u0 + 0.1, v0 + 0.1, rng.uniform(0, math.pi), 0.008),
+        ],
+    )
     dense, _ = find_foothold(sample_uv(shape, rng), L, W, max_gap=GAP)
     assert dense is not None
     pts = sample_surface_sparse(surf, 0.003, rng, noise=0.0)
@@ -143,8 +155,8 @@ CAM = RigidTransform(P.camera_to_base_translation, P.camera_to_base_rotation)
 
 
 def _params(**kw):
-    values = {'passthrough.min': [-1, -1, 0.3], 'passthrough.max': [1, 1, 1.2]} | kw
-    return from_dict(values | {'reach.method': 'none'})  # the geometry, not the arm's reach
+    values = {"passthrough.min": [-1, -1, 0.3], "passthrough.max": [1, 1, 1.2]} | kw
+    return from_dict(values | {"reach.method": "none"})  # the geometry, not the arm's reach
 
 
 def test_striped_step_down_through_the_pipeline_organized_or_shuffled():
@@ -152,17 +164,18 @@ def test_striped_step_down_through_the_pipeline_organized_or_shuffled():
     dropouts: inch-worm with bridging; the previous rule (unmeasured = edge) holds.  A
     shuffled cloud gives the same answer."""
     rng = np.random.default_rng(21)
-    scene = steel_scene('step_down', rng, stripes=3, clutter=2)
-    for plate in scene.plates:   # stripes every ~8 cm: no stripe-free room for a foot
+    scene = steel_scene("step_down", rng, stripes=3, clutter=2)
+    for plate in scene.plates:  # stripes every ~8 cm: no stripe-free room for a foot
         u0, v0, u1, v1 = plate.shape.bounds()
-        plate.stripes = [(u0 + k * 0.08, 0.0, math.pi / 2 + rng.uniform(-0.3, 0.3),
-                          rng.uniform(0.006, 0.015)) for k in range(int((u1 - u0) / 0.08))]
-    pts = render_depth(scene.surfaces, CAM, width=320, height=240, fx=285.15, fy=285.15,
-                       rng=rng, dropout=0.03)
+        plate.stripes = [
+            (u0 + k * 0.08, 0.0, math.pi / 2 + rng.uniform(-0.3, 0.3), rng.uniform(0.006, 0.015))
+            for k in range(int((u1 - u0) / 0.08))
+        ]
+    pts = render_depth(scene.surfaces, CAM, width=320, height=240, fx=285.15, fy=285.15, rng=rng, dropout=0.03)
     a = assess(pts, _params())
-    assert a.mode == 'inchworm' and a.foot_position is not None
+    assert a.mode == "inchworm" and a.foot_position is not None
     assert a.foot_position[2] == pytest.approx(scene.plates[1].origin[2], abs=0.01)
-    assert assess(pts, _params(**{'foothold.max_gap': 0.0})).mode == 'hold'
+    assert assess(pts, _params(**{"foothold.max_gap": 0.0})).mode == "hold"
     b = assess(pts[rng.permutation(len(pts))], _params())
     assert b.mode == a.mode
     assert np.linalg.norm(b.foot_position - a.foot_position) < 0.01

@@ -88,8 +88,15 @@ class DepthNoise:
                 raise CameraError(f"depth noise {name} = {value} is out of range")
 
 
-NO_NOISE = DepthNoise(axial_coefficient=0.0, dropout_probability=0.0, min_range=0.0, max_range=1e6,
-                      max_incidence_deg=90.0, shadow_jump=0.0, rgb_noise=0.0)
+NO_NOISE = DepthNoise(
+    axial_coefficient=0.0,
+    dropout_probability=0.0,
+    min_range=0.0,
+    max_range=1e6,
+    max_incidence_deg=90.0,
+    shadow_jump=0.0,
+    rgb_noise=0.0,
+)
 
 
 @dataclass
@@ -113,9 +120,15 @@ class RgbdFrame:
 class VirtualRgbdCamera:
     """Renders :class:`RgbdFrame` s of a :class:`World` from camera poses (T_world_cam, optical frame)."""
 
-    def __init__(self, world: World, intrinsics: CameraIntrinsics | None = None,
-                 noise: DepthNoise | None = None, textures: list[SurfaceTexture] | None = None,
-                 two_sided: bool = True, ambient: float = 0.35) -> None:
+    def __init__(
+        self,
+        world: World,
+        intrinsics: CameraIntrinsics | None = None,
+        noise: DepthNoise | None = None,
+        textures: list[SurfaceTexture] | None = None,
+        two_sided: bool = True,
+        ambient: float = 0.35,
+    ) -> None:
         self.world = world
         self.intrinsics = intrinsics or CameraIntrinsics()
         self.intrinsics.validate()
@@ -131,7 +144,7 @@ class VirtualRgbdCamera:
         self._yn = ((np.arange(k.height, dtype=np.float64) - k.cy) / k.fy).astype(np.float32)
         self._ray_x = np.broadcast_to(self._xn[None, :], (k.height, k.width))
         self._ray_y = np.broadcast_to(self._yn[:, None], (k.height, k.width))
-        self._inv_norm = (1.0 / np.sqrt(self._ray_x ** 2 + self._ray_y ** 2 + 1.0)).astype(np.float32)
+        self._inv_norm = (1.0 / np.sqrt(self._ray_x**2 + self._ray_y**2 + 1.0)).astype(np.float32)
         self._rgb_noise = None
         # All textures in one flat table (texel 0 = the background, flags 0), colours packed in
         # a uint32: the final colour and flag lookups are then one np.take each for the whole
@@ -173,8 +186,7 @@ class VirtualRgbdCamera:
             return None
         return r0, r1, c0, c1
 
-    def render(self, T_world_cam: np.ndarray, rng: np.random.Generator | None = None,
-               noise: bool = True) -> RgbdFrame:
+    def render(self, T_world_cam: np.ndarray, rng: np.random.Generator | None = None, noise: bool = True) -> RgbdFrame:
         """Render the frame seen from ``T_world_cam`` (4x4, camera optical frame -> world).
 
         ``rng`` drives the noise (a fresh unseeded one when None); ``noise=False`` gives the exact
@@ -260,8 +272,13 @@ class VirtualRgbdCamera:
             if band.any():
                 # The boundary crosses these texels: decide them by the exact polygon test.
                 br, bc = np.nonzero(band)
-                uv = np.stack([fu[br, bc].astype(np.float64) * tex.texel + tex.u0,
-                               fv[br, bc].astype(np.float64) * tex.texel + tex.v0], axis=1)
+                uv = np.stack(
+                    [
+                        fu[br, bc].astype(np.float64) * tex.texel + tex.u0,
+                        fv[br, bc].astype(np.float64) * tex.texel + tex.v0,
+                    ],
+                    axis=1,
+                )
                 on[br, bc] = points_in_rings(uv, rings)
             if not on.any():
                 continue
@@ -311,8 +328,14 @@ class VirtualRgbdCamera:
         np.multiply(z, self._ray_x, out=xyz[..., 0])
         np.multiply(z, self._ray_y, out=xyz[..., 1])
         xyz[..., 2] = z
-        return RgbdFrame(xyz=xyz, rgb=rgb16.astype(np.uint8), true_depth=true_depth, surface_id=sid,
-                         rust=(flags & RUST) != 0, marker=(flags & MARKER) != 0)
+        return RgbdFrame(
+            xyz=xyz,
+            rgb=rgb16.astype(np.uint8),
+            true_depth=true_depth,
+            surface_id=sid,
+            rust=(flags & RUST) != 0,
+            marker=(flags & MARKER) != 0,
+        )
 
     @staticmethod
     def _shadows(true_depth: np.ndarray, jump: float) -> np.ndarray:
@@ -320,8 +343,10 @@ class VirtualRgbdCamera:
         z = np.where(np.isnan(true_depth), np.float32(np.inf), true_depth)
         out = np.zeros(z.shape, dtype=bool)
         with np.errstate(invalid="ignore"):
-            for a, b in (((slice(None), slice(1, None)), (slice(None), slice(None, -1))),
-                         ((slice(1, None), slice(None)), (slice(None, -1), slice(None)))):
+            for a, b in (
+                ((slice(None), slice(1, None)), (slice(None), slice(None, -1))),
+                ((slice(1, None), slice(None)), (slice(None, -1), slice(None))),
+            ):
                 d = z[a] - z[b]
                 far_a = d > jump  # z[a] is the far one
                 far_b = d < -jump
@@ -339,7 +364,7 @@ class VirtualRgbdCamera:
             field = np.round(field_rng.standard_normal((k.height + 64, k.width + 64, 3)) * sigma).astype(np.int16)
             self._rgb_noise = (sigma, field)
         dr, dc = rng.integers(0, 64, size=2)
-        return self._rgb_noise[1][dr:dr + k.height, dc:dc + k.width]
+        return self._rgb_noise[1][dr : dr + k.height, dc : dc + k.width]
 
     # ------------------------------------------------------------------------------------------
     def render_reference(self, T_world_cam: np.ndarray, chunk: int = 16384) -> tuple[np.ndarray, np.ndarray]:
@@ -361,17 +386,17 @@ class VirtualRgbdCamera:
             if not self.two_sided and num >= 0:
                 continue
             for a in range(0, len(d), chunk):
-                dd = d[a:a + chunk]
+                dd = d[a : a + chunk]
                 with np.errstate(divide="ignore", invalid="ignore"):
                     lam = num / (dd @ n)  # distance along the unit ray
                 p = lam[:, None] * dd
                 uv = (p - o) @ np.stack([Rcw @ s.R[:, 0], Rcw @ s.R[:, 1]], axis=1)
                 z = p[:, 2]
-                ok = np.isfinite(lam) & (z > NEAR) & (z < best[a:a + chunk])
+                ok = np.isfinite(lam) & (z > NEAR) & (z < best[a : a + chunk])
                 if ok.any():
                     inside = np.zeros(len(dd), dtype=bool)
                     inside[ok] = points_in_rings(uv[ok], s.rings)
-                    best[a:a + chunk][inside] = z[inside]
-                    sid[a:a + chunk][inside] = s.index
+                    best[a : a + chunk][inside] = z[inside]
+                    sid[a : a + chunk][inside] = s.index
         best[sid < 0] = np.nan
         return best.reshape(k.height, k.width), sid.reshape(k.height, k.width)

@@ -27,22 +27,30 @@ from ara_sim.world import WorldError, load_world, resolve_world
 def _check(world) -> None:
     print(f"world '{world.name}': {world.description}")
     for s in world.surfaces:
-        print(f"  surface {s.name:<14} area {s.area:6.3f} m^2  normal {np.round(s.normal, 3).tolist()}  "
-              f"holes {len(s.holes)}  rust {len(s.rust)}")
+        print(
+            f"  surface {s.name:<14} area {s.area:6.3f} m^2  normal {np.round(s.normal, 3).tolist()}  "
+            f"holes {len(s.holes)}  rust {len(s.rust)}"
+        )
     for m in world.markers:
-        print(f"  marker {m.id:3d} ({m.dictionary}) on {m.surface}  size {m.size} m  "
-              f"at {np.round(m.T_world_marker[:3, 3], 3).tolist()}")
+        print(
+            f"  marker {m.id:3d} ({m.dictionary}) on {m.surface}  size {m.size} m  "
+            f"at {np.round(m.T_world_marker[:3, 3], 3).tolist()}"
+        )
     print(f"  start on '{world.start_surface}' at {np.round(world.T_world_start[:3, 3], 3).tolist()}")
 
 
 def _markers(world) -> None:
     out = {"frame": "world", "markers": []}
     for m in world.markers:
-        out["markers"].append({
-            "id": m.id, "dictionary": m.dictionary, "size": m.size,
-            "position": [round(float(v), 6) for v in m.T_world_marker[:3, 3]],
-            "orientation": [round(float(v), 6) for v in matrix_to_quat(m.T_world_marker[:3, :3])],
-        })
+        out["markers"].append(
+            {
+                "id": m.id,
+                "dictionary": m.dictionary,
+                "size": m.size,
+                "position": [round(float(v), 6) for v in m.T_world_marker[:3, 3]],
+                "orientation": [round(float(v), 6) for v in matrix_to_quat(m.T_world_marker[:3, :3])],
+            }
+        )
     print(yaml.safe_dump(out, sort_keys=False), end="")
 
 
@@ -58,13 +66,16 @@ def _render(world, out: Path, seed: int) -> None:
     depth_mm = np.nan_to_num(frame.depth * 1000.0, nan=0.0).clip(0, 65535).astype(np.uint16)
     depth_path = out.with_name(out.stem + "_depth.png")
     cv2.imwrite(str(depth_path), depth_mm)
-    print(f"wrote {out} and {depth_path} (16-bit depth in mm); "
-          f"{np.isfinite(frame.depth).mean() * 100:.1f} % of pixels have depth")
+    print(
+        f"wrote {out} and {depth_path} (16-bit depth in mm); "
+        f"{np.isfinite(frame.depth).mean() * 100:.1f} % of pixels have depth"
+    )
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="ara-sim", description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = argparse.ArgumentParser(
+        prog="ara-sim", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     sub = ap.add_subparsers(dest="cmd", required=True)
     for name in ("check", "markers", "render", "plot"):
         sp = sub.add_parser(name)

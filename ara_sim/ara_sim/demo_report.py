@@ -30,8 +30,7 @@ class ReportError(ValueError):
 
 
 # How a run can end (the report's ``ending``); only the first three can be a success.
-ENDINGS = ("success", "hold", "done", "time_limit", "node_died", "interrupted", "cross_talk", "not_started",
-           "error")
+ENDINGS = ("success", "hold", "done", "time_limit", "node_died", "interrupted", "cross_talk", "not_started", "error")
 SUCCESS_ENDINGS = ("success", "hold", "done")
 
 
@@ -137,8 +136,15 @@ class MissionLog:
         """A defect summary; only images with at least one corroded region are kept."""
         if self.closed or not region_px:
             return
-        self.defects.append(Defect(self.rel(t), round(float(fraction), 5), len(region_px), int(max(region_px)),
-                                   None if robot_xy is None else [round(float(v), 3) for v in robot_xy]))
+        self.defects.append(
+            Defect(
+                self.rel(t),
+                round(float(fraction), 5),
+                len(region_px),
+                int(max(region_px)),
+                None if robot_xy is None else [round(float(v), 3) for v in robot_xy],
+            )
+        )
 
     def current_surface(self) -> str | None:
         return self.surfaces[-1][1] if self.surfaces else None
@@ -214,8 +220,10 @@ class MissionLog:
             lines.append(f"  {d.t_s:7.1f} s  {d.from_state} -> {d.to_state} ({d.event}): {d.reason}")
         if self.defects:
             worst = max(self.defects, key=lambda x: x.defect_fraction)
-            lines.append(f"defects: corrosion in {len(self.defects)} images, worst {100 * worst.defect_fraction:.1f} %"
-                         f" of the image at t = {worst.t_s:.1f} s (robot at {worst.robot_xy})")
+            lines.append(
+                f"defects: corrosion in {len(self.defects)} images, worst {100 * worst.defect_fraction:.1f} %"
+                f" of the image at t = {worst.t_s:.1f} s (robot at {worst.robot_xy})"
+            )
         else:
             lines.append("defects: none reported")
         lines.append("surfaces: " + " -> ".join(f"{s} ({t:.1f} s)" for t, s in self.surfaces))

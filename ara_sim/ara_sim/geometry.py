@@ -15,6 +15,7 @@ from ara_common.transforms import TransformError, invert_transform, make_transfo
 # GeometryError is its TransformError, so a bad quaternion and a bad polygon are caught alike.
 GeometryError = TransformError
 
+
 def extrinsic_transform(translation, rotation) -> np.ndarray:
     """T_base_cam of the ``camera_to_base`` parameters: p_base = R(rotation) p_cam + translation."""
     t = np.asarray(translation, dtype=float).reshape(-1)
@@ -83,9 +84,10 @@ def _segments_cross(p1, p2, q1, q2) -> bool:
         return 0 if abs(v) < 1e-15 else (1 if v > 0 else -1)
 
     def on_seg(a, b, c):
-        return min(a[0], b[0]) - 1e-12 <= c[0] <= max(a[0], b[0]) + 1e-12 and min(a[1], b[1]) - 1e-12 <= c[
-            1
-        ] <= max(a[1], b[1]) + 1e-12
+        return (
+            min(a[0], b[0]) - 1e-12 <= c[0] <= max(a[0], b[0]) + 1e-12
+            and min(a[1], b[1]) - 1e-12 <= c[1] <= max(a[1], b[1]) + 1e-12
+        )
 
     o1, o2, o3, o4 = orient(p1, p2, q1), orient(p1, p2, q2), orient(q1, q2, p1), orient(q1, q2, p2)
     if o1 != o2 and o3 != o4:

@@ -19,8 +19,9 @@ def draw_world(ax, world: World, alpha: float = 0.35) -> None:
 
     for s in world.surfaces:
         outer = s.to_world(s.outer)
-        face = Poly3DCollection([outer], facecolor=np.array(s.colour) / 255.0, edgecolor="k", linewidths=0.6,
-                                alpha=alpha)
+        face = Poly3DCollection(
+            [outer], facecolor=np.array(s.colour) / 255.0, edgecolor="k", linewidths=0.6, alpha=alpha
+        )
         ax.add_collection3d(face)
         for h in s.holes:
             ring = s.to_world(np.vstack([h, h[:1]]))
@@ -44,8 +45,7 @@ def draw_world(ax, world: World, alpha: float = 0.35) -> None:
     ax.set_zlabel("z [m]")
 
 
-def plot_world(world: World, path: str | Path, trajectory: np.ndarray | None = None,
-               title: str | None = None) -> Path:
+def plot_world(world: World, path: str | Path, trajectory: np.ndarray | None = None, title: str | None = None) -> Path:
     """Save a PNG of ``world`` with an optional base trajectory ((N, 3) world positions [m])."""
     import matplotlib
 

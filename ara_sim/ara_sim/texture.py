@@ -72,7 +72,7 @@ def marker_pattern(m: Marker) -> np.ndarray:
     img = cv2.aruco.generateImageMarker(dictionary, m.id, bits + 2)
     cells = np.ones((bits + 2 + 2 * m.border_cells,) * 2, dtype=bool)
     b = m.border_cells
-    cells[b:b + bits + 2, b:b + bits + 2] = img > 127
+    cells[b : b + bits + 2, b : b + bits + 2] = img > 127
     return cells
 
 
@@ -108,12 +108,12 @@ def paint_surface(surface: Surface, markers: list[Marker], texel: float, rng: np
         i1, j1 = min(hi[0], cols), min(hi[1], rows)
         shape = (j1 - j0, i1 - i0)
         m = np.zeros(shape, dtype=np.uint8)
-        cv2.fillPoly(m, [_to_px(patch.ring, u0 + i0 * texel, v0 + j0 * texel, texel)], 1,
-                     lineType=cv2.LINE_8, shift=_SHIFT)
+        cv2.fillPoly(
+            m, [_to_px(patch.ring, u0 + i0 * texel, v0 + j0 * texel, texel)], 1, lineType=cv2.LINE_8, shift=_SHIFT
+        )
         sel = m.astype(bool)
         # Corrosion: blotchy dark/bright brown at two scales, plus pits.
-        blotch = (1.0 + 0.25 * _value_noise(rng, shape, 0.012 / texel)
-                  + 0.12 * _value_noise(rng, shape, 0.004 / texel))
+        blotch = 1.0 + 0.25 * _value_noise(rng, shape, 0.012 / texel) + 0.12 * _value_noise(rng, shape, 0.004 / texel)
         pits = np.where(rng.random(shape) < 0.02, 0.55, 1.0).astype(np.float32)
         tone = blotch * pits * grain[j0:j1, i0:i1]
         rust_rgb = np.array(patch.colour, dtype=np.float32)[None, None, :] * tone[..., None]
@@ -123,8 +123,9 @@ def paint_surface(surface: Surface, markers: list[Marker], texel: float, rng: np
     for marker in markers:
         _paint_marker(marker, surface, u0, v0, texel, flags, rgb)
 
-    return SurfaceTexture(u0=float(u0), v0=float(v0), texel=texel, flags=flags,
-                          rgb=np.clip(rgb, 0, 255).astype(np.uint8))
+    return SurfaceTexture(
+        u0=float(u0), v0=float(v0), texel=texel, flags=flags, rgb=np.clip(rgb, 0, 255).astype(np.uint8)
+    )
 
 
 def _paint_marker(m: Marker, s: Surface, u0, v0, texel, flags, rgb) -> None:
@@ -165,7 +166,10 @@ def paint_world(world: World) -> list[SurfaceTexture]:
     if total > MAX_TEXELS:
         raise WorldError(
             f"world '{world.name}': {total / 1e6:.0f} M texels at texel_size {world.texel_size} m exceed "
-            f"{MAX_TEXELS / 1e6:.0f} M: use a larger texel_size")
+            f"{MAX_TEXELS / 1e6:.0f} M: use a larger texel_size"
+        )
     rng = np.random.default_rng(world.seed)
-    return [paint_surface(s, [m for m in world.markers if m.surface == s.name], world.texel_size, rng)
-            for s in world.surfaces]
+    return [
+        paint_surface(s, [m for m in world.markers if m.surface == s.name], world.texel_size, rng)
+        for s in world.surfaces
+    ]

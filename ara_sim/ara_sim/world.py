@@ -210,8 +210,12 @@ def parse_world(data, source: str = "<dict>") -> World:
     where = f"world {source}"
     if not isinstance(data, dict):
         raise WorldError(f"{where}: top level must be a mapping, got {type(data).__name__}")
-    _check_keys(data, where, required={"surfaces", "robot"},
-                optional={"name", "description", "texel_size", "background", "seed", "markers", "mission"})
+    _check_keys(
+        data,
+        where,
+        required={"surfaces", "robot"},
+        optional={"name", "description", "texel_size", "background", "seed", "markers", "mission"},
+    )
     name = str(data.get("name", Path(source).stem))
     texel = _number(data.get("texel_size", 0.001), f"{where}.texel_size", lo=1e-4, hi=0.02)
     seed = int(_number(data.get("seed", 0), f"{where}.seed", lo=0, hi=2**31))
@@ -327,15 +331,18 @@ def _project_ring(raw, where: str, origin, R) -> np.ndarray:
         center, radius, segs = ring
         local = (center - origin) @ R
         if abs(local[2]) > PLANE_TOLERANCE:
-            raise WorldError(f"{where}: circle centre is {local[2]:+.4f} m off the surface plane "
-                             f"(tolerance {PLANE_TOLERANCE} m)")
+            raise WorldError(
+                f"{where}: circle centre is {local[2]:+.4f} m off the surface plane (tolerance {PLANE_TOLERANCE} m)"
+            )
         return circle_ring(local[:2], radius, segs)
     local = (ring - origin) @ R
     off = np.abs(local[:, 2])
     k = int(np.argmax(off))
     if off[k] > PLANE_TOLERANCE:
-        raise WorldError(f"{where}: vertex {k} {ring[k].tolist()} is {off[k]:.4f} m off the surface plane "
-                         f"(tolerance {PLANE_TOLERANCE} m)")
+        raise WorldError(
+            f"{where}: vertex {k} {ring[k].tolist()} is {off[k]:.4f} m off the surface plane "
+            f"(tolerance {PLANE_TOLERANCE} m)"
+        )
     _check_simple(local[:, :2], where)
     return local[:, :2]
 
@@ -377,8 +384,10 @@ def _parse_surface(raw, i: int, where: str) -> Surface:
         hint /= np.linalg.norm(hint)
         c = float(np.dot(hint, nrm))
         if abs(c) < math.cos(math.radians(5.0)):
-            raise WorldError(f"{here}.normal: {hint.round(3).tolist()} is not perpendicular to the polygon "
-                             f"(polygon normal {nrm.round(3).tolist()})")
+            raise WorldError(
+                f"{here}.normal: {hint.round(3).tolist()} is not perpendicular to the polygon "
+                f"(polygon normal {nrm.round(3).tolist()})"
+            )
         if c < 0:
             verts = verts[::-1].copy()
             nrm = -nrm
@@ -401,8 +410,11 @@ def _parse_surface(raw, i: int, where: str) -> Surface:
         if not np.all(points_in_rings(hole, [outer])) or rings_cross(hole, outer):
             raise WorldError(f"{hw}: the hole is not wholly inside the surface's outer boundary")
         for j, other in enumerate(holes):
-            if (rings_cross(hole, other) or np.any(points_in_rings(hole, [other]))
-                    or np.any(points_in_rings(other, [hole]))):
+            if (
+                rings_cross(hole, other)
+                or np.any(points_in_rings(hole, [other]))
+                or np.any(points_in_rings(other, [hole]))
+            ):
                 raise WorldError(f"{hw}: the hole overlaps holes[{j}]")
         holes.append(hole)
 
@@ -461,15 +473,17 @@ def _squares_overlap(a: Marker, b: Marker, surface: Surface) -> bool:
 def _parse_marker(raw, where: str, surfaces: dict[str, Surface]) -> Marker:
     if not isinstance(raw, dict):
         raise WorldError(f"{where}: must be a mapping {{id, surface, center, size}}")
-    _check_keys(raw, where, required={"id", "surface", "center", "size"},
-                optional={"dictionary", "x_axis", "border_cells"})
+    _check_keys(
+        raw, where, required={"id", "surface", "center", "size"}, optional={"dictionary", "x_axis", "border_cells"}
+    )
     mid = raw["id"]
     if isinstance(mid, bool) or not isinstance(mid, int) or mid < 0:
         raise WorldError(f"{where}.id: must be a non-negative integer, got {mid!r}")
     dictionary = raw.get("dictionary", "DICT_4X4_50")
     if dictionary not in ARUCO_DICTIONARIES:
-        raise WorldError(f"{where}.dictionary: unknown ArUco dictionary {dictionary!r} "
-                         f"(one of {list(ARUCO_DICTIONARIES)})")
+        raise WorldError(
+            f"{where}.dictionary: unknown ArUco dictionary {dictionary!r} (one of {list(ARUCO_DICTIONARIES)})"
+        )
     if dictionary != "DICT_ARUCO_ORIGINAL":
         capacity = int(dictionary.rsplit("_", 1)[1])
         if mid >= capacity:
@@ -483,13 +497,21 @@ def _parse_marker(raw, where: str, surfaces: dict[str, Surface]) -> Marker:
     center = _vec3(raw["center"], f"{where}.center")
     local = s.to_local(center)[0]
     if abs(local[2]) > PLANE_TOLERANCE:
-        raise WorldError(f"{where}.center: {center.tolist()} is {local[2]:+.4f} m off surface '{sname}' "
-                         f"(tolerance {PLANE_TOLERANCE} m)")
+        raise WorldError(
+            f"{where}.center: {center.tolist()} is {local[2]:+.4f} m off surface '{sname}' "
+            f"(tolerance {PLANE_TOLERANCE} m)"
+        )
     x = _in_plane_axis(_vec3(raw.get("x_axis", s.R[:, 0].tolist()), f"{where}.x_axis"), s, f"{where}.x_axis")
     z = s.normal
     R = np.stack([x, np.cross(z, x), z], axis=1)
-    m = Marker(id=mid, dictionary=dictionary, surface=sname, size=size, border_cells=border,
-               T_world_marker=make_transform(R, s.to_world(local[None, :2])[0]))
+    m = Marker(
+        id=mid,
+        dictionary=dictionary,
+        surface=sname,
+        size=size,
+        border_cells=border,
+        T_world_marker=make_transform(R, s.to_world(local[None, :2])[0]),
+    )
     square = _marker_square(m, s)
     if not np.all(s.contains_uv(square)) or any(rings_cross(square, r) for r in s.rings):
         raise WorldError(f"{where}: marker {mid} (with its white border) does not lie wholly on steel of '{sname}'")

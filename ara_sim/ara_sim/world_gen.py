@@ -83,47 +83,85 @@ def world_doc(spec: WorldSpec) -> dict:
     start = -0.45
     surfaces: list[dict] = []
     if spec.kind == "wall":
-        surfaces.append({"name": "floor", "normal": [0, 0, 1], "vertices": _rect(start, d, 0.0),
-                         "rust": [{"circle": {"center": [0.5 * d, 0.2, 0.0], "radius": 0.04}}]})
-        surfaces.append({"name": "wall", "normal": [-1, 0, 0],
-                         "vertices": [[d, -HALF_WIDTH, 0.0], [d, HALF_WIDTH, 0.0], [d, HALF_WIDTH, h],
-                                      [d, -HALF_WIDTH, h]],
-                         "rust": [{"circle": {"center": [d, 0.2, 0.4], "radius": 0.05}}]})
+        surfaces.append(
+            {
+                "name": "floor",
+                "normal": [0, 0, 1],
+                "vertices": _rect(start, d, 0.0),
+                "rust": [{"circle": {"center": [0.5 * d, 0.2, 0.0], "radius": 0.04}}],
+            }
+        )
+        surfaces.append(
+            {
+                "name": "wall",
+                "normal": [-1, 0, 0],
+                "vertices": [[d, -HALF_WIDTH, 0.0], [d, HALF_WIDTH, 0.0], [d, HALF_WIDTH, h], [d, -HALF_WIDTH, h]],
+                "rust": [{"circle": {"center": [d, 0.2, 0.4], "radius": 0.05}}],
+            }
+        )
         standing = "floor"
     elif spec.kind in ("step_down", "deep_step", "step_up"):
         lo, hi = min(0.0, h), max(0.0, h)
-        surfaces.append({"name": "near", "normal": [0, 0, 1], "vertices": _rect(start, d, 0.0),
-                         "rust": [{"circle": {"center": [0.5 * d, -0.2, 0.0], "radius": 0.04}}]})
-        surfaces.append({"name": "riser", "normal": [1 if h < 0 else -1, 0, 0],
-                         "vertices": [[d, -HALF_WIDTH, lo], [d, HALF_WIDTH, lo], [d, HALF_WIDTH, hi],
-                                      [d, -HALF_WIDTH, hi]]})
-        surfaces.append({"name": "far", "normal": [0, 0, 1], "vertices": _rect(d, d + 1.2, h),
-                         "rust": [{"circle": {"center": [d + 0.6, 0.25, h], "radius": 0.05}}]})
+        surfaces.append(
+            {
+                "name": "near",
+                "normal": [0, 0, 1],
+                "vertices": _rect(start, d, 0.0),
+                "rust": [{"circle": {"center": [0.5 * d, -0.2, 0.0], "radius": 0.04}}],
+            }
+        )
+        surfaces.append(
+            {
+                "name": "riser",
+                "normal": [1 if h < 0 else -1, 0, 0],
+                "vertices": [[d, -HALF_WIDTH, lo], [d, HALF_WIDTH, lo], [d, HALF_WIDTH, hi], [d, -HALF_WIDTH, hi]],
+            }
+        )
+        surfaces.append(
+            {
+                "name": "far",
+                "normal": [0, 0, 1],
+                "vertices": _rect(d, d + 1.2, h),
+                "rust": [{"circle": {"center": [d + 0.6, 0.25, h], "radius": 0.05}}],
+            }
+        )
         standing = "near"
     elif spec.kind == "gap":
         surfaces.append({"name": "deck", "normal": [0, 0, 1], "vertices": _rect(start, d, 0.0, -0.5, 0.5)})
         f0, f1 = d + 0.10, d + 0.46
         surfaces.append({"name": "flange_top", "normal": [0, 0, 1], "vertices": _rect(f0, f1, h, -0.8, 0.8)})
-        surfaces.append({"name": "flange_edge", "normal": [-1, 0, 0],
-                         "vertices": [[f0, -0.8, h - 0.015], [f0, 0.8, h - 0.015], [f0, 0.8, h], [f0, -0.8, h]]})
+        surfaces.append(
+            {
+                "name": "flange_edge",
+                "normal": [-1, 0, 0],
+                "vertices": [[f0, -0.8, h - 0.015], [f0, 0.8, h - 0.015], [f0, 0.8, h], [f0, -0.8, h]],
+            }
+        )
         standing = "deck"
     else:  # pragma: no cover - draw() refuses unknown kinds
         raise WorldGenError(f"unknown kind {spec.kind!r}")
     yaw = math.radians(spec.heading_deg)
-    why = {"cross": "generated: crossable (mission benchmark)",
-           "hold": "generated: no foothold the arm reaches across it",
-           "either": "generated: crossed where the reach model allows, else HOLD with its reason"}[spec.expect]
+    why = {
+        "cross": "generated: crossable (mission benchmark)",
+        "hold": "generated: no foothold the arm reaches across it",
+        "either": "generated: crossed where the reach model allows, else HOLD with its reason",
+    }[spec.expect]
     return {
         "name": spec.name,
-        "description": (f"generated {spec.kind}: next surface {d:.3f} m ahead, height {h:+.3f} m, start "
-                        f"{spec.offset:+.3f} m sideways, heading {spec.heading_deg:+.1f} deg"),
+        "description": (
+            f"generated {spec.kind}: next surface {d:.3f} m ahead, height {h:+.3f} m, start "
+            f"{spec.offset:+.3f} m sideways, heading {spec.heading_deg:+.1f} deg"
+        ),
         "texel_size": 0.002,
         "seed": int(spec.seed),
         "surfaces": surfaces,
         # the world format has cross | hold; "either" worlds are judged by the benchmark itself
         "mission": {"expect": "hold" if spec.expect == "hold" else "cross", "why": why},
-        "robot": {"surface": standing, "position": [0.0, spec.offset, 0.0],
-                  "heading": [round(math.cos(yaw), 6), round(math.sin(yaw), 6), 0.0]},
+        "robot": {
+            "surface": standing,
+            "position": [0.0, spec.offset, 0.0],
+            "heading": [round(math.cos(yaw), 6), round(math.sin(yaw), 6), 0.0],
+        },
     }
 
 

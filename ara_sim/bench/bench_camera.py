@@ -45,9 +45,11 @@ def main() -> None:
     p = SimWorldParams()
     T_base_cam = extrinsic_transform(p.camera_to_base__translation, p.camera_to_base__rotation)
     print("virtual Xtion 640x480, start pose of each world, one thread")
-    print(f"{'world':<10} {'surf':>4} {'paint ms':>9} {'render ms':>10} {'(median)':>9} {'cpu ms':>7} "
-          f"{'no-noise':>9} {'still':>6} {'pack':>5} {'Hz wall':>8} {'Hz core':>8} {'base ms':>8} {'base cpu':>9} "
-          f"{'speed-up':>9}")
+    print(
+        f"{'world':<10} {'surf':>4} {'paint ms':>9} {'render ms':>10} {'(median)':>9} {'cpu ms':>7} "
+        f"{'no-noise':>9} {'still':>6} {'pack':>5} {'Hz wall':>8} {'Hz core':>8} {'base ms':>8} {'base cpu':>9} "
+        f"{'speed-up':>9}"
+    )
     for name in ("two_slabs", "step_down", "ibeam"):
         world = load_world(resolve_world(name))
         t0 = time.perf_counter()
@@ -70,9 +72,11 @@ def main() -> None:
         base, _, base_cpu = best_of(lambda c=cam, t=T: c.render_reference(t), args.baseline_repeat)
         hz = 1e3 / (med + pack)
         hz_core = 1e3 / (cpu + pack_cpu)
-        print(f"{name:<10} {len(world.surfaces):>4} {paint_ms:>9.0f} {best:>10.1f} {med:>9.1f} {cpu:>7.1f} "
-              f"{clean:>9.1f} {still:>6.1f} {pack:>5.1f} {hz:>8.1f} {hz_core:>8.1f} {base:>8.0f} {base_cpu:>9.0f} "
-              f"{base_cpu / cpu:>8.1f}x")
+        print(
+            f"{name:<10} {len(world.surfaces):>4} {paint_ms:>9.0f} {best:>10.1f} {med:>9.1f} {cpu:>7.1f} "
+            f"{clean:>9.1f} {still:>6.1f} {pack:>5.1f} {hz:>8.1f} {hz_core:>8.1f} {base:>8.0f} {base_cpu:>9.0f} "
+            f"{base_cpu / cpu:>8.1f}x"
+        )
     print("render: wall ms, best and median of N, a new pose each frame; cpu: best CPU ms of this process;")
     print("no-noise / still (same pose again: geometry cached, new noise) / pack (PointCloud2): best wall ms;")
     print("Hz wall = 1000 / (median render + pack) under this run's load; Hz core = 1000 / (cpu + pack cpu): one core")

@@ -70,8 +70,14 @@ def bag_checks(bag: Path, world) -> dict:
                 msg = deserialize_message(m.data, MagnetState)
                 prev = feet.get(msg.foot)
                 other = feet.get(1 - msg.foot)
-                if (prev is not None and prev[0] == MagnetState.TOUCHED and msg.mode != MagnetState.TOUCHED
-                        and msg.mode != MagnetState.FAULT and other is not None and not other[1]):
+                if (
+                    prev is not None
+                    and prev[0] == MagnetState.TOUCHED
+                    and msg.mode != MagnetState.TOUCHED
+                    and msg.mode != MagnetState.FAULT
+                    and other is not None
+                    and not other[1]
+                ):
                     out["only_foot_releases"] += 1
                 feet[msg.foot] = (msg.mode, bool(msg.on_surface))
     except BagError as exc:
@@ -85,7 +91,7 @@ def judge(spec, report: dict | None, checks: dict) -> dict:
     decisions = r.get("decisions") or []
     last = decisions[-1] if decisions else {}
     crossed = bool(r.get("success")) and r.get("jumps_done", 0) >= 1 and spec.expect != "hold"
-    held = (r.get("ending") == "hold" and bool(r.get("both_feet_held")) and r.get("jumps_done", 0) == 0)
+    held = r.get("ending") == "hold" and bool(r.get("both_feet_held")) and r.get("jumps_done", 0) == 0
     cross_t = next((d["t_s"] for d in decisions if d.get("event") == MissionEvent.JUMP_DONE), None)
     if spec.expect == "cross":
         ok = crossed
@@ -94,12 +100,23 @@ def judge(spec, report: dict | None, checks: dict) -> dict:
     else:
         ok = crossed or held
     return {
-        "world": spec.name, "kind": spec.kind, "expect": spec.expect, "distance": spec.distance,
-        "height": spec.height, "offset": spec.offset, "heading_deg": spec.heading_deg,
-        "ok": ok, "crossed": crossed, "held_safely": held, "time_to_cross_s": cross_t,
-        "ending": r.get("ending", "no report"), "phase": last.get("from_state", "?"),
-        "event": last.get("event", ""), "reason": last.get("reason") or r.get("stop_reason", ""),
-        "mission_s": r.get("mission_s"), **checks,
+        "world": spec.name,
+        "kind": spec.kind,
+        "expect": spec.expect,
+        "distance": spec.distance,
+        "height": spec.height,
+        "offset": spec.offset,
+        "heading_deg": spec.heading_deg,
+        "ok": ok,
+        "crossed": crossed,
+        "held_safely": held,
+        "time_to_cross_s": cross_t,
+        "ending": r.get("ending", "no report"),
+        "phase": last.get("from_state", "?"),
+        "event": last.get("event", ""),
+        "reason": last.get("reason") or r.get("stop_reason", ""),
+        "mission_s": r.get("mission_s"),
+        **checks,
     }
 
 
@@ -111,8 +128,20 @@ def run_one(spec, out: Path, timeout: float) -> dict:
     run_dir = out / "runs" / spec.name
     env = dict(os.environ)
     env.setdefault("FASTRTPS_DEFAULT_PROFILES_FILE", str(ROOT / "scripts" / "fastdds_profile.xml"))
-    cmd = ["nice", "-n", "10", str(Path(sys.executable).parent / "ara-demo"), "--world", str(path),
-           "--out", str(run_dir), "--timeout", str(timeout), "--start-timeout", "120"]
+    cmd = [
+        "nice",
+        "-n",
+        "10",
+        str(Path(sys.executable).parent / "ara-demo"),
+        "--world",
+        str(path),
+        "--out",
+        str(run_dir),
+        "--timeout",
+        str(timeout),
+        "--start-timeout",
+        "120",
+    ]
     t0, c0 = time.monotonic(), os.times()
     with open(out / f"{spec.name}.log", "w") as log:
         try:
@@ -129,8 +158,11 @@ def run_one(spec, out: Path, timeout: float) -> dict:
             report = json.loads(rp.read_text())
         except ValueError:
             report = None
-    checks = bag_checks(run_dir / "bag", load_world(path)) if (run_dir / "bag").is_dir() else {
-        "poses": 0, "wheels_off": 0, "only_foot_releases": 0, "bag": "no bag"}
+    checks = (
+        bag_checks(run_dir / "bag", load_world(path))
+        if (run_dir / "bag").is_dir()
+        else {"poses": 0, "wheels_off": 0, "only_foot_releases": 0, "bag": "no bag"}
+    )
     res = judge(spec, report, checks)
     res.update({"wall_s": round(wall, 1), "cpu_s": round(cpu, 1)})
     return res
@@ -144,16 +176,22 @@ def table(results: list[dict]) -> str:
             continue
         ts = [r["time_to_cross_s"] for r in rs if r["time_to_cross_s"] is not None]
         tt = f"{np.median(ts):.0f}, {max(ts):.0f}" if ts else "-"
-        lines.append(f"{kind:11s} {rs[0]['expect']:6s} {len(rs):5d} {sum(r['ok'] for r in rs):3d} "
-                     f"{sum(r['crossed'] for r in rs):8d} {sum(r['held_safely'] for r in rs):5d} "
-                     f"{sum(r['wheels_off'] for r in rs):11d} {sum(r['only_foot_releases'] for r in rs):14d}  {tt}")
+        lines.append(
+            f"{kind:11s} {rs[0]['expect']:6s} {len(rs):5d} {sum(r['ok'] for r in rs):3d} "
+            f"{sum(r['crossed'] for r in rs):8d} {sum(r['held_safely'] for r in rs):5d} "
+            f"{sum(r['wheels_off'] for r in rs):11d} {sum(r['only_foot_releases'] for r in rs):14d}  {tt}"
+        )
     return "\n".join(lines)
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--n", type=int, default=int(os.environ.get("ARA_MISSION_BENCH_N", "10")),
-                    help="worlds (cycling through the kinds); default 10 (ARA_MISSION_BENCH_N)")
+    ap.add_argument(
+        "--n",
+        type=int,
+        default=int(os.environ.get("ARA_MISSION_BENCH_N", "10")),
+        help="worlds (cycling through the kinds); default 10 (ARA_MISSION_BENCH_N)",
+    )
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--kinds", default=",".join(KINDS), help=f"comma-separated subset of {','.join(KINDS)}")
     ap.add_argument("--out", default="/tmp/ara_mission_bench", help="worlds, runs (reports, bags, logs), results")
@@ -175,10 +213,12 @@ def main(argv=None) -> int:
         results.append(r)
         verdict = "OK  " if r["ok"] else "FAIL"
         cross = f", crossed at {r['time_to_cross_s']:.0f} s" if r["time_to_cross_s"] is not None else ""
-        print(f"[{i + 1}/{len(specs)}] {verdict} {spec.name}: d {spec.distance:.2f} m, h {spec.height:+.3f} m, "
-              f"y {spec.offset:+.3f} m, {spec.heading_deg:+.1f} deg -> {r['ending']}{cross}; "
-              f"{r['phase']} [{r['event']}] {r['reason'][:160]} (wall {r['wall_s']} s, cpu {r['cpu_s']} s)",
-              flush=True)
+        print(
+            f"[{i + 1}/{len(specs)}] {verdict} {spec.name}: d {spec.distance:.2f} m, h {spec.height:+.3f} m, "
+            f"y {spec.offset:+.3f} m, {spec.heading_deg:+.1f} deg -> {r['ending']}{cross}; "
+            f"{r['phase']} [{r['event']}] {r['reason'][:160]} (wall {r['wall_s']} s, cpu {r['cpu_s']} s)",
+            flush=True,
+        )
     (out / "results.json").write_text(json.dumps(results, indent=1))
     total = time.monotonic() - t0
     print()
@@ -190,16 +230,20 @@ def main(argv=None) -> int:
     held = (sum(r["held_safely"] for r in others) / len(others)) if others else math.nan
     wheels = sum(r["wheels_off"] for r in results)
     rel = sum(r["only_foot_releases"] for r in results)
-    print(f"\ncrossable crossed: {rate:.0%} of {len(crossable)}; uncrossable held safely: {held:.0%} of "
-          f"{len(others)}; reach-dependent (step up) crossed or held: "
-          f"{sum(r['ok'] for r in either)}/{len(either)}; wheels off: {wheels}; releases of the only held "
-          f"foot: {rel}; total wall {total:.0f} s, ara-demo CPU {sum(r['cpu_s'] for r in results):.0f} s")
+    print(
+        f"\ncrossable crossed: {rate:.0%} of {len(crossable)}; uncrossable held safely: {held:.0%} of "
+        f"{len(others)}; reach-dependent (step up) crossed or held: "
+        f"{sum(r['ok'] for r in either)}/{len(either)}; wheels off: {wheels}; releases of the only held "
+        f"foot: {rel}; total wall {total:.0f} s, ara-demo CPU {sum(r['cpu_s'] for r in results):.0f} s"
+    )
     failures = [r for r in results if not r["ok"]]
     for r in failures:
         print(f"  failure {r['world']}: ended {r['ending']} in {r['phase']} [{r['event']}]: {r['reason']}")
     done = (not crossable or rate >= 0.95) and (not others or held == 1.0) and wheels == 0 and rel == 0
-    print(f"done-when (>= 95 % crossed, 100 % held safely, 0 wheels off, 0 only-foot releases): "
-          f"{'MET' if done else 'NOT MET'}")
+    print(
+        f"done-when (>= 95 % crossed, 100 % held safely, 0 wheels off, 0 only-foot releases): "
+        f"{'MET' if done else 'NOT MET'}"
+    )
     return 0
 
 

@@ -18,7 +18,8 @@ from ara_sim.world import parse_world  # noqa: E402
 from ara_sim.world_gen import draw, world_doc  # noqa: E402
 
 _spec = importlib.util.spec_from_file_location(
-    "bench_mission", Path(__file__).resolve().parents[1] / "bench" / "bench_mission.py")
+    "bench_mission", Path(__file__).resolve().parents[1] / "bench" / "bench_mission.py"
+)
 bench = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(bench)
 
@@ -54,16 +55,24 @@ def test_wheels_off_and_only_foot_releases_are_counted(tmp_path):
     spec = draw("step_down", 0)  # the riser at spec.distance, the slabs 0.45 m to each side
     world = parse_world(world_doc(spec), spec.name)
     d = spec.distance
-    poses = [pose(0.0, spec.offset), pose(d - 0.20),  # on the upper slab, front wheels 3 cm short
-             pose(d - 0.15),  # front wheels 2 cm past the riser: in the air
-             pose(0.0, 0.40)]  # the left wheels off the side edge
+    poses = [
+        pose(0.0, spec.offset),
+        pose(d - 0.20),  # on the upper slab, front wheels 3 cm short
+        pose(d - 0.15),  # front wheels 2 cm past the riser: in the air
+        pose(0.0, 0.40),
+    ]  # the left wheels off the side edge
     T, U, M = MagnetState.TOUCHED, MagnetState.UNTOUCHED, MagnetState.MOVING
-    magnets = [magnet(0, T, True), magnet(1, T, True),
-               magnet(0, M, False),  # the front foot lifts (the rear one holds): fine
-               magnet(1, T, True),
-               magnet(1, U, True),  # the rear foot released while the front is in the air: counted
-               magnet(0, T, True), magnet(1, T, True),
-               magnet(0, U, True), magnet(1, U, True)]  # both released for driving: fine
+    magnets = [
+        magnet(0, T, True),
+        magnet(1, T, True),
+        magnet(0, M, False),  # the front foot lifts (the rear one holds): fine
+        magnet(1, T, True),
+        magnet(1, U, True),  # the rear foot released while the front is in the air: counted
+        magnet(0, T, True),
+        magnet(1, T, True),
+        magnet(0, U, True),
+        magnet(1, U, True),
+    ]  # both released for driving: fine
     write_bag(tmp_path / "bag", poses, magnets)
     c = bench.bag_checks(tmp_path / "bag", world)
     assert c["bag"] == "ok" and c["poses"] == 4
@@ -78,9 +87,16 @@ def test_a_missing_bag_is_reported_not_raised(tmp_path):
 
 
 def _report(success, ending, jumps, feet_held, decisions=()):
-    return {"success": success, "ending": ending, "jumps_done": jumps, "both_feet_held": feet_held,
-            "decisions": [{"t_s": t, "from_state": a, "to_state": b, "event": e, "reason": r}
-                          for t, a, b, e, r in decisions], "stop_reason": "x"}
+    return {
+        "success": success,
+        "ending": ending,
+        "jumps_done": jumps,
+        "both_feet_held": feet_held,
+        "decisions": [
+            {"t_s": t, "from_state": a, "to_state": b, "event": e, "reason": r} for t, a, b, e, r in decisions
+        ],
+        "stop_reason": "x",
+    }
 
 
 def test_runs_are_judged_by_their_kind():

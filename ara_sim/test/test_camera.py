@@ -19,13 +19,22 @@ DOWN = np.array([[1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, -1.0]])
 
 def floor_world(holes=(), size=4.0, rust=(), texel=0.002):
     h = size / 2
-    return parse_world({
-        "surfaces": [{"name": "floor", "normal": [0, 0, 1],
-                      "vertices": [[-h, -h, 0], [h, -h, 0], [h, h, 0], [-h, h, 0]],
-                      "holes": list(holes), "rust": list(rust), "colour": [180, 150, 60]}],
-        "robot": {"surface": "floor", "position": [0, 0, 0] if not holes else [-h + 0.3, -h + 0.3, 0]},
-        "texel_size": texel,
-    })
+    return parse_world(
+        {
+            "surfaces": [
+                {
+                    "name": "floor",
+                    "normal": [0, 0, 1],
+                    "vertices": [[-h, -h, 0], [h, -h, 0], [h, h, 0], [-h, h, 0]],
+                    "holes": list(holes),
+                    "rust": list(rust),
+                    "colour": [180, 150, 60],
+                }
+            ],
+            "robot": {"surface": "floor", "position": [0, 0, 0] if not holes else [-h + 0.3, -h + 0.3, 0]},
+            "texel_size": texel,
+        }
+    )
 
 
 def analytic_depth(intr, T_world_cam, n_world, d_world):
@@ -108,8 +117,9 @@ def test_depth_noise_statistics_follow_sigma_k_z_squared(z0):
     assert abs(frac - 0.02) < 4 * math.sqrt(0.02 * 0.98 / frame.depth.size)
     # The noisy point stays on its pixel's ray (depth noise is along the ray, as in the sensor).
     ok = np.isfinite(frame.depth)
-    np.testing.assert_allclose(frame.xyz[..., 0][ok] / frame.depth[ok],
-                               np.broadcast_to(cam._xn[None, :], ok.shape)[ok], atol=1e-6)
+    np.testing.assert_allclose(
+        frame.xyz[..., 0][ok] / frame.depth[ok], np.broadcast_to(cam._xn[None, :], ok.shape)[ok], atol=1e-6
+    )
 
 
 def test_range_and_grazing_dropouts():
@@ -135,8 +145,10 @@ def test_shadows_at_depth_discontinuities():
     zt = np.where(np.isnan(frame.true_depth), np.inf, frame.true_depth)
     far = np.zeros(zt.shape, bool)
     near = np.zeros(zt.shape, bool)
-    for a, b in (((slice(None), slice(1, None)), (slice(None), slice(None, -1))),
-                 ((slice(1, None), slice(None)), (slice(None, -1), slice(None)))):
+    for a, b in (
+        ((slice(None), slice(1, None)), (slice(None), slice(None, -1))),
+        ((slice(1, None), slice(None)), (slice(None, -1), slice(None))),
+    ):
         with np.errstate(invalid="ignore"):  # inf - inf (sky beside sky) is NaN: no edge there
             d = zt[a] - zt[b]
         far[a] |= d > 0.04
@@ -173,8 +185,9 @@ def test_markers_are_detected_where_they_are():
     T_world_cam = world.T_world_start @ extrinsic_transform(p.camera_to_base__translation, p.camera_to_base__rotation)
     frame = cam.render(T_world_cam, np.random.default_rng(3))
     gray = cv2.cvtColor(frame.rgb, cv2.COLOR_RGB2GRAY)
-    det = cv2.aruco.ArucoDetector(cv2.aruco.getPredefinedDictionary(cv2.aruco.DICT_4X4_50),
-                                  cv2.aruco.DetectorParameters())
+    det = cv2.aruco.ArucoDetector(
+        cv2.aruco.getPredefinedDictionary(cv2.aruco.DICT_4X4_50), cv2.aruco.DetectorParameters()
+    )
     corners, ids, _ = det.detectMarkers(gray)
     assert ids is not None
     found = {int(i): c.reshape(4, 2) for i, c in zip(ids.ravel(), corners)}
@@ -190,8 +203,7 @@ def test_markers_are_detected_where_they_are():
         np.testing.assert_allclose(found[m.id], expected_px, atol=1.5)
         h = m.size / 2
         obj = np.array([[-h, h, 0], [h, h, 0], [h, -h, 0], [-h, -h, 0]], dtype=np.float64)
-        ok, rvec, tvec = cv2.solvePnP(obj, found[m.id].astype(np.float64), intr.K, None,
-                                      flags=cv2.SOLVEPNP_IPPE_SQUARE)
+        ok, rvec, tvec = cv2.solvePnP(obj, found[m.id].astype(np.float64), intr.K, None, flags=cv2.SOLVEPNP_IPPE_SQUARE)
         assert ok
         T_true = T_cam_world @ m.T_world_marker
         assert np.linalg.norm(tvec.ravel() - T_true[:3, 3]) < 0.01

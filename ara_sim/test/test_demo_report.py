@@ -28,7 +28,10 @@ def test_phases_decisions_and_durations():
     assert log.phases[1].start_s == pytest.approx(1.0) and log.phases[1].duration_s == pytest.approx(5.0)
     assert log.phases[1].result.startswith("assessment: surface not drivable")
     assert [(d.from_state, d.to_state) for d in log.decisions] == [
-        ("IDLE", "MOBILE"), ("MOBILE", "ASSESS"), ("ASSESS", "INCHWORM")]
+        ("IDLE", "MOBILE"),
+        ("MOBILE", "ASSESS"),
+        ("ASSESS", "INCHWORM"),
+    ]
     # a repeated latched robot_mode is not a new phase
     assert log.on_mode(108.5, "INCHWORM", "ASSESS", "assessment", "again") is None
     assert log.phases[-1].duration_s is None
@@ -83,8 +86,9 @@ def test_hold_is_a_failed_mission_with_its_reason_in_the_report(tmp_path):
     doc = log.report("hold", world="two_slabs")
     assert doc["success"] is False and doc["world"] == "two_slabs"
     assert doc["decisions"][-1]["event"] == "jump_failed" and "unreachable" in doc["decisions"][-1]["reason"]
-    assert doc["defects"] == [{"t_s": 3.0, "defect_fraction": 0.04, "regions": 2, "largest_region_px": 900,
-                               "robot_xy": [0.2, 0.0]}]
+    assert doc["defects"] == [
+        {"t_s": 3.0, "defect_fraction": 0.04, "regions": 2, "largest_region_px": 900, "robot_xy": [0.2, 0.0]}
+    ]
     path = write_report(tmp_path / "report.json", doc)
     back = json.loads(path.read_text())
     validate_report(back)
@@ -96,17 +100,36 @@ def test_hold_is_a_failed_mission_with_its_reason_in_the_report(tmp_path):
     assert "result: FAILED (" in log.summary(False)
 
 
-@pytest.mark.parametrize("doc, why", [
-    ([], "must be an object"),
-    ({"success": "yes", "phases": [], "decisions": [], "defects": []}, "success"),
-    ({"success": True, "phases": [{"name": "IDLE"}], "decisions": [], "defects": []}, "lacks"),
-    ({"success": True, "phases": [{"name": "IDLE", "start_s": 0, "duration_s": -1, "result": ""}],
-      "decisions": [], "defects": []}, "duration_s"),
-    ({"success": True, "phases": [{"name": "A", "start_s": 5, "duration_s": 1, "result": ""},
-                                  {"name": "B", "start_s": 1, "duration_s": 1, "result": ""}],
-      "decisions": [], "defects": []}, "time order"),
-    ({"success": True, "phases": [], "decisions": {}, "defects": []}, "decisions"),
-])
+@pytest.mark.parametrize(
+    "doc, why",
+    [
+        ([], "must be an object"),
+        ({"success": "yes", "phases": [], "decisions": [], "defects": []}, "success"),
+        ({"success": True, "phases": [{"name": "IDLE"}], "decisions": [], "defects": []}, "lacks"),
+        (
+            {
+                "success": True,
+                "phases": [{"name": "IDLE", "start_s": 0, "duration_s": -1, "result": ""}],
+                "decisions": [],
+                "defects": [],
+            },
+            "duration_s",
+        ),
+        (
+            {
+                "success": True,
+                "phases": [
+                    {"name": "A", "start_s": 5, "duration_s": 1, "result": ""},
+                    {"name": "B", "start_s": 1, "duration_s": 1, "result": ""},
+                ],
+                "decisions": [],
+                "defects": [],
+            },
+            "time order",
+        ),
+        ({"success": True, "phases": [], "decisions": {}, "defects": []}, "decisions"),
+    ],
+)
 def test_malformed_reports_are_refused(doc, why):
     with pytest.raises(ReportError, match=why):
         validate_report(doc)
@@ -148,11 +171,14 @@ def test_a_report_of_an_open_log_is_refused():
         log.report("time_limit")
 
 
-@pytest.mark.parametrize("patch, why", [
-    ({"ending": "crashed"}, "ending"),
-    ({"stop_reason": ""}, "stop_reason"),
-    ({"success": True, "ending": "cross_talk"}, "cannot be a success"),
-])
+@pytest.mark.parametrize(
+    "patch, why",
+    [
+        ({"ending": "crashed"}, "ending"),
+        ({"stop_reason": ""}, "stop_reason"),
+        ({"success": True, "ending": "cross_talk"}, "cannot be a success"),
+    ],
+)
 def test_reports_without_a_valid_ending_are_refused(patch, why):
     doc = {"success": False, "phases": [], "decisions": [], "defects": [], "ending": "hold", "stop_reason": "x"}
     doc.update(patch)

@@ -24,12 +24,14 @@ def test_even_odd_matches_matplotlib_with_holes(seed, n):
     pts = rng.uniform(-1.1, 1.1, (2000, 2))
     ours = points_in_rings(pts, [outer, hole])
     ref = Path(outer).contains_points(pts) & ~Path(hole).contains_points(pts)
+
     # Ignore points within 1e-9 of an edge, where conventions may differ.
     def dist_to_ring(ring):
         a, b = ring, np.roll(ring, -1, axis=0)
         ab = b - a
         t = np.clip(np.einsum("pij,ij->pi", pts[:, None, :] - a, ab) / np.einsum("ij,ij->i", ab, ab), 0, 1)
         return np.min(np.linalg.norm(pts[:, None, :] - (a + t[..., None] * ab), axis=2), axis=1)
+
     clear = (dist_to_ring(outer) > 1e-9) & (dist_to_ring(hole) > 1e-9)
     np.testing.assert_array_equal(ours[clear], ref[clear])
 

@@ -56,8 +56,9 @@ def default_camera() -> tuple[np.ndarray, CameraIntrinsics]:
 
 def half_resolution(intr: CameraIntrinsics) -> CameraIntrinsics:
     """The same field of view at half the pixels (the demo ran 320 x 240 for a while)."""
-    return CameraIntrinsics(intr.width // 2, intr.height // 2, intr.fx / 2, intr.fy / 2,
-                            (intr.cx - 0.5) / 2, (intr.cy - 0.5) / 2)
+    return CameraIntrinsics(
+        intr.width // 2, intr.height // 2, intr.fx / 2, intr.fy / 2, (intr.cx - 0.5) / 2, (intr.cy - 0.5) / 2
+    )
 
 
 def mount_camera(kind: str) -> tuple[np.ndarray, CameraIntrinsics]:
@@ -75,8 +76,7 @@ def localizer_params(tmp_path: Path, world_path: Path, markers: bool = True) -> 
 def localizer(prm: dict, T_base_cam=None, **kw):
     """The localizer the node builds from these parameters (as marker_localizer_node.build_localizer)."""
     ids, poses = prm["marker_ids"], prm["marker_poses"]
-    mmap = {int(i): pose_to_matrix(poses[7 * k:7 * k + 3], poses[7 * k + 3:7 * k + 7])
-            for k, i in enumerate(ids)}
+    mmap = {int(i): pose_to_matrix(poses[7 * k : 7 * k + 3], poses[7 * k + 3 : 7 * k + 7]) for k, i in enumerate(ids)}
     if T_base_cam is None:  # the node's default extrinsic is ara_sim's default mount
         cam = prm.get("camera_to_base") or {"translation": DEFAULT_MOUNT[0], "rotation": DEFAULT_MOUNT[1]}
         T_base_cam = pose_to_matrix(cam["translation"], cam["rotation"])
@@ -158,18 +158,28 @@ def test_true_corners_give_the_exact_base_pose(two_slabs, tmp_path, planar):
     prm = localizer_params(tmp_path, path)
     T_mission, intr = mission_camera()
     level = make_transform(yaw_pitch_camera_rotation(5.0), [0.0, 0.0, 0.45])  # sees the wall's marker 2
-    cases = [(T_mission, base_pose(0.05, 0.02, 7.0)), (T_mission, base_pose(0.2, -0.04, -12.0)),
-             (level, base_pose(0.85, 0.03, 8.0)), (level, base_pose(0.75, -0.05, -5.0))]
+    cases = [
+        (T_mission, base_pose(0.05, 0.02, 7.0)),
+        (T_mission, base_pose(0.2, -0.04, -12.0)),
+        (level, base_pose(0.85, 0.03, 8.0)),
+        (level, base_pose(0.75, -0.05, -5.0)),
+    ]
     for T_base_cam, T_world_base in cases:
         loc = localizer(prm, T_base_cam, planar=planar)
         T_world_cam = T_world_base @ T_base_cam
         seen = [ml.MarkerDetection(m.id, project(intr, T_world_cam, m.corners_world())) for m in world.markers]
-        seen = [d for d in seen if np.all(np.isfinite(d.corners))
-                and np.all((d.corners > 0) & (d.corners < [intr.width - 1, intr.height - 1]))]
+        seen = [
+            d
+            for d in seen
+            if np.all(np.isfinite(d.corners))
+            and np.all((d.corners > 0) & (d.corners < [intr.width - 1, intr.height - 1]))
+        ]
         assert seen
         loc.detect = lambda gray, seen=seen: seen
-        est = loc.localize(np.zeros((intr.height, intr.width), np.uint8), ml.CameraIntrinsics.from_lists(
-            intr.K.ravel(), [0.0] * 5, intr.width, intr.height))
+        est = loc.localize(
+            np.zeros((intr.height, intr.width), np.uint8),
+            ml.CameraIntrinsics.from_lists(intr.K.ravel(), [0.0] * 5, intr.width, intr.height),
+        )
         assert est is not None, loc.last_rejection
         np.testing.assert_allclose(est.T_odom_base, invert_transform(world.T_world_start) @ T_world_base, atol=1e-6)
 

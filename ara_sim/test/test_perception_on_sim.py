@@ -23,9 +23,14 @@ def perception_params():
     # The sim's camera mount, as ara_bringup/config/sim gives it to perception.
     # reach.method none: these tests read the geometry; the arm's reach on step_down is the reach
     # model's (ara_inchworm/test/test_reach.py) and the demo's (tests/test_demo_hold.py)
-    return params.from_dict({"camera_to_base.translation": list(p.camera_to_base__translation),
-                             "camera_to_base.rotation": list(p.camera_to_base__rotation),
-                             "reach.method": "none"}, base)
+    return params.from_dict(
+        {
+            "camera_to_base.translation": list(p.camera_to_base__translation),
+            "camera_to_base.rotation": list(p.camera_to_base__rotation),
+            "reach.method": "none",
+        },
+        base,
+    )
 
 
 def test_step_down_reads_as_a_plane_7cm_below_with_room_for_a_foot():

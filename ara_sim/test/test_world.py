@@ -11,10 +11,13 @@ from ara_sim.world import WorldError, load_world, parse_world, resolve_world, sh
 BASE = {
     "name": "t",
     "surfaces": [
-        {"name": "floor", "normal": [0, 0, 1],
-         "vertices": [[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]],
-         "holes": [{"circle": {"center": [0.5, 0.8, 0], "radius": 0.05}}],
-         "rust": [{"circle": {"center": [0.3, 0.3, 0], "radius": 0.05}}]},
+        {
+            "name": "floor",
+            "normal": [0, 0, 1],
+            "vertices": [[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]],
+            "holes": [{"circle": {"center": [0.5, 0.8, 0], "radius": 0.05}}],
+            "rust": [{"circle": {"center": [0.3, 0.3, 0], "radius": 0.05}}],
+        },
     ],
     "markers": [{"id": 1, "surface": "floor", "center": [0.7, 0.3, 0], "size": 0.08}],
     "robot": {"surface": "floor", "position": [0.5, 0.5, 0]},
@@ -88,12 +91,23 @@ BAD = [
     (("surfaces", 0, "vertices"), [[0, 0, 0], [1, 0, 0], ["a", 1, 0], [0, 1, 0]], "expected a number"),
     (("surfaces", 0, "normal"), [1, 0, 0], "not perpendicular"),
     (("surfaces", 0, "holes"), [{"circle": {"center": [0.98, 0.5, 0], "radius": 0.05}}], "not wholly inside"),
-    (("surfaces", 0, "holes"), [{"circle": {"center": [0.5, 0.5, 0], "radius": 0.1}},
-                                {"circle": {"center": [0.55, 0.5, 0], "radius": 0.1}}], "overlaps holes[0]"),
+    (
+        ("surfaces", 0, "holes"),
+        [{"circle": {"center": [0.5, 0.5, 0], "radius": 0.1}}, {"circle": {"center": [0.55, 0.5, 0], "radius": 0.1}}],
+        "overlaps holes[0]",
+    ),
     (("surfaces", 0, "holes"), [[[0.2, 0.2, 0.01], [0.3, 0.2, 0.01], [0.3, 0.3, 0.01]]], "off the surface plane"),
     (("surfaces", 0, "rust"), [{"circle": {"center": [0.99, 0.5, 0], "radius": 0.05}}], "outside the surface"),
-    (("surfaces", 0, "rust"), [{"polygon": [[0.1, 0.1, 0], [0.2, 0.1, 0], [0.2, 0.2, 0]],
-                                "circle": {"center": [0.5, 0.5, 0], "radius": 0.01}}], "exactly one"),
+    (
+        ("surfaces", 0, "rust"),
+        [
+            {
+                "polygon": [[0.1, 0.1, 0], [0.2, 0.1, 0], [0.2, 0.2, 0]],
+                "circle": {"center": [0.5, 0.5, 0], "radius": 0.01},
+            }
+        ],
+        "exactly one",
+    ),
     (("surfaces", 0, "colour"), [300, 0, 0], "not a finite number in [0, 255]"),
     (("markers", 0, "surface"), "wall", "no surface named 'wall'"),
     (("markers", 0, "dictionary"), "DICT_9X9_1", "unknown ArUco dictionary"),

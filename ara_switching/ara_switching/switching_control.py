@@ -113,11 +113,17 @@ class SwitchingConfig:
         v = self.hold_retry_s
         if not isinstance(v, (int, float)) or not math.isfinite(v) or not 0.05 <= v <= 60.0:
             raise ConfigError(f"hold_retry_s must be in [0.05, 60] s, got {v!r}")
-        for name, lo, hi in (("approach_tolerance_m", 0.0, 0.2), ("front_wheel_offset_m", 0.0, 2.0),
-                             ("front_toe_offset_m", 0.0, 2.0),
-                             ("edge_margin_m", 0.0, 1.0), ("max_approach_m", 0.0, 10.0),
-                             ("approach_stall_s", 0.1, 600.0), ("approach_min_progress_m", 1e-4, 0.5),
-                             ("approach_overrun_m", 1e-3, 1.0), ("creep_min_m", 0.0, 10.0)):
+        for name, lo, hi in (
+            ("approach_tolerance_m", 0.0, 0.2),
+            ("front_wheel_offset_m", 0.0, 2.0),
+            ("front_toe_offset_m", 0.0, 2.0),
+            ("edge_margin_m", 0.0, 1.0),
+            ("max_approach_m", 0.0, 10.0),
+            ("approach_stall_s", 0.1, 600.0),
+            ("approach_min_progress_m", 1e-4, 0.5),
+            ("approach_overrun_m", 1e-3, 1.0),
+            ("creep_min_m", 0.0, 10.0),
+        ):
             v = getattr(self, name)
             if not isinstance(v, (int, float)) or not math.isfinite(v) or not lo <= v <= hi:
                 raise ConfigError(f"{name} must be in [{lo}, {hi}], got {v!r}")
@@ -247,8 +253,18 @@ class MagnetCommandFinished:
 
 
 Event = Union[
-    Start, Pause, Resume, Abort, Assessment, MagnetUpdate, OdomUpdate, Tick, PathFinished, JumpFinished,
-    MagnetCommandFinished, PathBoundChanged,
+    Start,
+    Pause,
+    Resume,
+    Abort,
+    Assessment,
+    MagnetUpdate,
+    OdomUpdate,
+    Tick,
+    PathFinished,
+    JumpFinished,
+    MagnetCommandFinished,
+    PathBoundChanged,
 ]
 
 # ------------------------------------------------------------------------------------------------
@@ -480,8 +496,14 @@ class SwitchingMachine:
     def _hold_magnets(self, out: Outcome) -> None:
         if not self.config.hold_touch_magnets:
             return
-        feet = tuple(f for f in Foot if (info := self._feet.get(f)) is not None and info.on_surface
-                     and info.mode != MagnetMode.FAULT and info.mode != MagnetMode.TOUCHED)
+        feet = tuple(
+            f
+            for f in Foot
+            if (info := self._feet.get(f)) is not None
+            and info.on_surface
+            and info.mode != MagnetMode.FAULT
+            and info.mode != MagnetMode.TOUCHED
+        )
         if feet:
             tok = self._token()
             self._magnet_token = tok
@@ -510,8 +532,9 @@ class SwitchingMachine:
         self._approaches = 0
         return self._enter_drive(out, State.MOBILE, event, reason, now)
 
-    def _enter_approach(self, out: Outcome, distance: float, event: str, reason: str, now: float,
-                        closer: bool = False) -> Outcome:
+    def _enter_approach(
+        self, out: Outcome, distance: float, event: str, reason: str, now: float, closer: bool = False
+    ) -> Outcome:
         """APPROACH: release the arrays if needed (after a resume they are TOUCHED), then drive.
         ``closer``: no foothold is in reach even after an approach, so the robot drives to the measured
         edge (less the margin) to see the next surface from nearer (less of it hidden by the edge)."""
@@ -543,8 +566,10 @@ class SwitchingMachine:
             for f in need:
                 other = self._feet.get(Foot(1 - f))
                 if other is None or not other.on_surface or other.mode in (MagnetMode.FAULT, MagnetMode.MOVING):
-                    why = (f"release of the {Foot(f).name.lower()} magnet refused by the controller: the "
-                           f"{Foot(1 - f).name.lower()} foot is not confirmed on a surface")
+                    why = (
+                        f"release of the {Foot(f).name.lower()} magnet refused by the controller: the "
+                        f"{Foot(1 - f).name.lower()} foot is not confirmed on a surface"
+                    )
                     return self._to_hold(out, "magnet_refused", why, now)
             tok = self._token()
             self._magnet_token = tok
@@ -638,8 +663,12 @@ class SwitchingMachine:
                 return out
             self._mobile_bad += 1
             if self._mobile_bad >= self.config.stop_debounce:
-                return self._enter_assess(out, "assessment", f"surface not drivable ({mode.name}): stopping to assess"
-                                          + (f": {ev.reason}" if ev.reason else ""), now)
+                return self._enter_assess(
+                    out,
+                    "assessment",
+                    f"surface not drivable ({mode.name}): stopping to assess" + (f": {ev.reason}" if ev.reason else ""),
+                    now,
+                )
             return out
         if self.state == State.APPROACH:
             return self._approach_assessment(out, ev, mode, stamp, now)
@@ -656,23 +685,42 @@ class SwitchingMachine:
             k = self.config.debounce
             detail = f" ({ev.reason})" if ev.reason else ""
             if mode == SurfaceMode.MOBILE:
-                return self._enter_mobile(out, "assessment", f"{k} consistent MOBILE assessments{detail}", now,
-                                          restart=False)
+                return self._enter_mobile(
+                    out, "assessment", f"{k} consistent MOBILE assessments{detail}", now, restart=False
+                )
             if mode == SurfaceMode.INCHWORM:
                 return self._decide_inchworm(out, ev, f"{k} consistent INCHWORM assessments{detail}", now)
             room = self._room(ev)
             if self._creep(ev, mode):
-                return self._enter_mobile(out, "assessment", f"{k} consistent HOLD assessments{detail}, but the "
-                                          f"standing surface goes on ({room:.2f} m of room to its edge): "
-                                          "driving on towards the next surface", now, restart=False)
-            if (mode == SurfaceMode.HOLD and ev.foot_pose_valid and room > self.config.creep_min_m
-                    and room <= self.config.max_approach_m and self._approaches < self.config.max_approaches):
+                return self._enter_mobile(
+                    out,
+                    "assessment",
+                    f"{k} consistent HOLD assessments{detail}, but the "
+                    f"standing surface goes on ({room:.2f} m of room to its edge): "
+                    "driving on towards the next surface",
+                    now,
+                    restart=False,
+                )
+            if (
+                mode == SurfaceMode.HOLD
+                and ev.foot_pose_valid
+                and room > self.config.creep_min_m
+                and room <= self.config.max_approach_m
+                and self._approaches < self.config.max_approaches
+            ):
                 # a foothold fits but the arm does not reach it, even after the approach perception
                 # can measure: seen from nearer, less of the next surface hides behind the edge
                 self._cancel_goals(out)
-                return self._enter_approach(out, room, "assessment", f"{k} consistent HOLD assessments{detail}; "
-                                            f"a foothold out of reach: approaching {room:.3f} m to the measured "
-                                            "edge (less the margin) to assess from nearer", now, closer=True)
+                return self._enter_approach(
+                    out,
+                    room,
+                    "assessment",
+                    f"{k} consistent HOLD assessments{detail}; "
+                    f"a foothold out of reach: approaching {room:.3f} m to the measured "
+                    "edge (less the margin) to assess from nearer",
+                    now,
+                    closer=True,
+                )
             return self._to_hold(out, "assessment", f"{k} consistent HOLD assessments{detail}", now)
         # INCHWORM (late or mid-jump assessments), HOLD, IDLE, DONE: freshness only.
         return out
@@ -695,8 +743,12 @@ class SwitchingMachine:
         cfg = self.config
         d = float(ev.approach_distance)
         if math.isnan(d):
-            return self._to_hold(out, "unreachable", f"{why}; no foothold the arm reaches, even after an "
-                                 "approach within the standing surface", now)
+            return self._to_hold(
+                out,
+                "unreachable",
+                f"{why}; no foothold the arm reaches, even after an approach within the standing surface",
+                now,
+            )
         if d <= cfg.approach_tolerance_m:
             tok = self._token()
             self._jump_token = tok
@@ -704,20 +756,38 @@ class SwitchingMachine:
             out.commands.append(SendJump(tok, Foot.FRONT, ev.foot_pose, 0))
             return self._go(out, State.INCHWORM, "assessment", why, now)
         if self._approaches >= cfg.max_approaches:
-            return self._to_hold(out, "unreachable", f"{why}; the foothold is still {d:.3f} m out of reach after "
-                                 f"{self._approaches} approach(es)", now)
+            return self._to_hold(
+                out,
+                "unreachable",
+                f"{why}; the foothold is still {d:.3f} m out of reach after {self._approaches} approach(es)",
+                now,
+            )
         if d > cfg.max_approach_m:
-            return self._to_hold(out, "unreachable", f"{why}; the foothold needs an approach of {d:.3f} m "
-                                 f"(> max_approach_m {cfg.max_approach_m:.2f} m)", now)
+            return self._to_hold(
+                out,
+                "unreachable",
+                f"{why}; the foothold needs an approach of {d:.3f} m (> max_approach_m {cfg.max_approach_m:.2f} m)",
+                now,
+            )
         room = self._room(ev)
         if math.isnan(room):
-            return self._to_hold(out, "unreachable", f"{why}; an approach of {d:.3f} m is needed but the standing "
-                                 "surface's edge is not measured: a wheel could leave the steel", now)
+            return self._to_hold(
+                out,
+                "unreachable",
+                f"{why}; an approach of {d:.3f} m is needed but the standing "
+                "surface's edge is not measured: a wheel could leave the steel",
+                now,
+            )
         if d > room:
-            return self._to_hold(out, "unreachable", f"{why}; an approach of {d:.3f} m is needed but the front "
-                                 f"wheels may go only {max(room, 0.0):.3f} m (edge {ev.standing_edge_distance:.3f} m "
-                                 f"ahead, wheels {cfg.front_wheel_offset_m:.2f} m ahead of base_link, margin "
-                                 f"{cfg.edge_margin_m:.3f} m)", now)
+            return self._to_hold(
+                out,
+                "unreachable",
+                f"{why}; an approach of {d:.3f} m is needed but the front "
+                f"wheels may go only {max(room, 0.0):.3f} m (edge {ev.standing_edge_distance:.3f} m "
+                f"ahead, wheels {cfg.front_wheel_offset_m:.2f} m ahead of base_link, margin "
+                f"{cfg.edge_margin_m:.3f} m)",
+                now,
+            )
         self._cancel_goals(out)
         return self._enter_approach(out, d, "assessment", f"{why}; approaching {d:.3f} m (room {room:.3f} m)", now)
 
@@ -726,8 +796,9 @@ class SwitchingMachine:
             return 0.0
         return math.hypot(self._odom_xy[0] - self._approach_start[0], self._odom_xy[1] - self._approach_start[1])
 
-    def _approach_assessment(self, out: Outcome, ev: Assessment, mode: SurfaceMode, stamp: float,
-                             now: float) -> Outcome:
+    def _approach_assessment(
+        self, out: Outcome, ev: Assessment, mode: SurfaceMode, stamp: float, now: float
+    ) -> Outcome:
         """While approaching, the foothold must stay in view and the verdict INCHWORM."""
         if stamp < self._approach_since:
             return out  # captured before the approach began: nothing about where it goes now
@@ -737,16 +808,26 @@ class SwitchingMachine:
             self._approach_bad = 0
             room = self._room(ev)
             if d <= cfg.approach_tolerance_m:
-                return self._enter_assess(out, "approach_reached",
-                                          f"the foothold is in reach after {self._approach_travelled():.3f} m: "
-                                          "stopping to assess afresh", now)
+                return self._enter_assess(
+                    out,
+                    "approach_reached",
+                    f"the foothold is in reach after {self._approach_travelled():.3f} m: stopping to assess afresh",
+                    now,
+                )
             if not math.isnan(room) and room <= 0.0:
-                return self._enter_assess(out, "approach_edge",
-                                          f"the standing surface's edge is {ev.standing_edge_distance:.3f} m ahead "
-                                          "(no room left): stopping to assess afresh", now)
+                return self._enter_assess(
+                    out,
+                    "approach_edge",
+                    f"the standing surface's edge is {ev.standing_edge_distance:.3f} m ahead "
+                    "(no room left): stopping to assess afresh",
+                    now,
+                )
             return out
-        if mode == SurfaceMode.HOLD and ev.foot_pose_valid and (
-                self._approach_closer or math.isnan(float(ev.standing_edge_distance))):
+        if (
+            mode == SurfaceMode.HOLD
+            and ev.foot_pose_valid
+            and (self._approach_closer or math.isnan(float(ev.standing_edge_distance)))
+        ):
             # a foothold still fits on the next surface, out of reach from here, and the standing
             # surface is out of view (the camera's blind zone near the edge): perception cannot
             # allow an approach it cannot measure, but this one was measured before it began
@@ -756,8 +837,9 @@ class SwitchingMachine:
             return out
         n = self._approach_bad
         detail = f": {ev.reason}" if ev.reason else ""
-        if mode == SurfaceMode.INCHWORM or (mode == SurfaceMode.HOLD and not ev.foot_pose_valid
-                                            and SurfaceMode(ev.mode) == SurfaceMode.INCHWORM):
+        if mode == SurfaceMode.INCHWORM or (
+            mode == SurfaceMode.HOLD and not ev.foot_pose_valid and SurfaceMode(ev.mode) == SurfaceMode.INCHWORM
+        ):
             why = f"the foothold drifted out of view while approaching ({n} assessments{detail})"
         elif mode == SurfaceMode.HOLD:
             why = f"the assessment flipped to HOLD while approaching ({n} assessments{detail})"
@@ -801,13 +883,18 @@ class SwitchingMachine:
                 self._approach_best = s
                 self._approach_progress_at = now
             if s > self._approach_distance + self.config.approach_overrun_m:
-                return self._to_hold(out, "approach_overrun",
-                                     f"drove {s:.3f} m of a {self._approach_distance:.3f} m approach", now)
+                return self._to_hold(
+                    out, "approach_overrun", f"drove {s:.3f} m of a {self._approach_distance:.3f} m approach", now
+                )
             if s >= self._approach_distance:
                 # stop on the odometry, not on the tracker's arrival (measured: ~3 cm past the end
                 # of a 0.165 m approach at 0.02 m/s before the goal finished)
-                return self._enter_assess(out, "approach_done", f"approach done ({s:.3f} m of "
-                                          f"{self._approach_distance:.3f} m, by odometry): assessing afresh", now)
+                return self._enter_assess(
+                    out,
+                    "approach_done",
+                    f"approach done ({s:.3f} m of {self._approach_distance:.3f} m, by odometry): assessing afresh",
+                    now,
+                )
         return out
 
     def _on_tick(self, ev: Tick, now: float) -> Outcome:
@@ -817,15 +904,25 @@ class SwitchingMachine:
         why = self.stale_reason(now)
         if why:
             return self._to_hold(out, "stale_input", why, now)
-        if (self.state == State.APPROACH and self._path_token is not None
-                and now - self._approach_progress_at > self.config.approach_stall_s):
-            return self._to_hold(out, "approach_stalled",
-                                 f"approach blocked: no odometry progress for {now - self._approach_progress_at:.1f} s "
-                                 f"({self._approach_travelled():.3f} of {self._approach_distance:.3f} m driven)", now)
+        if (
+            self.state == State.APPROACH
+            and self._path_token is not None
+            and now - self._approach_progress_at > self.config.approach_stall_s
+        ):
+            return self._to_hold(
+                out,
+                "approach_stalled",
+                f"approach blocked: no odometry progress for {now - self._approach_progress_at:.1f} s "
+                f"({self._approach_travelled():.3f} of {self._approach_distance:.3f} m driven)",
+                now,
+            )
         if self.state == State.ASSESS and now - self._assess_since > self.config.assess_timeout_s:
-            return self._to_hold(out, "assess_timeout",
-                                 f"no {self.config.debounce} consistent assessments within "
-                                 f"{self.config.assess_timeout_s:.1f} s", now)
+            return self._to_hold(
+                out,
+                "assess_timeout",
+                f"no {self.config.debounce} consistent assessments within {self.config.assess_timeout_s:.1f} s",
+                now,
+            )
         return out
 
     def _on_path(self, ev: PathFinished, now: float) -> Outcome:
@@ -835,18 +932,27 @@ class SwitchingMachine:
         self._path_token = None
         if self.state == State.APPROACH:
             if not ev.success:
-                return self._to_hold(out, "approach_blocked",
-                                     f"approach blocked: track_path failed: {ev.message or 'no reason given'}", now)
-            return self._enter_assess(out, "approach_done", f"approach done ({self._approach_travelled():.3f} m of "
-                                      f"{self._approach_distance:.3f} m): assessing afresh", now)
+                return self._to_hold(
+                    out,
+                    "approach_blocked",
+                    f"approach blocked: track_path failed: {ev.message or 'no reason given'}",
+                    now,
+                )
+            return self._enter_assess(
+                out,
+                "approach_done",
+                f"approach done ({self._approach_travelled():.3f} m of "
+                f"{self._approach_distance:.3f} m): assessing afresh",
+                now,
+            )
         if ev.success and (ev.bounded or not self._mobile_last_drivable):
             # the path ended short of the standing surface's measured edge, or with the surface
             # ahead not drivable: the end of the lane is where the next surface is judged
-            return self._enter_assess(out, "path_done", "the path ended at the standing surface's edge: assessing",
-                                      now)
+            return self._enter_assess(out, "path_done", "the path ended at the standing surface's edge: assessing", now)
         if ev.success:
-            return self._go(out, State.DONE, "path_done", "coverage path finished" +
-                            (f": {ev.message}" if ev.message else ""), now)
+            return self._go(
+                out, State.DONE, "path_done", "coverage path finished" + (f": {ev.message}" if ev.message else ""), now
+            )
         return self._to_hold(out, "path_failed", f"track_path failed: {ev.message or 'no reason given'}", now)
 
     def _on_path_bound(self, ev: PathBoundChanged, now: float) -> Outcome:
@@ -865,16 +971,21 @@ class SwitchingMachine:
             return out
         self._jump_token = None
         if not ev.success:
-            return self._to_hold(out, "jump_failed",
-                                 f"inchworm_jump step {self._jump_step} failed: {ev.message or 'no reason given'}", now)
+            return self._to_hold(
+                out,
+                "jump_failed",
+                f"inchworm_jump step {self._jump_step} failed: {ev.message or 'no reason given'}",
+                now,
+            )
         if self.config.two_step_jump and self._jump_step == 0:
             tok = self._token()
             self._jump_token = tok
             self._jump_step = 1
             out.commands.append(SendJump(tok, Foot.REAR, None, 1))
             return out  # still INCHWORM: no state change
-        return self._enter_mobile(out, "jump_done", "inch-worm jump finished: driving on the new surface", now,
-                                  restart=True)
+        return self._enter_mobile(
+            out, "jump_done", "inch-worm jump finished: driving on the new surface", now, restart=True
+        )
 
     def _on_magnet_command(self, ev: MagnetCommandFinished, now: float) -> Outcome:
         out = Outcome()
@@ -889,7 +1000,8 @@ class SwitchingMachine:
         if self.state not in DRIVING_STATES:
             return out
         if not ev.success:
-            return self._to_hold(out, "magnet_refused", f"magnet release refused: {ev.message or 'no reason given'}",
-                                 now)
+            return self._to_hold(
+                out, "magnet_refused", f"magnet release refused: {ev.message or 'no reason given'}", now
+            )
         out.commands.append(self._drive_command(self.state))
         return out

@@ -105,21 +105,33 @@ class SwitchingParams:
 
     def machine_config(self) -> SwitchingConfig:
         return SwitchingConfig(
-            debounce=self.debounce, stop_debounce=self.stop_debounce,
-            perception_timeout_s=self.perception_timeout_s, magnet_timeout_s=self.magnet_timeout_s,
-            odom_timeout_s=self.odom_timeout_s, assess_timeout_s=self.assess_timeout_s,
-            hold_touch_magnets=self.hold_touch_magnets, two_step_jump=self.two_step_jump,
-            approach_tolerance_m=self.approach__tolerance_m, front_wheel_offset_m=self.approach__front_wheel_offset_m,
+            debounce=self.debounce,
+            stop_debounce=self.stop_debounce,
+            perception_timeout_s=self.perception_timeout_s,
+            magnet_timeout_s=self.magnet_timeout_s,
+            odom_timeout_s=self.odom_timeout_s,
+            assess_timeout_s=self.assess_timeout_s,
+            hold_touch_magnets=self.hold_touch_magnets,
+            two_step_jump=self.two_step_jump,
+            approach_tolerance_m=self.approach__tolerance_m,
+            front_wheel_offset_m=self.approach__front_wheel_offset_m,
             front_toe_offset_m=self.approach__front_toe_offset_m,
-            edge_margin_m=self.approach__edge_margin_m, max_approach_m=self.approach__max_distance_m,
-            max_approaches=self.approach__max_count, approach_debounce=self.approach__debounce,
-            approach_stall_s=self.approach__stall_s, approach_overrun_m=self.approach__overrun_m,
+            edge_margin_m=self.approach__edge_margin_m,
+            max_approach_m=self.approach__max_distance_m,
+            max_approaches=self.approach__max_count,
+            approach_debounce=self.approach__debounce,
+            approach_stall_s=self.approach__stall_s,
+            approach_overrun_m=self.approach__overrun_m,
             creep_min_m=self.approach__creep_min_m,
         ).validate()
 
     def coverage(self) -> LaneSpec:
-        return LaneSpec(length=self.coverage__length, width=self.coverage__width,
-                        lane_spacing=self.coverage__lane_spacing, step=self.coverage__step).validate()
+        return LaneSpec(
+            length=self.coverage__length,
+            width=self.coverage__width,
+            lane_spacing=self.coverage__lane_spacing,
+            step=self.coverage__step,
+        ).validate()
 
     def edge_stop(self, rises: bool = False) -> float:
         """[m] how far short of a measured edge base_link stops: the front wheels' offset (the front
@@ -132,10 +144,16 @@ class SwitchingParams:
     def validate(self) -> "SwitchingParams":
         self.machine_config()
         self.coverage()
-        for name, lo, hi in (("speed", 1e-3, 2.0), ("approach__speed", 1e-3, 2.0), ("rear_follow_offset_m", 0.0, 2.0),
-                             ("foot_length_m", 0.01, 2.0), ("foot_width_m", 0.01, 2.0),
-                             ("magnet_timeout_service_s", 0.1, 60.0), ("server_wait_s", 0.0, 60.0),
-                             ("tick_rate_hz", 1.0, 1000.0)):
+        for name, lo, hi in (
+            ("speed", 1e-3, 2.0),
+            ("approach__speed", 1e-3, 2.0),
+            ("rear_follow_offset_m", 0.0, 2.0),
+            ("foot_length_m", 0.01, 2.0),
+            ("foot_width_m", 0.01, 2.0),
+            ("magnet_timeout_service_s", 0.1, 60.0),
+            ("server_wait_s", 0.0, 60.0),
+            ("tick_rate_hz", 1.0, 1000.0),
+        ):
             v = getattr(self, name)
             if not math.isfinite(v) or not lo <= v <= hi:
                 raise ConfigError(f"{name} must be in [{lo}, {hi}], got {v!r}")
@@ -153,29 +171,37 @@ _DESCRIPTIONS = {
     "two_step_jump": ("a transition is two inchworm_jump goals: the front foot, then the rear follows", None),
     "tick_rate_hz": ("[Hz] staleness check rate (read-only)", (1.0, 1000.0)),
     "speed": ("[m/s] cruise speed sent with track_path", (0.001, 2.0)),
-    "coverage__length": ("[m] longest lane along the start heading (the prior extent of the steel; "
-                         "lanes end short of every edge perception measures)", (0.001, 1000.0)),
+    "coverage__length": (
+        "[m] longest lane along the start heading (the prior extent of the steel; "
+        "lanes end short of every edge perception measures)",
+        (0.001, 1000.0),
+    ),
     "coverage__width": ("[m] lanes to the left of the start line (0 = one lane)", (0.0, 1000.0)),
     "coverage__lane_spacing": ("[m] distance between coverage lanes", (0.001, 1000.0)),
     "coverage__step": ("[m] distance between path points", (0.001, 1000.0)),
     "approach__speed": ("[m/s] speed of the approach drive towards a foothold", (0.001, 2.0)),
     "approach__tolerance_m": ("[m] approach_distance up to this counts as reachable now", (0.0, 0.2)),
     "approach__front_wheel_offset_m": ("[m] front wheel contacts ahead of base_link", (0.0, 2.0)),
-    "approach__front_toe_offset_m": ("[m] the front foot's toe ahead of base_link: the room to a rising next "
-                                     "surface (a wall, a step up) ends there", (0.0, 2.0)),
+    "approach__front_toe_offset_m": (
+        "[m] the front foot's toe ahead of base_link: the room to a rising next surface (a wall, a step up) ends there",
+        (0.0, 2.0),
+    ),
     "approach__rise_tilt_deg": ("[deg] a target plane tilted more than this rises ahead (a wall)", (0.0, 90.0)),
-    "approach__rise_height_m": ("[m] a target plane higher than this above the standing one rises ahead",
-                                (0.0, 1.0)),
+    "approach__rise_height_m": ("[m] a target plane higher than this above the standing one rises ahead", (0.0, 1.0)),
     "approach__edge_margin_m": ("[m] the front wheels stop at least this short of a measured edge", (0.0, 1.0)),
     "approach__max_distance_m": ("[m] a longer approach is refused (HOLD)", (0.0, 10.0)),
     "approach__max_count": ("approaches in a row (each followed by a fresh ASSESS) before HOLD", (0, 20)),
     "approach__debounce": ("bad assessments in a row while approaching before HOLD", (1, 100)),
     "approach__stall_s": ("[s] no odometry progress for this long while approaching -> HOLD", (0.1, 600.0)),
     "approach__overrun_m": ("[m] driven beyond the approach distance -> HOLD", (0.001, 1.0)),
-    "approach__creep_min_m": ("[m] a HOLD verdict with more room than this to the measured edge keeps driving",
-                              (0.0, 10.0)),
-    "rear_follow_offset_m": ("[m] rear foot target behind the front foot (in foot_front) for the follow step",
-                             (0.0, 2.0)),
+    "approach__creep_min_m": (
+        "[m] a HOLD verdict with more room than this to the measured edge keeps driving",
+        (0.0, 10.0),
+    ),
+    "rear_follow_offset_m": (
+        "[m] rear foot target behind the front foot (in foot_front) for the follow step",
+        (0.0, 2.0),
+    ),
     "foot_length_m": ("[m] perception's foot rectangle (its foot.length): bounds the jump's free yaw", (0.01, 2.0)),
     "foot_width_m": ("[m] perception's foot rectangle (its foot.width): bounds the jump's free yaw", (0.01, 2.0)),
     "magnet_timeout_service_s": ("[s] timeout_s sent with each set_magnet_mode request", (0.1, 60.0)),
@@ -190,8 +216,10 @@ class Foothold(NamedTuple):
     clearance: float  # [m]
 
 
-SPECS = {name: Spec(text, *(rng or (None, None)), read_only=(name == "tick_rate_hz"))
-         for name, (text, rng) in _DESCRIPTIONS.items()}
+SPECS = {
+    name: Spec(text, *(rng or (None, None)), read_only=(name == "tick_rate_hz"))
+    for name, (text, rng) in _DESCRIPTIONS.items()
+}
 
 
 class SwitchingControllerNode(Node):
@@ -236,8 +264,10 @@ class SwitchingControllerNode(Node):
         self._magnet_calls: dict[int, float] = {}  # token -> deadline of the call in flight
         self.create_timer(1.0 / self.params.tick_rate_hz, self._on_tick)
         self._publish_mode(State.IDLE, State.IDLE, MissionEvent.STARTUP, "node started")
-        self.get_logger().info(f"switching_controller up: k={self.params.debounce}, "
-                               f"perception timeout {self.params.perception_timeout_s} s")
+        self.get_logger().info(
+            f"switching_controller up: k={self.params.debounce}, "
+            f"perception timeout {self.params.perception_timeout_s} s"
+        )
 
     # -- helpers -------------------------------------------------------------------------------
     def _now(self) -> float:
@@ -313,19 +343,30 @@ class SwitchingControllerNode(Node):
         # a target plane above the standing one or steeply tilted (a wall, a step up) rises at the edge
         rises = bool(msg.plane_available) and (
             (math.isfinite(msg.tilt_deg) and msg.tilt_deg > self.params.approach__rise_tilt_deg)
-            or (math.isfinite(msg.height_difference) and msg.height_difference > self.params.approach__rise_height_m))
-        self._feed(Assessment(now, stamp, msg.mode, bool(msg.foot_pose_valid), foothold, msg.reason,
-                              approach_distance=float(msg.approach_distance), standing_edge_distance=edge,
-                              rises_ahead=rises))
+            or (math.isfinite(msg.height_difference) and msg.height_difference > self.params.approach__rise_height_m)
+        )
+        self._feed(
+            Assessment(
+                now,
+                stamp,
+                msg.mode,
+                bool(msg.foot_pose_valid),
+                foothold,
+                msg.reason,
+                approach_distance=float(msg.approach_distance),
+                standing_edge_distance=edge,
+                rises_ahead=rises,
+            )
+        )
         if self.machine.state in (State.MOBILE, State.ASSESS):
             # (in ASSESS too: a drive on from there is bounded by what it measured)
             self._update_bound(int(msg.mode), measured, stamp, rises)
         if self.machine.dropped_stale > stale:
-            self.get_logger().warn(f"surface_assessment captured {now - stamp:.2f} s ago: stale, ignored",
-                                   throttle_duration_sec=2.0)
+            self.get_logger().warn(
+                f"surface_assessment captured {now - stamp:.2f} s ago: stale, ignored", throttle_duration_sec=2.0
+            )
         elif self.machine.dropped_out_of_order > late:
-            self.get_logger().warn("surface_assessment not newer than the last one: ignored",
-                                   throttle_duration_sec=2.0)
+            self.get_logger().warn("surface_assessment not newer than the last one: ignored", throttle_duration_sec=2.0)
 
     def _on_magnet(self, msg: MagnetState) -> None:
         self._feed(MagnetUpdate(self._now(), msg.foot, msg.mode, bool(msg.on_surface), msg.fault))
@@ -496,13 +537,13 @@ class SwitchingControllerNode(Node):
         if len(goal.path.poses) < 2:
             # already at the end of the (bounded) path: nothing to drive
             self._bounded_tokens.discard(cmd.token)
-            self._feed(PathFinished(now, cmd.token, True, "at the end of the path bounded by the measured edge",
-                                    bounded=True))
+            self._feed(
+                PathFinished(now, cmd.token, True, "at the end of the path bounded by the measured edge", bounded=True)
+            )
             return
         approach = isinstance(cmd, SendApproach)
         goal.speed = float(self.params.approach__speed if approach else self.params.speed)
-        what = (f"approach {cmd.distance:.3f} m" if approach else
-                ("new coverage" if cmd.restart else "rest of the path"))
+        what = f"approach {cmd.distance:.3f} m" if approach else ("new coverage" if cmd.restart else "rest of the path")
         self.get_logger().info(f"track_path goal {cmd.token}: {len(goal.path.poses)} points ({what})")
         fut = self.path_client.send_goal_async(goal)
         fut.add_done_callback(lambda f: self._on_accepted(f, cmd.token, PathFinished, "track_path"))
@@ -529,12 +570,14 @@ class SwitchingControllerNode(Node):
             target.pose.position.x = -self.params.rear_follow_offset_m
             target.pose.orientation.w = 1.0
             goal.target_foot_pose = target
-        self.get_logger().info(f"inchworm_jump goal {cmd.token}: step {cmd.step}, moving foot "
-                               f"{Foot(cmd.moving_foot).name} to {goal.target_foot_pose.header.frame_id} "
-                               f"({goal.target_foot_pose.pose.position.x:.3f}, "
-                               f"{goal.target_foot_pose.pose.position.y:.3f}, "
-                               f"{goal.target_foot_pose.pose.position.z:.3f})"
-                               + (f", free yaw <= {goal.yaw_tolerance:.3f} rad" if goal.yaw_tolerance > 0 else ""))
+        self.get_logger().info(
+            f"inchworm_jump goal {cmd.token}: step {cmd.step}, moving foot "
+            f"{Foot(cmd.moving_foot).name} to {goal.target_foot_pose.header.frame_id} "
+            f"({goal.target_foot_pose.pose.position.x:.3f}, "
+            f"{goal.target_foot_pose.pose.position.y:.3f}, "
+            f"{goal.target_foot_pose.pose.position.z:.3f})"
+            + (f", free yaw <= {goal.yaw_tolerance:.3f} rad" if goal.yaw_tolerance > 0 else "")
+        )
         fut = self.jump_client.send_goal_async(goal, feedback_callback=self._on_jump_feedback)
         fut.add_done_callback(lambda f: self._on_accepted(f, cmd.token, JumpFinished, "inchworm_jump"))
 
@@ -578,8 +621,11 @@ class SwitchingControllerNode(Node):
         res = future.result()
         status = res.status
         ok = status == GoalStatus.STATUS_SUCCEEDED and bool(res.result.success)
-        names = {GoalStatus.STATUS_SUCCEEDED: "succeeded", GoalStatus.STATUS_ABORTED: "aborted",
-                 GoalStatus.STATUS_CANCELED: "cancelled"}
+        names = {
+            GoalStatus.STATUS_SUCCEEDED: "succeeded",
+            GoalStatus.STATUS_ABORTED: "aborted",
+            GoalStatus.STATUS_CANCELED: "cancelled",
+        }
         message = f"{names.get(status, f'status {status}')}: {res.result.message}"
         if event_type is PathFinished:
             bounded = token in self._bounded_tokens

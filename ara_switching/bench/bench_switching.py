@@ -100,8 +100,10 @@ def main() -> None:
         best_m = min(best_m, tm)
         best_b = min(best_b, run_baseline(events))
     rate = n / SECONDS
-    print(f"switching state machine, {n} events = {SECONDS:.0f} s of robot time ({rate:.0f} events/s), "
-          f"{jumps} jump steps, best of 5")
+    print(
+        f"switching state machine, {n} events = {SECONDS:.0f} s of robot time ({rate:.0f} events/s), "
+        f"{jumps} jump steps, best of 5"
+    )
     print(f"{'':28s} {'us/event':>10s} {'ratio':>8s} {'core share at robot rate':>26s}")
     for name, t in (("baseline (dispatch+store)", best_b), ("SwitchingMachine.handle", best_m)):
         us = t / n * 1e6

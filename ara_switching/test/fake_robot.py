@@ -32,8 +32,10 @@ class FakeRobot:
         self.assessment_mode: int | None = SurfaceAssessment.MOBILE if perception else None
         self.publish_magnets = magnets
         self.publish_odom = True
-        self.feet = {MagnetState.FRONT: [MagnetState.UNTOUCHED, True, ""],
-                     MagnetState.REAR: [MagnetState.UNTOUCHED, True, ""]}
+        self.feet = {
+            MagnetState.FRONT: [MagnetState.UNTOUCHED, True, ""],
+            MagnetState.REAR: [MagnetState.UNTOUCHED, True, ""],
+        }
         self.refuse_release = False
         self.magnet_requests: list[tuple[int, int]] = []
         self.path_goals: list = []
@@ -52,25 +54,44 @@ class FakeRobot:
         self.pub_odom = node.create_publisher(Odometry, p + "odom", 10)
         latched = QoSProfile(depth=50, durability=DurabilityPolicy.TRANSIENT_LOCAL)
         self.modes = ros.collector(RobotMode, p + "robot_mode", latched)
-        self.path_server = ActionServer(node, TrackPath, p + "track_path", self._exec_path,
-                                        goal_callback=lambda g: GoalResponse.ACCEPT,
-                                        cancel_callback=lambda g: CancelResponse.ACCEPT,
-                                        callback_group=self.group)
-        self.jump_server = ActionServer(node, InchwormJump, p + "inchworm_jump", self._exec_jump,
-                                        goal_callback=lambda g: GoalResponse.ACCEPT,
-                                        cancel_callback=lambda g: CancelResponse.ACCEPT,
-                                        callback_group=self.group)
+        self.path_server = ActionServer(
+            node,
+            TrackPath,
+            p + "track_path",
+            self._exec_path,
+            goal_callback=lambda g: GoalResponse.ACCEPT,
+            cancel_callback=lambda g: CancelResponse.ACCEPT,
+            callback_group=self.group,
+        )
+        self.jump_server = ActionServer(
+            node,
+            InchwormJump,
+            p + "inchworm_jump",
+            self._exec_jump,
+            goal_callback=lambda g: GoalResponse.ACCEPT,
+            cancel_callback=lambda g: CancelResponse.ACCEPT,
+            callback_group=self.group,
+        )
         self.magnet_srv = None
         if magnets:
-            self.magnet_srv = node.create_service(SetMagnetMode, p + "set_magnet_mode", self._on_magnet_cmd,
-                                                  callback_group=self.group)
+            self.magnet_srv = node.create_service(
+                SetMagnetMode, p + "set_magnet_mode", self._on_magnet_cmd, callback_group=self.group
+            )
         self.timer = node.create_timer(0.05, self._publish, callback_group=self.group)
 
     def close(self) -> None:
         self.path_outcome.set()
         # (through the client, which holds its executor meanwhile: see RosTestClient.destroy)
-        self.ros.destroy(self.timer, self.path_server, self.jump_server, self.magnet_srv,
-                         self.pub_assess, self.pub_magnet, self.pub_odom, self.modes.subscription)
+        self.ros.destroy(
+            self.timer,
+            self.path_server,
+            self.jump_server,
+            self.magnet_srv,
+            self.pub_assess,
+            self.pub_magnet,
+            self.pub_odom,
+            self.modes.subscription,
+        )
 
     # -- streams -----------------------------------------------------------------------------
     def _publish(self) -> None:

@@ -41,8 +41,13 @@ T0 = 100.0
 POSE = ("pose", 0.3, 0.0)  # opaque to the machine
 
 
-def feed_fresh(m: SwitchingMachine, now: float, magnet_mode=MagnetMode.UNTOUCHED, mode=SurfaceMode.MOBILE,
-               stamp: float | None = None) -> None:
+def feed_fresh(
+    m: SwitchingMachine,
+    now: float,
+    magnet_mode=MagnetMode.UNTOUCHED,
+    mode=SurfaceMode.MOBILE,
+    stamp: float | None = None,
+) -> None:
     for f in Foot:
         m.handle(MagnetUpdate(now, f, magnet_mode, True))
     m.handle(OdomUpdate(now))
@@ -72,8 +77,17 @@ def machine_in(state: State, **cfg) -> SwitchingMachine:
         return m
     far = state == State.APPROACH
     for i in range(m.config.debounce):
-        m.handle(Assessment(T0, T0 + 0.01 * (i + 1), SurfaceMode.INCHWORM, True, POSE,
-                            approach_distance=0.2 if far else 0.0, standing_edge_distance=0.6))
+        m.handle(
+            Assessment(
+                T0,
+                T0 + 0.01 * (i + 1),
+                SurfaceMode.INCHWORM,
+                True,
+                POSE,
+                approach_distance=0.2 if far else 0.0,
+                standing_edge_distance=0.6,
+            )
+        )
     assert m.state == state
     return m
 
@@ -112,8 +126,9 @@ EVENTS = {
     "magnet_cmd_ok": lambda m: MagnetCommandFinished(t1, 10_000, True),
     "magnet_cmd_fail": lambda m: MagnetCommandFinished(t1, 10_000, False, "interlock"),
     # a foothold in view that the arm reaches after 0.2 m, the standing surface's edge 0.6 m ahead
-    "assess_far": lambda m: Assessment(t1, t1, SurfaceMode.INCHWORM, True, POSE, approach_distance=0.2,
-                                       standing_edge_distance=0.6),
+    "assess_far": lambda m: Assessment(
+        t1, t1, SurfaceMode.INCHWORM, True, POSE, approach_distance=0.2, standing_edge_distance=0.6
+    ),
     # no foothold in view, but the standing surface measurably goes on for 0.6 m
     "assess_hold_room": lambda m: Assessment(t1, t1, SurfaceMode.HOLD, standing_edge_distance=0.6),
     "bound_changed": lambda m: PathBoundChanged(t1),
@@ -123,43 +138,191 @@ I, M, A, W, H, D = State.IDLE, State.MOBILE, State.ASSESS, State.INCHWORM, State
 X = State.APPROACH
 # expected state after each event, per state (debounce k = 3, stop_debounce = 1, two-step jump)
 EXPECTED = {
-    I: dict(start=M, pause=I, resume=I, abort=I, assess_mobile=I, assess_inchworm=I, assess_hold=I,
-            assess_out_of_order=I, magnet_ok=I, magnet_fault=I, odom=I, tick_fresh=I, tick_stale=I, path_ok=I,
-            path_fail=I, path_old_token=I, jump_ok=I, jump_fail=I, jump_old_token=I, magnet_cmd_ok=I,
-            magnet_cmd_fail=I,
-            assess_far=I, assess_hold_room=I, bound_changed=I),
-    M: dict(start=M, pause=H, resume=M, abort=I, assess_mobile=M, assess_inchworm=A, assess_hold=A,
-            assess_out_of_order=M, magnet_ok=M, magnet_fault=H, odom=M, tick_fresh=M, tick_stale=H, path_ok=D,
-            path_fail=H, path_old_token=M, jump_ok=M, jump_fail=M, jump_old_token=M, magnet_cmd_ok=M,
-            magnet_cmd_fail=M,
-            assess_far=A, assess_hold_room=M, bound_changed=M),
-    A: dict(start=A, pause=H, resume=A, abort=I, assess_mobile=A, assess_inchworm=A, assess_hold=A,
-            assess_out_of_order=A, magnet_ok=A, magnet_fault=H, odom=A, tick_fresh=A, tick_stale=H, path_ok=A,
-            path_fail=A, path_old_token=A, jump_ok=A, jump_fail=A, jump_old_token=A, magnet_cmd_ok=A,
-            magnet_cmd_fail=A,
-            assess_far=A, assess_hold_room=A, bound_changed=A),
+    I: dict(
+        start=M,
+        pause=I,
+        resume=I,
+        abort=I,
+        assess_mobile=I,
+        assess_inchworm=I,
+        assess_hold=I,
+        assess_out_of_order=I,
+        magnet_ok=I,
+        magnet_fault=I,
+        odom=I,
+        tick_fresh=I,
+        tick_stale=I,
+        path_ok=I,
+        path_fail=I,
+        path_old_token=I,
+        jump_ok=I,
+        jump_fail=I,
+        jump_old_token=I,
+        magnet_cmd_ok=I,
+        magnet_cmd_fail=I,
+        assess_far=I,
+        assess_hold_room=I,
+        bound_changed=I,
+    ),
+    M: dict(
+        start=M,
+        pause=H,
+        resume=M,
+        abort=I,
+        assess_mobile=M,
+        assess_inchworm=A,
+        assess_hold=A,
+        assess_out_of_order=M,
+        magnet_ok=M,
+        magnet_fault=H,
+        odom=M,
+        tick_fresh=M,
+        tick_stale=H,
+        path_ok=D,
+        path_fail=H,
+        path_old_token=M,
+        jump_ok=M,
+        jump_fail=M,
+        jump_old_token=M,
+        magnet_cmd_ok=M,
+        magnet_cmd_fail=M,
+        assess_far=A,
+        assess_hold_room=M,
+        bound_changed=M,
+    ),
+    A: dict(
+        start=A,
+        pause=H,
+        resume=A,
+        abort=I,
+        assess_mobile=A,
+        assess_inchworm=A,
+        assess_hold=A,
+        assess_out_of_order=A,
+        magnet_ok=A,
+        magnet_fault=H,
+        odom=A,
+        tick_fresh=A,
+        tick_stale=H,
+        path_ok=A,
+        path_fail=A,
+        path_old_token=A,
+        jump_ok=A,
+        jump_fail=A,
+        jump_old_token=A,
+        magnet_cmd_ok=A,
+        magnet_cmd_fail=A,
+        assess_far=A,
+        assess_hold_room=A,
+        bound_changed=A,
+    ),
     # A late assessment during a jump changes nothing; step 0 done -> still INCHWORM (rear follows).
-    W: dict(start=W, pause=H, resume=W, abort=I, assess_mobile=W, assess_inchworm=W, assess_hold=W,
-            assess_out_of_order=W, magnet_ok=W, magnet_fault=H, odom=W, tick_fresh=W, tick_stale=H, path_ok=W,
-            path_fail=W, path_old_token=W, jump_ok=W, jump_fail=H, jump_old_token=W, magnet_cmd_ok=W,
-            magnet_cmd_fail=W,
-            assess_far=W, assess_hold_room=W, bound_changed=W),
-    H: dict(start=H, pause=H, resume=A, abort=I, assess_mobile=H, assess_inchworm=H, assess_hold=H,
-            assess_out_of_order=H, magnet_ok=H, magnet_fault=H, odom=H, tick_fresh=H, tick_stale=H, path_ok=H,
-            path_fail=H, path_old_token=H, jump_ok=H, jump_fail=H, jump_old_token=H, magnet_cmd_ok=H,
-            magnet_cmd_fail=H,
-            assess_far=H, assess_hold_room=H, bound_changed=H),
-    D: dict(start=M, pause=D, resume=D, abort=I, assess_mobile=D, assess_inchworm=D, assess_hold=D,
-            assess_out_of_order=D, magnet_ok=D, magnet_fault=D, odom=D, tick_fresh=D, tick_stale=D, path_ok=D,
-            path_fail=D, path_old_token=D, jump_ok=D, jump_fail=D, jump_old_token=D, magnet_cmd_ok=D,
-            magnet_cmd_fail=D,
-            assess_far=D, assess_hold_room=D, bound_changed=D),
+    W: dict(
+        start=W,
+        pause=H,
+        resume=W,
+        abort=I,
+        assess_mobile=W,
+        assess_inchworm=W,
+        assess_hold=W,
+        assess_out_of_order=W,
+        magnet_ok=W,
+        magnet_fault=H,
+        odom=W,
+        tick_fresh=W,
+        tick_stale=H,
+        path_ok=W,
+        path_fail=W,
+        path_old_token=W,
+        jump_ok=W,
+        jump_fail=H,
+        jump_old_token=W,
+        magnet_cmd_ok=W,
+        magnet_cmd_fail=W,
+        assess_far=W,
+        assess_hold_room=W,
+        bound_changed=W,
+    ),
+    H: dict(
+        start=H,
+        pause=H,
+        resume=A,
+        abort=I,
+        assess_mobile=H,
+        assess_inchworm=H,
+        assess_hold=H,
+        assess_out_of_order=H,
+        magnet_ok=H,
+        magnet_fault=H,
+        odom=H,
+        tick_fresh=H,
+        tick_stale=H,
+        path_ok=H,
+        path_fail=H,
+        path_old_token=H,
+        jump_ok=H,
+        jump_fail=H,
+        jump_old_token=H,
+        magnet_cmd_ok=H,
+        magnet_cmd_fail=H,
+        assess_far=H,
+        assess_hold_room=H,
+        bound_changed=H,
+    ),
+    D: dict(
+        start=M,
+        pause=D,
+        resume=D,
+        abort=I,
+        assess_mobile=D,
+        assess_inchworm=D,
+        assess_hold=D,
+        assess_out_of_order=D,
+        magnet_ok=D,
+        magnet_fault=D,
+        odom=D,
+        tick_fresh=D,
+        tick_stale=D,
+        path_ok=D,
+        path_fail=D,
+        path_old_token=D,
+        jump_ok=D,
+        jump_fail=D,
+        jump_old_token=D,
+        magnet_cmd_ok=D,
+        magnet_cmd_fail=D,
+        assess_far=D,
+        assess_hold_room=D,
+        bound_changed=D,
+    ),
     # APPROACH: one bad verdict is not yet a HOLD (approach_debounce 2); a foothold in reach or
     # the approach's end -> ASSESS afresh; a failed drive -> HOLD
-    X: dict(start=X, pause=H, resume=X, abort=I, assess_mobile=X, assess_inchworm=A, assess_hold=X,
-            assess_out_of_order=X, magnet_ok=X, magnet_fault=H, odom=X, tick_fresh=X, tick_stale=H, path_ok=A,
-            path_fail=H, path_old_token=X, jump_ok=X, jump_fail=X, jump_old_token=X, magnet_cmd_ok=X,
-            magnet_cmd_fail=X, assess_far=X, assess_hold_room=X, bound_changed=X),
+    X: dict(
+        start=X,
+        pause=H,
+        resume=X,
+        abort=I,
+        assess_mobile=X,
+        assess_inchworm=A,
+        assess_hold=X,
+        assess_out_of_order=X,
+        magnet_ok=X,
+        magnet_fault=H,
+        odom=X,
+        tick_fresh=X,
+        tick_stale=H,
+        path_ok=A,
+        path_fail=H,
+        path_old_token=X,
+        jump_ok=X,
+        jump_fail=X,
+        jump_old_token=X,
+        magnet_cmd_ok=X,
+        magnet_cmd_fail=X,
+        assess_far=X,
+        assess_hold_room=X,
+        bound_changed=X,
+    ),
 }
 REQUESTS = {"start", "pause", "resume", "abort"}
 
@@ -211,8 +374,9 @@ def test_every_state_x_every_event(state, event):
 
 def test_assess_needs_k_consistent_assessments():
     m = machine_in(State.ASSESS, debounce=3)
-    for i, mode in enumerate([SurfaceMode.INCHWORM, SurfaceMode.INCHWORM, SurfaceMode.MOBILE,
-                              SurfaceMode.INCHWORM, SurfaceMode.INCHWORM]):
+    for i, mode in enumerate(
+        [SurfaceMode.INCHWORM, SurfaceMode.INCHWORM, SurfaceMode.MOBILE, SurfaceMode.INCHWORM, SurfaceMode.INCHWORM]
+    ):
         m.handle(Assessment(t1, T0 + 0.01 * (i + 1), mode, mode == SurfaceMode.INCHWORM, POSE))
         assert m.state == State.ASSESS, f"decided after {i + 1} assessments with a reset"
     out = m.handle(Assessment(t1, T0 + 0.1, SurfaceMode.INCHWORM, True, POSE))
@@ -504,12 +668,23 @@ _event = st.one_of(
     st.builds(lambda dt: ("pause", dt), st.floats(0, 0.3)),
     st.builds(lambda dt: ("resume", dt), st.floats(0, 0.3)),
     st.builds(lambda dt: ("abort", dt), st.floats(0, 0.3)),
-    st.builds(lambda dt, mode, valid, late, d, edge: ("assess", dt, mode, valid, late, d, edge), st.floats(0, 0.3),
-              st.sampled_from(list(SurfaceMode)), st.booleans(), st.booleans(),
-              st.sampled_from([0.0, 0.0, 0.05, 0.2, 0.5, math.nan]), st.sampled_from([math.nan, 0.1, 0.3, 0.6])),
+    st.builds(
+        lambda dt, mode, valid, late, d, edge: ("assess", dt, mode, valid, late, d, edge),
+        st.floats(0, 0.3),
+        st.sampled_from(list(SurfaceMode)),
+        st.booleans(),
+        st.booleans(),
+        st.sampled_from([0.0, 0.0, 0.05, 0.2, 0.5, math.nan]),
+        st.sampled_from([math.nan, 0.1, 0.3, 0.6]),
+    ),
     st.builds(lambda dt, x: ("odom_at", dt, x), st.floats(0, 0.3), st.floats(0.0, 1.0)),
-    st.builds(lambda dt, foot, mode, on: ("magnet", dt, foot, mode, on), st.floats(0, 0.3),
-              st.sampled_from(list(Foot)), st.sampled_from(list(MagnetMode)), st.booleans()),
+    st.builds(
+        lambda dt, foot, mode, on: ("magnet", dt, foot, mode, on),
+        st.floats(0, 0.3),
+        st.sampled_from(list(Foot)),
+        st.sampled_from(list(MagnetMode)),
+        st.booleans(),
+    ),
     st.builds(lambda dt: ("odom", dt), st.floats(0, 0.3)),
     st.builds(lambda dt: ("tick", dt), st.floats(0, 0.8)),
     st.builds(lambda dt, ok: ("path", dt, ok), st.floats(0, 0.3), st.booleans()),
@@ -538,8 +713,15 @@ def test_random_streams_keep_the_invariants(stream):
         elif kind == "abort":
             e = Abort(now)
         elif kind == "assess":
-            e = Assessment(now, now - (1.0 if ev[4] else 0.0), ev[2], ev[3], POSE, approach_distance=ev[5],
-                           standing_edge_distance=ev[6])
+            e = Assessment(
+                now,
+                now - (1.0 if ev[4] else 0.0),
+                ev[2],
+                ev[3],
+                POSE,
+                approach_distance=ev[5],
+                standing_edge_distance=ev[6],
+            )
         elif kind == "magnet":
             feet[ev[2]] = (ev[3], ev[4])
             e = MagnetUpdate(now, ev[2], ev[3], ev[4])
@@ -708,11 +890,14 @@ def test_an_approach_past_the_measured_edge_is_refused_with_the_reason():
     assert m.state == State.APPROACH
 
 
-@pytest.mark.parametrize("d, edge, text", [
-    (math.nan, 0.6, "no foothold the arm reaches"),
-    (0.2, math.nan, "edge is not measured"),
-    (1.5, 3.0, "max_approach_m"),
-])
+@pytest.mark.parametrize(
+    "d, edge, text",
+    [
+        (math.nan, 0.6, "no foothold the arm reaches"),
+        (0.2, math.nan, "edge is not measured"),
+        (1.5, 3.0, "max_approach_m"),
+    ],
+)
 def test_unreachable_footholds_hold_with_the_reason(d, edge, text):
     m = machine_in(State.ASSESS)
     for i in range(3):
@@ -877,8 +1062,14 @@ def test_consistent_hold_with_room_in_assess_drives_on():
 
 
 def test_approach_config_and_event_errors():
-    for bad in (dict(edge_margin_m=-0.01), dict(max_approaches=1.5), dict(approach_debounce=0),
-                dict(approach_stall_s=math.nan), dict(front_wheel_offset_m=5.0), dict(max_approaches=True)):
+    for bad in (
+        dict(edge_margin_m=-0.01),
+        dict(max_approaches=1.5),
+        dict(approach_debounce=0),
+        dict(approach_stall_s=math.nan),
+        dict(front_wheel_offset_m=5.0),
+        dict(max_approaches=True),
+    ):
         with pytest.raises(ConfigError):
             SwitchingConfig(**bad).validate()
     m = machine_in(State.ASSESS)
@@ -904,8 +1095,9 @@ def test_near_the_edge_an_out_of_reach_foothold_with_the_standing_surface_out_of
     m, cmd, now = approaching()
     fresh(m, now)
     for i in range(5):
-        m.handle(far(now + 0.1 * (i + 1), now + 0.1 * (i + 1), d=math.nan, edge=math.nan,
-                     mode=SurfaceMode.HOLD, valid=True))
+        m.handle(
+            far(now + 0.1 * (i + 1), now + 0.1 * (i + 1), d=math.nan, edge=math.nan, mode=SurfaceMode.HOLD, valid=True)
+        )
     assert m.state == State.APPROACH
     # but no foothold at all (the next surface lost) is
     m.handle(far(now + 0.7, now + 0.7, d=math.nan, edge=math.nan, mode=SurfaceMode.HOLD, valid=False))
@@ -922,22 +1114,43 @@ def test_a_foothold_out_of_reach_stops_the_drive_and_is_looked_at_from_the_edge_
     assert m.state == State.ASSESS
     out = None
     for i in range(3):
-        out = m.handle(Assessment(t1, t1 + 0.01 * (i + 1), SurfaceMode.HOLD, True, POSE, reason="out of reach",
-                                  standing_edge_distance=0.6))
+        out = m.handle(
+            Assessment(
+                t1, t1 + 0.01 * (i + 1), SurfaceMode.HOLD, True, POSE, reason="out of reach", standing_edge_distance=0.6
+            )
+        )
     assert m.state == State.APPROACH and "to assess from nearer" in m.history[-1].reason
     cmd = [c for c in out.commands if isinstance(c, SendApproach)][0]
     assert cmd.distance == pytest.approx(0.6 - 0.17 - 0.01)
     now = t1 + 0.1
     fresh(m, now)
     for i in range(4):  # the same verdict on the way is no alarm
-        m.handle(Assessment(now + 0.1 * (i + 1), now + 0.1 * (i + 1), SurfaceMode.HOLD, True, POSE,
-                            reason="out of reach", standing_edge_distance=0.5 - 0.1 * i))
+        m.handle(
+            Assessment(
+                now + 0.1 * (i + 1),
+                now + 0.1 * (i + 1),
+                SurfaceMode.HOLD,
+                True,
+                POSE,
+                reason="out of reach",
+                standing_edge_distance=0.5 - 0.1 * i,
+            )
+        )
     assert m.state == State.APPROACH
     m.handle(PathFinished(now + 1.0, cmd.token, True))
     assert m.state == State.ASSESS
     for i in range(3):  # at the edge the standing surface is out of view: no further approach
-        m.handle(Assessment(now + 1.1, now + 1.0 + 0.01 * (i + 1), SurfaceMode.HOLD, True, POSE,
-                            reason="out of reach: beyond reach 0.44 m", standing_edge_distance=math.nan))
+        m.handle(
+            Assessment(
+                now + 1.1,
+                now + 1.0 + 0.01 * (i + 1),
+                SurfaceMode.HOLD,
+                True,
+                POSE,
+                reason="out of reach: beyond reach 0.44 m",
+                standing_edge_distance=math.nan,
+            )
+        )
     assert m.state == State.HOLD and "beyond reach 0.44 m" in m.history[-1].reason
 
 
@@ -957,8 +1170,11 @@ def test_looking_from_nearer_can_find_the_foothold_in_reach():
 def test_no_room_to_look_closer_holds_at_once():
     m = machine_in(State.ASSESS)
     for i in range(3):
-        m.handle(Assessment(t1, T0 + 0.01 * (i + 1), SurfaceMode.HOLD, True, POSE, reason="out of reach",
-                            standing_edge_distance=0.2))
+        m.handle(
+            Assessment(
+                t1, T0 + 0.01 * (i + 1), SurfaceMode.HOLD, True, POSE, reason="out of reach", standing_edge_distance=0.2
+            )
+        )
     assert m.state == State.HOLD and m.history[-1].event == "assessment"
 
 
@@ -966,12 +1182,31 @@ def test_against_a_rising_next_surface_the_toe_bounds_the_room():
     """A wall or a step up: the front foot's toe (0.205 m ahead of base_link) meets it before the wheels."""
     m = machine_in(State.ASSESS)
     for i in range(3):
-        m.handle(Assessment(t1, T0 + 0.01 * (i + 1), SurfaceMode.INCHWORM, True, POSE, approach_distance=0.25,
-                            standing_edge_distance=0.45, rises_ahead=True))
+        m.handle(
+            Assessment(
+                t1,
+                T0 + 0.01 * (i + 1),
+                SurfaceMode.INCHWORM,
+                True,
+                POSE,
+                approach_distance=0.25,
+                standing_edge_distance=0.45,
+                rises_ahead=True,
+            )
+        )
     # wheels: 0.45 - 0.17 - 0.01 = 0.27 m would do; the toe: 0.45 - 0.205 - 0.01 = 0.235 m does not
     assert m.state == State.HOLD and "may go only 0.235 m" in m.history[-1].reason
     m = machine_in(State.ASSESS)
     for i in range(3):
-        m.handle(Assessment(t1, T0 + 0.01 * (i + 1), SurfaceMode.INCHWORM, True, POSE, approach_distance=0.25,
-                            standing_edge_distance=0.45))
+        m.handle(
+            Assessment(
+                t1,
+                T0 + 0.01 * (i + 1),
+                SurfaceMode.INCHWORM,
+                True,
+                POSE,
+                approach_distance=0.25,
+                standing_edge_distance=0.45,
+            )
+        )
     assert m.state == State.APPROACH  # a step down: the toe overhangs the lower slab

@@ -69,7 +69,7 @@ def test_mission_cycle_mobile_assess_inchworm_mobile_done(ros, launch_node, robo
     done = robot.wait_state("DONE")
     assert done.event == "path_done"
     names = robot.states()
-    assert names[names.index("MOBILE"):] == ["MOBILE", "ASSESS", "INCHWORM", "MOBILE", "DONE"]
+    assert names[names.index("MOBILE") :] == ["MOBILE", "ASSESS", "INCHWORM", "MOBILE", "DONE"]
 
 
 def test_stale_perception_holds_and_resume_needs_fresh_input(ros, launch_node, robot):
@@ -82,8 +82,11 @@ def test_stale_perception_holds_and_resume_needs_fresh_input(ros, launch_node, r
     # magnets held: TOUCHED on both feet (the fake's feet start UNTOUCHED; only a TOUCHED command
     # changes them -- checked on the state, not on a request list cleared at some instant, which
     # raced a HOLD that a stalled test process can bring earlier)
-    wait_until(lambda: [robot.feet[f][0] for f in (0, 1)] == [MagnetState.TOUCHED] * 2, 5,
-               message=f"feet {robot.feet}, requests {robot.magnet_requests}")
+    wait_until(
+        lambda: [robot.feet[f][0] for f in (0, 1)] == [MagnetState.TOUCHED] * 2,
+        5,
+        message=f"feet {robot.feet}, requests {robot.magnet_requests}",
+    )
     assert set(robot.magnet_requests) == {(0, MagnetState.TOUCHED), (1, MagnetState.TOUCHED)}
     res = call(ros, "resume_mission")
     assert not res.success and "stale" in res.message
@@ -171,8 +174,7 @@ def test_a_blocked_approach_holds_with_both_feet_held(ros, launch_node, robot):
     hold = robot.wait_state("HOLD", timeout=10)
     assert hold.event == "approach_stalled" and "no odometry progress" in hold.reason
     assert robot.path_cancelled.wait(5)
-    wait_until(lambda: [robot.feet[f][0] for f in (0, 1)] == [MagnetState.TOUCHED] * 2, 5,
-               message=f"feet {robot.feet}")
+    wait_until(lambda: [robot.feet[f][0] for f in (0, 1)] == [MagnetState.TOUCHED] * 2, 5, message=f"feet {robot.feet}")
     assert not robot.jump_goals
 
 

@@ -18,24 +18,24 @@ from ara_magnet import protocol as p
 from ara_magnet.firmware_model import FirmwareModel
 
 FW = Path(__file__).resolve().parents[1]
-BUILD = FW / 'build'
+BUILD = FW / "build"
 
 
 def _make(*args: str, check: bool = True) -> subprocess.CompletedProcess:
-    return subprocess.run(['make', '-s', '-C', str(FW), *args], capture_output=True, text=True, check=check)
+    return subprocess.run(["make", "-s", "-C", str(FW), *args], capture_output=True, text=True, check=check)
 
 
-@pytest.fixture(scope='module')
+@pytest.fixture(scope="module")
 def built():
     # Incremental: nothing to do when `make setup` already built it.
-    r = _make('all', check=False)
+    r = _make("all", check=False)
     assert r.returncode == 0, r.stdout + r.stderr
     return BUILD
 
 
-@pytest.fixture(scope='module')
+@pytest.fixture(scope="module")
 def lib(built):
-    so = ctypes.CDLL(str(built / 'libara_host.so'))
+    so = ctypes.CDLL(str(built / "libara_host.so"))
     so.dec_new.restype = ctypes.c_void_p
     so.dec_feed.argtypes = [ctypes.c_void_p, ctypes.c_uint8, ctypes.c_char_p]
     so.dec_more.argtypes = [ctypes.c_void_p, ctypes.c_char_p]
@@ -55,25 +55,30 @@ def lib(built):
 
 
 def test_build_is_incremental_and_fits(built):
-    assert (built / 'ara_firmware.elf').exists() and (built / 'ara_sim').exists()
+    assert (built / "ara_firmware.elf").exists() and (built / "ara_sim").exists()
     # up to date after a build: `make -q` says there is nothing to do
-    assert _make('-q', 'all', check=False).returncode == 0
-    out = subprocess.run(['avr-size', '--mcu=atmega2560', '-C', str(built / 'ara_firmware.elf')],
-                         capture_output=True, text=True, check=True).stdout
-    flash = int(re.search(r'Program:\s+(\d+)', out).group(1))
-    data = int(re.search(r'Data:\s+(\d+)', out).group(1))
+    assert _make("-q", "all", check=False).returncode == 0
+    out = subprocess.run(
+        ["avr-size", "--mcu=atmega2560", "-C", str(built / "ara_firmware.elf")],
+        capture_output=True,
+        text=True,
+        check=True,
+    ).stdout
+    flash = int(re.search(r"Program:\s+(\d+)", out).group(1))
+    data = int(re.search(r"Data:\s+(\d+)", out).group(1))
     assert 4000 < flash < 64 * 1024, out
     assert data < 4096, out  # half the Mega's 8 KB SRAM: the rest is stack
 
 
 def test_warnings_are_errors(built, tmp_path):
-    flags = _make('print-CXXFLAGS_AVR').stdout.split()
-    assert '-Werror' in flags and '-Wall' in flags
-    bad = tmp_path / 'bad.cpp'
-    bad.write_text('int f(int a) { int unused; return a; }\n')
-    r = subprocess.run(['avr-g++', *flags, '-c', str(bad), '-o', str(tmp_path / 'bad.o')],
-                       capture_output=True, text=True, cwd=FW)
-    assert r.returncode != 0 and 'unused' in r.stderr
+    flags = _make("print-CXXFLAGS_AVR").stdout.split()
+    assert "-Werror" in flags and "-Wall" in flags
+    bad = tmp_path / "bad.cpp"
+    bad.write_text("int f(int a) { int unused; return a; }\n")
+    r = subprocess.run(
+        ["avr-g++", *flags, "-c", str(bad), "-o", str(tmp_path / "bad.o")], capture_output=True, text=True, cwd=FW
+    )
+    assert r.returncode != 0 and "unused" in r.stderr
 
 
 def _c_decode(lib, data: bytes):
@@ -85,7 +90,7 @@ def _c_decode(lib, data: bytes):
             if lib.dec_feed(d, b, buf):
                 while True:
                     raw = buf.raw
-                    frames.append(p.Frame(raw[0], raw[1], raw[3:3 + raw[2]]))
+                    frames.append(p.Frame(raw[0], raw[1], raw[3 : 3 + raw[2]]))
                     if not lib.dec_more(d, buf):
                         break
         st = (ctypes.c_uint16 * 3)()
@@ -97,12 +102,18 @@ def _c_decode(lib, data: bytes):
 
 chunks = st.one_of(
     st.tuples(st.integers(0, 255), st.integers(0, 255), st.binary(max_size=p.MAX_PAYLOAD)).map(
-        lambda f: p.encode_frame(*f)),
+        lambda f: p.encode_frame(*f)
+    ),
     st.binary(max_size=40),
-    st.tuples(st.tuples(st.integers(0, 255), st.integers(0, 255), st.binary(max_size=30)),
-              st.integers(0, 200), st.integers(1, 255)).map(
-        lambda a: bytes(b ^ (a[2] if i == a[1] % (len(a[0][2]) + 7) else 0)
-                        for i, b in enumerate(p.encode_frame(*a[0])))),
+    st.tuples(
+        st.tuples(st.integers(0, 255), st.integers(0, 255), st.binary(max_size=30)),
+        st.integers(0, 200),
+        st.integers(1, 255),
+    ).map(
+        lambda a: bytes(
+            b ^ (a[2] if i == a[1] % (len(a[0][2]) + 7) else 0) for i, b in enumerate(p.encode_frame(*a[0]))
+        )
+    ),
     st.tuples(st.integers(0, 255), st.binary(max_size=30)).map(lambda a: p.encode_frame(a[0], 3, a[1])[:-2]),
 )
 
@@ -110,7 +121,7 @@ chunks = st.one_of(
 @settings(max_examples=150, deadline=None)
 @given(st.lists(chunks, max_size=12))
 def test_c_decoder_agrees_with_python(lib, parts):
-    data = b''.join(parts)
+    data = b"".join(parts)
     frames, (crc, dropped, good) = _c_decode(lib, data)
     dec = p.FrameDecoder()
     py = dec.feed(data)
@@ -123,7 +134,7 @@ def test_c_decoder_agrees_with_python(lib, parts):
 
 
 def test_crc_and_adc_conversion_agree(lib):
-    assert lib.host_crc16(b'123456789', 9) == 0x29B1 == p.crc16(b'123456789')
+    assert lib.host_crc16(b"123456789", 9) == 0x29B1 == p.crc16(b"123456789")
     for c in range(1024):
         assert lib.host_adc_to_um(c) == pl.counts_to_um(c), c
 
@@ -140,8 +151,12 @@ def test_magnet_controller_lockstep_with_python_model(lib):
     plant = pl.RobotPlant(seed=11)
     cf = [lib.foot_new(), lib.foot_new()]
     rng = random.Random(4)
-    script = {0: (0, p.MODE_UNTOUCHED, p.SETPOINT_DEFAULT), 600: (0, p.MODE_TOUCHED, p.SETPOINT_DEFAULT),
-              900: (1, p.MODE_UNTOUCHED, 2500), 1400: (0, p.MODE_UNTOUCHED, 1800)}
+    script = {
+        0: (0, p.MODE_UNTOUCHED, p.SETPOINT_DEFAULT),
+        600: (0, p.MODE_TOUCHED, p.SETPOINT_DEFAULT),
+        900: (1, p.MODE_UNTOUCHED, 2500),
+        1400: (0, p.MODE_UNTOUCHED, 1800),
+    }
     mismatch = 0
     try:
         for tick in range(2000):

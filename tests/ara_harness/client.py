@@ -45,9 +45,7 @@ class Collector:
         with self._cond:
             self.messages.clear()
 
-    def wait_for(
-        self, count: int = 1, predicate: Callable[[Any], bool] | None = None, timeout: float = 10.0
-    ) -> list:
+    def wait_for(self, count: int = 1, predicate: Callable[[Any], bool] | None = None, timeout: float = 10.0) -> list:
         """Wait until ``count`` messages (matching ``predicate`` when given) have arrived; return them."""
         deadline = time.monotonic() + timeout
         with self._cond:

@@ -34,10 +34,30 @@ def launch_node(ros):
     """
     started: list[NodeProcess] = []
 
-    def _launch(executable, *, name=None, namespace=None, params=None, params_file=None, remaps=None,
-                args=(), env=None, wait=True, timeout=20.0, graph_name=None):
-        proc = NodeProcess(executable, name=name, namespace=namespace, params=params,
-                           params_file=params_file, remaps=remaps, args=args, env=env)
+    def _launch(
+        executable,
+        *,
+        name=None,
+        namespace=None,
+        params=None,
+        params_file=None,
+        remaps=None,
+        args=(),
+        env=None,
+        wait=True,
+        timeout=20.0,
+        graph_name=None,
+    ):
+        proc = NodeProcess(
+            executable,
+            name=name,
+            namespace=namespace,
+            params=params,
+            params_file=params_file,
+            remaps=remaps,
+            args=args,
+            env=env,
+        )
         started.append(proc)
         if wait:
             node_name = graph_name or proc.name

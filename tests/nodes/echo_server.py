@@ -26,7 +26,11 @@ class EchoServer(Node):
         group = ReentrantCallbackGroup()
         self.create_service(SetMagnetMode, "set_magnet_mode", self._on_set_mode, callback_group=group)
         self._action = ActionServer(
-            self, TrackPath, "track_path", self._execute, callback_group=group,
+            self,
+            TrackPath,
+            "track_path",
+            self._execute,
+            callback_group=group,
             cancel_callback=lambda _goal: CancelResponse.ACCEPT,
         )
 

@@ -28,7 +28,7 @@ def test_launch_file_parses_and_defines_the_entry_point():
     tree = ast.parse(LAUNCH.read_text())
     names = {n.name for n in tree.body if isinstance(n, ast.FunctionDef)}
     assert "generate_launch_description" in names
-    args = re.findall(r'DeclareLaunchArgument\("(\w+)"', LAUNCH.read_text())
+    args = re.findall(r'DeclareLaunchArgument\(\s*"(\w+)"', LAUNCH.read_text())
     assert set(args) == {"namespace", "sim", "foxglove", "params_dir", "respawn"}
 
 

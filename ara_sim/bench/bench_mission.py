@@ -126,8 +126,6 @@ def run_one(spec, out: Path, timeout: float) -> dict:
     path = wdir / f"{spec.name}.yaml"
     path.write_text(yaml.safe_dump(world_doc(spec), sort_keys=False))
     run_dir = out / "runs" / spec.name
-    env = dict(os.environ)
-    env.setdefault("FASTRTPS_DEFAULT_PROFILES_FILE", str(ROOT / "scripts" / "fastdds_profile.xml"))
     cmd = [
         "nice",
         "-n",

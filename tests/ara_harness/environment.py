@@ -53,8 +53,10 @@ def configure_ros_environment() -> dict[str, str]:
             os.environ["ROS_DOMAIN_ID"] = str(_claim_domain())
         os.environ["ARA_TEST_DOMAIN_CLAIMED"] = "1"
     os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
-    # Large samples (point clouds) in one shared-memory piece: see scripts/fastdds_profile.xml.
-    os.environ.setdefault("FASTRTPS_DEFAULT_PROFILES_FILE", str(repo_root() / "scripts" / "fastdds_profile.xml"))
+    # Large samples (point clouds) in one shared-memory piece: the suite's profile, as ara-bringup uses.
+    from ara_common.share import use_suite_dds_profile
+
+    use_suite_dds_profile()
     os.environ.setdefault("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp")
     if "ARA_TEST_LOG_DIR" not in os.environ:
         log_dir = tempfile.mkdtemp(prefix="ara_ros_log_")
